@@ -1,0 +1,2 @@
+//! The `snowscape` command line.
+fn main() {}

@@ -1,0 +1,30 @@
+//! Shared plain-data types of the snowscape pipeline.
+//!
+//! Every stage (voxelize, snowfall, accumulate, melt, surface, render) is a function from
+//! plain data to plain data; the types they pass each other live here and nowhere else:
+//! a dense voxel grid ([`Grid3`]) placed in the world by a [`GridSpec`], a triangle mesh
+//! ([`TriMesh`]), a [`Camera`], a [`Sun`], surface [`Material`]s, seed streams ([`rng`]),
+//! the memory guard ([`memory`]) and range checks for parameters ([`check`]).
+//! This crate does no I/O.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod camera;
+pub mod check;
+pub mod geom;
+pub mod grid;
+pub mod material;
+pub mod memory;
+pub mod mesh;
+pub mod rng;
+pub mod sun;
+
+pub use camera::Camera;
+pub use check::{Checker, Invalid};
+pub use geom::{Aabb, Ray};
+pub use glam::{self, Vec3};
+pub use grid::{Dims, Grid3, GridSpec};
+pub use material::Material;
+pub use memory::{MemoryBudget, MemoryError, MemoryEstimate};
+pub use mesh::TriMesh;
+pub use sun::Sun;

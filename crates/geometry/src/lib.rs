@@ -1,0 +1,3 @@
+//! Obstacle shapes, transforms, triangle BVH, inside tests and tessellation
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]

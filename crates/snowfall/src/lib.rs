@@ -1,0 +1,3 @@
+//! Wind (vortex field), flakes and snow accumulation controlled by two virtual temperatures
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
