@@ -16,7 +16,9 @@ pub mod grid;
 pub mod material;
 pub mod memory;
 pub mod mesh;
+pub mod progress;
 pub mod rng;
+pub mod solid;
 pub mod sun;
 
 pub use camera::Camera;
@@ -27,4 +29,6 @@ pub use grid::{Dims, Grid3, GridSpec};
 pub use material::Material;
 pub use memory::{MemoryBudget, MemoryError, MemoryEstimate};
 pub use mesh::TriMesh;
+pub use progress::{NoProgress, Progress};
+pub use solid::SolidGrid;
 pub use sun::Sun;

@@ -1,3 +1,12 @@
-//! Obstacle shapes, transforms, triangle BVH, inside tests and tessellation
+//! Obstacle shapes, transforms, triangle BVH, inside tests and tessellation.
+//!
+//! The shapes of a scene ([`shape`]) are plain data; this crate answers the geometric
+//! questions later stages ask of them: is a point inside (voxelization), what is the
+//! bounding box, what is the analytic volume (tests), what triangles approximate it
+//! (rendering), and where does a ray hit a triangle mesh (BVH).
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+
+pub mod shape;
+
+pub use shape::*;
