@@ -1,3 +1,13 @@
-//! Files in and out: .npy, PNG/EXR, PLY/OBJ/glTF meshes, report.json, atomic writes
+//! Files in and out: `.npy` arrays, PNG/EXR images, PLY/OBJ/glTF meshes, height-field PNGs,
+//! and atomic writes (every output is written to a temporary name, then renamed).
+//!
+//! This crate depends only on `snowscape-core`; stages never do I/O themselves.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+
+pub mod atomic;
+pub mod heightfield;
+pub mod image;
+pub mod mesh_in;
+pub mod mesh_out;
+pub mod npy;
