@@ -1,1 +1,6 @@
-//! End-to-end tests that drive the real binary.
+//! End-to-end tests that drive the real `snowscape` binary (ripgrep style: one integration
+//! test target, one module per concern).
+
+mod bad_scenes;
+mod cli;
+mod util;

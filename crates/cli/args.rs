@@ -1,0 +1,149 @@
+//! Command-line arguments as clap parses them (the "low" level: flags as typed, validated
+//! only for form). `main` turns them into a run.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// snowscape: snow scenery by simulation (snowfall, snow cover, snowmelt) and its rendering.
+#[derive(Debug, Parser)]
+#[command(name = "snowscape", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands of design.md section 4.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The built-in stone-lantern scene, end to end.
+    Demo {
+        /// Output folder (default out/lantern).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        run: RunFlags,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// Print a built-in scene as commented TOML, to start from.
+    New {
+        /// A built-in scene name (see `snowscape scenes`).
+        name: String,
+    },
+    /// Validate a scene and print what would run.
+    Check {
+        /// A scene file (.toml) or a built-in scene name.
+        scene: String,
+        /// preview: coarser voxels and image; final: as written.
+        #[arg(long, value_enum, default_value_t = QualityArg::Final)]
+        quality: QualityArg,
+        /// Memory budget (e.g. 12G); default 75 % of physical memory.
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
+    },
+    /// Run a scene's stages and write the files of design.md section 3.
+    Run {
+        /// A scene file (.toml) or a built-in scene name.
+        scene: String,
+        /// Output folder (default out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Comma list of stages: accumulate, melt, render, snowfall (default: all the scene configures).
+        #[arg(long, value_delimiter = ',')]
+        stages: Option<Vec<String>>,
+        #[command(flatten)]
+        run: RunFlags,
+    },
+    /// Render a scene with a snow grid from a file.
+    Render {
+        /// A scene file (.toml) or a built-in scene name (camera, sun, obstacles, [render]).
+        scene: String,
+        /// The snow grid (.npy, shape (nx, ny, nz) matching the scene's domain).
+        #[arg(long)]
+        snow: PathBuf,
+        /// Output folder (default out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// full | polygon | both (default: the scene's [render] mode).
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
+        #[command(flatten)]
+        run: RunFlags,
+    },
+    /// Extract the snow surface of a grid and write it as a mesh.
+    Mesh {
+        /// The grid (.npy, shape (nx, ny, nz)).
+        file: PathBuf,
+        /// Output mesh: .ply, .obj or .glb.
+        #[arg(long)]
+        out: PathBuf,
+        /// Passes of the 3×3×3 blur, 1..3.
+        #[arg(long, default_value_t = 2)]
+        blur: u32,
+        /// Iso-level, 0.3..0.7.
+        #[arg(long, default_value_t = 0.5)]
+        threshold: f32,
+        /// Voxel edge in metres (positions are world coordinates).
+        #[arg(long, default_value_t = 0.01)]
+        voxel: f32,
+        /// World position of the grid's min corner, "x,y,z".
+        #[arg(long, value_delimiter = ',', num_args = 3, default_values_t = [0.0, 0.0, 0.0])]
+        origin: Vec<f32>,
+    },
+    /// Write a 1/f noise 3-D texture as .npy.
+    Noise {
+        /// Output file (.npy).
+        #[arg(long)]
+        out: PathBuf,
+        /// Edge length in texels.
+        #[arg(long, default_value_t = 128)]
+        size: usize,
+        /// Spectral exponent: power ∝ 1/f^β.
+        #[arg(long, default_value_t = 1.0)]
+        beta: f32,
+        /// Random seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+}
+
+/// Flags shared by the commands that run stages.
+#[derive(Debug, Args, Clone)]
+pub struct RunFlags {
+    /// preview: coarser voxels and image, for seconds-long iterations; final: as written.
+    #[arg(long, value_enum, default_value_t = QualityArg::Final)]
+    pub quality: QualityArg,
+    /// Random seed (default: the scene's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores). Outputs do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Memory budget (e.g. 12G); default 75 % of physical memory.
+    #[arg(long, value_name = "SIZE")]
+    pub max_memory: Option<String>,
+    /// Also write image.exr (linear, float).
+    #[arg(long)]
+    pub exr: bool,
+}
+
+/// `--quality`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum QualityArg {
+    /// Coarser voxels and a smaller image.
+    Preview,
+    /// As the scene says.
+    Final,
+}
+
+/// `--mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// Equation (26) in full.
+    Full,
+    /// Surface polygons only.
+    Polygon,
+    /// Both pictures.
+    Both,
+}

@@ -1,0 +1,53 @@
+//! `report.json`: what a run did, per stage, in the figures users and the acceptance checks
+//! read (design.md section 3).
+
+use serde::Serialize;
+use serde_json::{Map, Value, json};
+use snowscape_scene::Scene;
+use std::path::Path;
+
+/// The report of one run, filled stage by stage.
+#[derive(Debug, Serialize)]
+pub struct Report {
+    scene: String,
+    version: &'static str,
+    seed: u64,
+    grid: Value,
+    stages: Map<String, Value>,
+}
+
+impl Report {
+    /// A report for `scene` run with `seed`, with no stages yet.
+    pub fn new(scene: &Scene, seed: u64) -> Self {
+        let d = scene.domain;
+        Self {
+            scene: scene.name.clone(),
+            version: env!("CARGO_PKG_VERSION"),
+            seed,
+            grid: json!({
+                "dims": d.dims.as_array(),
+                "voxel": d.voxel,
+                "origin": d.origin.to_array(),
+            }),
+            stages: Map::new(),
+        }
+    }
+
+    /// Records a stage's figures; `seconds` is added to them.
+    pub fn stage(&mut self, name: &str, seconds: f64, figures: impl Serialize) {
+        let mut v = serde_json::to_value(figures).unwrap_or(Value::Null);
+        if !v.is_object() {
+            v = json!({});
+        }
+        if let Value::Object(m) = &mut v {
+            m.insert("seconds".into(), json!((seconds * 1e4).round() / 1e4));
+        }
+        self.stages.insert(name.to_string(), v);
+    }
+
+    /// Writes the report atomically as pretty JSON.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        snowscape_io::atomic::write_bytes_atomic(path, format!("{text}\n").as_bytes())
+    }
+}
