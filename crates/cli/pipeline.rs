@@ -48,6 +48,8 @@ impl StageSet {
                     s.accumulate = true;
                 }
                 "render" => s.render = true,
+                // Voxelize always runs; naming it alone runs only it.
+                "voxelize" => {}
                 "melt" | "snowfall" => {
                     return Err(CliError::Usage(format!(
                         "--stages: the {name} stage is not available in this version (available: accumulate, render)"
@@ -55,7 +57,7 @@ impl StageSet {
                 }
                 other => {
                     return Err(CliError::Usage(format!(
-                        "--stages: unknown stage '{other}'; expected a comma list of accumulate, melt, render, snowfall"
+                        "--stages: unknown stage '{other}'; expected a comma list of voxelize, accumulate, melt, render, snowfall"
                     )));
                 }
             }

@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# Whole-command benchmarks and peers, on this machine, in one run; prints each figure and
+# the ratio to its peer. Not part of `cargo test`. Usage: scripts/bench.sh [--quick]
+#
+# Peers (numpy, scipy, scikit-image) are installed into /tmp/peer-venv from PyPI.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+venv=/tmp/peer-venv
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install -q numpy scipy scikit-image >/dev/null
+
+cargo build --release -q
+bin="$root/target/release/snowscape"
+
+# Best of N wall-clock seconds of a command.
+best_of() {
+  local n=$1; shift
+  local best=""
+  for _ in $(seq "$n"); do
+    local t0 t1 dt
+    t0=$(date +%s.%N)
+    "$@" >/dev/null 2>&1
+    t1=$(date +%s.%N)
+    dt=$(echo "$t1 - $t0" | bc -l)
+    if [ -z "$best" ] || [ "$(echo "$dt < $best" | bc -l)" = 1 ]; then best=$dt; fi
+  done
+  printf '%.3f' "$best"
+}
+
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+echo
+
+# 1. Voxelize the lantern at 5 mm (about 480x320x480 here; issue 2 target < 2 s).
+"$bin" new lantern | sed -E 's/^voxel *= *[0-9.]+/voxel = 0.005/' > "$work/lantern5mm.toml"
+t=$(best_of 3 "$bin" run "$work/lantern5mm.toml" --stages voxelize --out "$work/v5")
+dims=$(python3 -c "import json;print(json.load(open('$work/v5/report.json'))['grid']['dims'])")
+vox=$(python3 -c "import json;print(json.load(open('$work/v5/report.json'))['stages']['voxelize']['seconds'])")
+echo "voxelize lantern 5 mm $dims: stage ${vox} s (whole command ${t} s; target < 2 s)"
+
+# 2. Accumulate the lantern: 1 cm (target <= 10 s) and preview 2 cm (target <= 2 s).
+for q in final preview; do
+  "$bin" run lantern --quality $q --stages accumulate --out "$work/acc-$q" >/dev/null
+  python3 - "$work/acc-$q/report.json" $q <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1])); a = r['stages']['accumulate']
+print(f"accumulate lantern {sys.argv[2]:7s} dims {r['grid']['dims']}: {a['seconds']:.2f} s, "
+      f"{a['parcels_launched']} parcels, {a['parcels_launched']/max(a['seconds'],1e-9):,.0f} parcels/s")
+PY
+done
+
+# 3. Render the lantern, full mode, 640x360 (target <= 1 s) and 1280x720 (target <= 3 s).
+"$bin" run lantern --stages accumulate --out "$work/snow" >/dev/null
+for size in "640 360" "1280 720"; do
+  set -- $size
+  "$bin" new lantern | python3 -c "
+import sys,re
+t=sys.stdin.read()
+t=re.sub(r'(?m)^width *= *\d+', 'width = $1', t)
+t=re.sub(r'(?m)^height *= *\d+', 'height = $2', t)
+print(t)" > "$work/lantern-$1.toml"
+  "$bin" render "$work/lantern-$1.toml" --snow "$work/snow/snow.npy" --out "$work/r-$1" --mode full >/dev/null
+  python3 -c "
+import json; r=json.load(open('$work/r-$1/report.json'))['stages']['render']
+print(f\"render lantern full {r['width']}x{r['height']}: {r['seconds']:.2f} s, {r['triangles']} triangles\")"
+done
+
+# 4. The demo end to end.
+t=$(best_of 1 "$bin" demo --out "$work/demo")
+echo "demo (lantern, final quality, all stages): ${t} s"
+echo
+
+# 5. Peers on the same inputs (each script prints its own figures and ratio inputs).
+for p in scripts/peers/*.py; do
+  [ -f "$p" ] || continue
+  echo "== peer $(basename "$p")"
+  "$venv/bin/python" "$p" || echo "(peer $p failed)"
+done
+
+if [ "${1:-}" != "--quick" ]; then
+  echo
+  echo "== criterion benches (ours; compare with the peers above)"
+  cargo bench --workspace -q 2>&1 | grep -E '^[a-z].*time:|^[A-Za-z0-9_/ -]+ +time:' || true
+fi
