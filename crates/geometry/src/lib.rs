@@ -7,6 +7,17 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bvh;
+mod check;
+pub mod ground;
+pub mod object;
+pub mod query;
 pub mod shape;
+pub mod tessellate;
+pub mod transform;
+pub mod winding;
 
+pub use bvh::{Bvh, Hit};
+pub use object::{PreparedObject, PreparedPart, transform_aabb};
 pub use shape::*;
+pub use winding::MeshInside;

@@ -154,7 +154,11 @@ pub struct Transform {
 
 impl Default for Transform {
     fn default() -> Self {
-        Self { translate: Vec3::ZERO, rotate: Vec3::ZERO, scale: Vec3::ONE }
+        Self {
+            translate: Vec3::ZERO,
+            rotate: Vec3::ZERO,
+            scale: Vec3::ONE,
+        }
     }
 }
 
