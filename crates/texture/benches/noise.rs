@@ -1,0 +1,29 @@
+//! Benchmark of the 1/f-noise texture: `generate(128, β = 1)` end to end (spectrum fill,
+//! inverse 3-D DFT, normalisation), plus the Sobel gradient table on its own.
+//! Peer: `scripts/peers/texture.py` (numpy `irfftn` of the same construction).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use snowscape_texture::NoiseTexture;
+use std::hint::black_box;
+
+fn bench_noise(c: &mut Criterion) {
+    let mut g = c.benchmark_group("noise");
+    g.sample_size(30);
+    g.bench_function("generate_128_beta1", |b| {
+        b.iter(|| NoiseTexture::generate(black_box(128), black_box(1.0), black_box(7)).unwrap())
+    });
+    g.bench_function("generate_64_beta1", |b| {
+        b.iter(|| NoiseTexture::generate(black_box(64), black_box(1.0), black_box(7)).unwrap())
+    });
+    let t = NoiseTexture::generate(128, 1.0, 7).unwrap();
+    g.bench_function("gradient_table_128", |b| {
+        b.iter(|| {
+            let t2 = NoiseTexture::from_data(128, t.data().to_vec()).unwrap();
+            black_box(t2.gradient_table().len())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_noise);
+criterion_main!(benches);
