@@ -1,0 +1,125 @@
+//! The film: every pixel traced at its centre, then pixels at edges or strong contrast traced
+//! again with a stratified pattern and averaged (adaptive anti-aliasing).
+//!
+//! Deterministic: the sub-pixel positions of pixel `p` come from
+//! `rng::hash01(seed, "render-aa", p · 64 + s)`, never from a thread's generator, and each
+//! pixel is written by exactly one task, so any thread count gives the same picture. There is
+//! no Monte Carlo estimate anywhere, so the picture carries no noise.
+
+use glam::Vec3;
+use rayon::prelude::*;
+use snowscape_core::{Camera, Progress, rng};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use crate::integrator::{Integrator, Sample};
+use crate::tonemap::filmic;
+
+/// Both pictures and how many camera rays they took.
+pub struct Film {
+    /// Full-method radiance per pixel.
+    pub full: Vec<Vec3>,
+    /// Polygon-only radiance per pixel.
+    pub polygon: Vec<Vec3>,
+    /// Camera rays traced.
+    pub rays: u64,
+    /// Pixels that were supersampled.
+    pub refined: u64,
+}
+
+/// Display value used to find contrast edges (after exposure and the tone curve).
+#[inline]
+fn display(c: Vec3, exposure: f32) -> f32 {
+    filmic(crate::sky::luminance(c) * exposure)
+}
+
+/// Renders the film with up to `spp` samples in pixels that need them.
+pub fn render_film(
+    integ: &Integrator,
+    camera: &Camera,
+    spp: u32,
+    exposure: f32,
+    seed: u64,
+    progress: &dyn Progress,
+) -> Film {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let done = AtomicUsize::new(0);
+    let total_rows = 2 * h;
+    let tick = || {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress.set(d as f32 / total_rows as f32);
+    };
+
+    // Pass 1: one sample at each pixel centre.
+    let mut first = vec![Sample::default(); w * h];
+    first.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, s) in row.iter_mut().enumerate() {
+            *s = integ.trace(&camera.ray(x as f32 + 0.5, y as f32 + 0.5));
+        }
+        tick();
+    });
+
+    // Pass 2: supersample pixels whose 8-neighbourhood changes surface or contrast.
+    let needs = |x: usize, y: usize| -> bool {
+        let c = &first[y * w + x];
+        let (dc, dp) = (display(c.full, exposure), display(c.polygon, exposure));
+        for (ox, oy) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            let (nx, ny) = (x as i64 + ox, y as i64 + oy);
+            if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                continue;
+            }
+            let o = &first[ny as usize * w + nx as usize];
+            if o.id != c.id
+                || (display(o.full, exposure) - dc).abs() > 0.08
+                || (display(o.polygon, exposure) - dp).abs() > 0.08
+            {
+                return true;
+            }
+        }
+        false
+    };
+    let k = (spp as f32).sqrt().ceil() as u32;
+    let rows: Vec<(Vec<Vec3>, Vec<Vec3>, u64)> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let mut full = Vec::with_capacity(w);
+            let mut poly = Vec::with_capacity(w);
+            let mut refined = 0u64;
+            for x in 0..w {
+                let c = first[y * w + x];
+                if spp <= 1 || !needs(x, y) {
+                    full.push(c.full);
+                    poly.push(c.polygon);
+                    continue;
+                }
+                refined += 1;
+                let pix = (y * w + x) as u64;
+                let (mut f, mut p) = (Vec3::ZERO, Vec3::ZERO);
+                for s in 0..spp {
+                    // Stratum s of a k×k grid, jittered within the middle half of the stratum.
+                    let (sx, sy) = ((s % k) as f32, (s / k) as f32);
+                    let jx = 0.25 + 0.5 * rng::hash01(seed, "render-aa", pix * 128 + 2 * s as u64) as f32;
+                    let jy = 0.25 + 0.5 * rng::hash01(seed, "render-aa", pix * 128 + 2 * s as u64 + 1) as f32;
+                    let rows_k = spp.div_ceil(k) as f32;
+                    let px = x as f32 + (sx + jx) / k as f32;
+                    let py = y as f32 + (sy + jy) / rows_k;
+                    let r = integ.trace(&camera.ray(px, py));
+                    f += r.full;
+                    p += r.polygon;
+                }
+                full.push(f / spp as f32);
+                poly.push(p / spp as f32);
+            }
+            tick();
+            (full, poly, refined)
+        })
+        .collect();
+
+    let refined: u64 = rows.iter().map(|r| r.2).sum();
+    let mut full = Vec::with_capacity(w * h);
+    let mut polygon = Vec::with_capacity(w * h);
+    for (f, p, _) in rows {
+        full.extend(f);
+        polygon.extend(p);
+    }
+    Film { full, polygon, rays: (w * h) as u64 + refined * spp as u64, refined }
+}

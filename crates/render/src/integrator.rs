@@ -1,0 +1,202 @@
+//! The radiance along one camera ray: equation (26) on the snow, plain shading on obstacles,
+//! the sky where nothing is hit.
+//!
+//! On the snow (seed section 6.3, our readings marked in `seed-notes.md`):
+//!
+//! ```text
+//! surface  = I_0 c_sun V_sun (K_d cos θ + K_s cos^n ψ) + I_a c_sky K_d h(n)
+//! volume   = Σ_{t_in}^{t_out} T_view(t) (1 − e^{−γ ρ Δs}) [ I_0 c_sun T_sun(t) π f(n_ρ, l, v) |n_ρ·l|
+//!                                                        + I_a c_sky K_d h(n) T_view(t) ]
+//! I_e      = surface + (1 − K_s) volume          (polygon mode: surface only)
+//! ```
+//!
+//! - `V_sun`: a shadow ray toward the sun through snow and obstacles (hard shadows);
+//!   `K_s` and the facet normal that sets `ψ` come from the ice-grain texture.
+//! - `h(n) = (1 + n_y)/2 + 0.3 (1 − n_y)/2`: sky light from above plus light bounced by the
+//!   snow field below (our addition to the seed's constant `I_a K_d`, so overhangs darken).
+//! - `T_view = exp(−γ Σ ρ Δs)` is the seed's attenuation; `1 − e^{−γρΔs}` is `γ ρ Δs` integrated
+//!   exactly over a step, so a coarse step cannot overshoot. The scattering function `f` is the
+//!   flake shading function ([`crate::scatter::FacetShading`]) with the iso-density normal
+//!   `n_ρ = −∇ρ/|∇ρ|` (Sobel gradient of the noise); `π f` makes a facet facing the light
+//!   return `K_d`, matching the surface term's units. `T_sun` comes from the transmittance
+//!   grid (snow and obstacle shadows). Sky light reaching depth is attenuated like the view.
+//! - `t_out` is where the ray leaves the snow mesh or meets an obstacle, at most `max_depth`
+//!   below `t_in`: snow is optically thick, so light from deeper cannot show (T_view < 2 %
+//!   at the defaults). Light behind `t_out` is not added (the snow is treated as opaque).
+//!
+//! Colours: `c_sun` warm by the sun's elevation, `c_sky` the bluish mean of the clear sky
+//! ([`crate::sky`]), linear RGB. Every lookup is deterministic; nothing is sampled at random.
+
+use glam::Vec3;
+use snowscape_core::Ray;
+
+use crate::scatter::FacetShading;
+use crate::sky::Sky;
+use crate::transmittance::TransmittanceGrid;
+use crate::volume::NoiseVolume;
+use crate::world::{Surface, SurfaceHit, World};
+
+/// The ice-grain specular texture as the integrator reads it.
+pub trait GrainLookup: Sync {
+    /// `(K_s, facet normal)` at surface point `p` with unit normal `n`.
+    fn lookup(&self, p: Vec3, n: Vec3) -> (f32, Vec3);
+}
+
+/// What one camera sample sees.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sample {
+    /// Radiance by the full equation (26) (equal to `polygon` off the snow).
+    pub full: Vec3,
+    /// Radiance by the surface terms only.
+    pub polygon: Vec3,
+    /// 0 sky, 1 snow, `n + 2` obstacle `n` (for edge detection in anti-aliasing).
+    pub id: u32,
+}
+
+/// Constants of the equation, taken once from the parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct Terms {
+    /// `I_0 c_sun`.
+    pub sun: Vec3,
+    /// `I_a c_sky`.
+    pub ambient: Vec3,
+    /// `I_a` (scales the sky seen directly).
+    pub i_a: f32,
+    /// `K_d`.
+    pub k_d: f32,
+    /// Phong exponent `n`.
+    pub phong_n: f32,
+    /// `γ`, 1/m.
+    pub gamma: f32,
+    /// March step, m.
+    pub step: f32,
+    /// Deepest march below `t_in`, m.
+    pub max_depth: f32,
+    /// The volume's scattering function.
+    pub scatter: FacetShading,
+    /// Offset of secondary ray origins off surfaces, m.
+    pub eps: f32,
+    /// Whether to march the volume at all.
+    pub volume: bool,
+}
+
+/// Everything a ray needs.
+pub struct Integrator<'a> {
+    /// Geometry.
+    pub world: &'a World<'a>,
+    /// Sun and sky.
+    pub sky: Sky,
+    /// Noise density and gradient (full mode).
+    pub noise: Option<&'a NoiseVolume>,
+    /// Sun transmittance (full mode).
+    pub trans: Option<&'a TransmittanceGrid>,
+    /// Ice grains.
+    pub grains: &'a dyn GrainLookup,
+    /// Equation constants.
+    pub terms: Terms,
+}
+
+#[inline]
+fn hemi(n: Vec3) -> f32 {
+    0.5 * (1.0 + n.y) + 0.15 * (1.0 - n.y)
+}
+
+impl Integrator<'_> {
+    /// Traces one camera ray.
+    pub fn trace(&self, ray: &Ray) -> Sample {
+        let Some(hit) = self.world.intersect(ray, 0.0, f32::INFINITY) else {
+            let c = self.terms.i_a * self.sky.radiance(ray.dir);
+            return Sample { full: c, polygon: c, id: 0 };
+        };
+        match hit.what {
+            Surface::Snow => self.snow(ray, &hit),
+            Surface::Object(n) => {
+                let c = self.object(ray, &hit, n);
+                Sample { full: c, polygon: c, id: n + 2 }
+            }
+        }
+    }
+
+    /// Sun visibility from a surface point (1 lit, 0 shadowed or facing away).
+    #[inline]
+    fn sun_visible(&self, hit: &SurfaceHit) -> f32 {
+        let l = self.sky.sun_dir;
+        if hit.n_g.dot(l) <= 0.0 && hit.n.dot(l) <= 0.0 {
+            return 0.0;
+        }
+        let origin = hit.p + hit.n_g * self.terms.eps;
+        f32::from(u8::from(!self.world.occluded(&Ray::new(origin, l), 0.0, f32::INFINITY)))
+    }
+
+    /// Obstacle or ground: Lambert plus a faint dielectric Blinn–Phong highlight.
+    fn object(&self, ray: &Ray, hit: &SurfaceHit, n_obj: u32) -> Vec3 {
+        let m = self.world.material(n_obj);
+        let albedo = Vec3::from_array(m.albedo);
+        let (n, l, v) = (hit.n, self.sky.sun_dir, -ray.dir);
+        let cos_t = n.dot(l).max(0.0);
+        let vis = if cos_t > 0.0 { self.sun_visible(hit) } else { 0.0 };
+        let r = m.roughness.clamp(0.02, 1.0);
+        let n_s = (2.0 / (r * r * r * r) - 2.0).clamp(1.0, 4000.0);
+        let h = (l + v).normalize_or_zero();
+        let spec = 0.04 * (n_s + 8.0) / 8.0 * n.dot(h).max(0.0).powf(n_s);
+        self.terms.sun * vis * (albedo * cos_t + Vec3::splat(spec * cos_t)) + self.terms.ambient * albedo * hemi(n)
+    }
+
+    /// Equation (26) at a snow hit.
+    fn snow(&self, ray: &Ray, hit: &SurfaceHit) -> Sample {
+        let t = &self.terms;
+        let (n, l, v) = (hit.n, self.sky.sun_dir, -ray.dir);
+
+        // Surface term: Phong with K_s and facet normal from the ice-grain texture.
+        let cos_t = n.dot(l).max(0.0);
+        let vis = if cos_t > 0.0 { self.sun_visible(hit) } else { 0.0 };
+        let (k_s, n_f) = self.grains.lookup(hit.p, n);
+        let k_s = k_s.clamp(0.0, 1.0);
+        let cos_psi = if n_f.dot(l) > 0.0 { (2.0 * n_f.dot(l) * n_f - l).dot(v).max(0.0) } else { 0.0 };
+        let ambient = t.ambient * t.k_d * hemi(n);
+        let surface = t.sun * vis * (t.k_d * cos_t + k_s * cos_psi.powf(t.phong_n)) + ambient;
+        if !hit.front {
+            // Seen from inside the snow (camera buried): no volume, just the surface.
+            return Sample { full: surface, polygon: surface, id: 1 };
+        }
+        let volume = if t.volume { self.march(ray, hit, ambient) } else { Vec3::ZERO };
+        Sample { full: surface + (1.0 - k_s) * volume, polygon: surface, id: 1 }
+    }
+
+    /// The volume term from `t_in` (the snow hit) to `t_out`.
+    fn march(&self, ray: &Ray, hit: &SurfaceHit, ambient: Vec3) -> Vec3 {
+        let (Some(noise), Some(trans)) = (self.noise, self.trans) else { return Vec3::ZERO };
+        let t = &self.terms;
+        let (l, v) = (self.sky.sun_dir, -ray.dir);
+        // t_out: the next surface along the ray (snow exit or obstacle), at most max_depth.
+        let inside = Ray::new(hit.p, ray.dir);
+        let depth = self
+            .world
+            .intersect(&inside, t.eps, t.max_depth)
+            .map_or(t.max_depth, |h| h.t);
+        if depth <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let steps = (depth / t.step).ceil().max(1.0) as u32;
+        let ds = depth / steps as f32;
+        let mut t_view = 1.0f32;
+        let mut sum = Vec3::ZERO;
+        for i in 0..steps {
+            let x = inside.at((i as f32 + 0.5) * ds);
+            let (rho, grad) = noise.sample(x);
+            let alpha = 1.0 - (-t.gamma * rho.max(0.0) * ds).exp();
+            if alpha > 0.0 {
+                // Iso-density normal (either orientation serves the two-sided facet).
+                let n_rho = grad.normalize_or(hit.n);
+                let t_sun = trans.sample(x);
+                let lit = t.sun * (t_sun * std::f32::consts::PI * t.scatter.shade(n_rho, l, v));
+                sum += t_view * alpha * (lit + ambient * t_view);
+                t_view *= 1.0 - alpha;
+                if t_view < 1e-3 {
+                    break;
+                }
+            }
+        }
+        sum
+    }
+}

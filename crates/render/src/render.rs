@@ -1,0 +1,238 @@
+//! The entry point: snow grid, obstacles, camera and sun in; picture(s), the rendered snow
+//! mesh and statistics out.
+//!
+//! Stages, each timed in [`RenderStats`]: check the inputs; blur the snow field and extract
+//! its surface (seed 6.2); build the BVHs; in full mode make the 1/f noise, the ice grains and
+//! the sun-transmittance grid; trace the film; scale by the exposure.
+
+use glam::Vec3;
+use serde::Serialize;
+use snowscape_core::{Camera, Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, Ray, Sun, TriMesh};
+use std::time::Instant;
+
+use crate::error::RenderError;
+use crate::film::render_film;
+use crate::grain::Grains;
+use crate::integrator::{Integrator, Terms};
+use crate::scatter::FacetShading;
+use crate::sky::Sky;
+use crate::transmittance::TransmittanceGrid;
+use crate::volume::{NoiseVolume, snow_fraction, trilinear};
+use crate::world::World;
+use crate::{LinearImage, RenderMode, RenderParams};
+
+/// An obstacle or the ground, in world coordinates, with its material.
+#[derive(Clone, Debug)]
+pub struct RenderObject {
+    /// The triangles (counter-clockwise seen from outside).
+    pub mesh: TriMesh,
+    /// How it looks.
+    pub material: snowscape_core::Material,
+}
+
+/// Everything a render needs.
+pub struct RenderInput<'a> {
+    /// Snow fill fraction per voxel, 0..1.
+    pub snow: &'a Grid3<f32>,
+    /// Where the snow grid sits.
+    pub spec: GridSpec,
+    /// Obstacles and ground.
+    pub objects: &'a [RenderObject],
+    /// The camera (its width and height are the picture's).
+    pub camera: Camera,
+    /// The sun (its direction is used; brightness is `params.i_0`).
+    pub sun: Sun,
+    /// The `[render]` table.
+    pub params: &'a RenderParams,
+    /// Seed of the noise, the grains and the anti-aliasing pattern.
+    pub seed: u64,
+}
+
+/// Figures of one render, for `report.json`.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct RenderStats {
+    /// Picture width, pixels.
+    pub width: u32,
+    /// Picture height, pixels.
+    pub height: u32,
+    /// Triangles of the snow surface.
+    pub triangles: usize,
+    /// full | polygon | both.
+    pub mode: RenderMode,
+    /// Blur and surface extraction, s.
+    pub surface_seconds: f64,
+    /// BVH builds, s.
+    pub bvh_seconds: f64,
+    /// Noise, grain texture and transmittance grid, s.
+    pub volume_setup_seconds: f64,
+    /// Tracing the film, s.
+    pub trace_seconds: f64,
+    /// Camera rays traced.
+    pub camera_rays: u64,
+    /// Pixels supersampled for anti-aliasing.
+    pub refined_pixels: u64,
+    /// Cells of the sun-transmittance grid.
+    pub transmittance_cells: usize,
+}
+
+/// The result of a render.
+pub struct RenderOutput {
+    /// The picture of the requested mode (full for `both`), exposed linear RGB.
+    pub image: LinearImage,
+    /// The polygons-only picture in mode `both`.
+    pub polygon_image: Option<LinearImage>,
+    /// The surface that was rendered (world coordinates).
+    pub snow_mesh: TriMesh,
+    /// Figures.
+    pub stats: RenderStats,
+}
+
+/// Most cells of the transmittance grid (64 MiB of f32); larger snow grids get coarser cells.
+const MAX_TRANSMITTANCE_CELLS: usize = 1 << 24;
+
+fn first_invalid(params: &RenderParams) -> Result<(), RenderError> {
+    let mut c = Checker::new();
+    params.check(&mut c);
+    match c.found.into_iter().next() {
+        Some(i) => Err(RenderError::Param { path: i.path, expected: i.expected }),
+        None => Ok(()),
+    }
+}
+
+/// The cells of the transmittance grid: the snow mesh's box grown by the march depth,
+/// aligned with the snow grid, coarsened to stay within the cell budget.
+fn transmittance_spec(mesh_bounds: snowscape_core::Aabb, spec: &GridSpec, margin: f32) -> GridSpec {
+    let b = mesh_bounds.expand(margin + 2.0 * spec.voxel).intersect(spec.bounds().expand(2.0 * spec.voxel));
+    let mut h = spec.voxel;
+    loop {
+        let lo = ((b.min - spec.origin) / h).floor();
+        let hi = ((b.max - spec.origin) / h).ceil();
+        let n = (hi - lo).max(Vec3::ONE);
+        let dims = Dims::new(n.x as usize, n.y as usize, n.z as usize);
+        if dims.len() <= MAX_TRANSMITTANCE_CELLS {
+            return GridSpec { origin: spec.origin + lo * h, voxel: h, dims };
+        }
+        h *= 1.25;
+    }
+}
+
+/// Renders the snow scene by equation (26) (see the crate documentation).
+pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutput, RenderError> {
+    let p = input.params;
+    let spec = input.spec;
+
+    // Check the inputs.
+    first_invalid(p)?;
+    if input.camera.is_degenerate() {
+        return Err(RenderError::Camera);
+    }
+    if input.snow.dims() != spec.dims {
+        return Err(RenderError::Dims { grid: input.snow.dims().as_array(), spec: spec.dims.as_array() });
+    }
+    if !(spec.voxel.is_finite() && spec.voxel > 0.0 && spec.origin.is_finite()) {
+        return Err(RenderError::Spec { voxel: spec.voxel, origin: spec.origin.to_array() });
+    }
+    let sun_dir = input.sun.direction;
+    if !(sun_dir.is_finite() && sun_dir.length() > 1e-6) {
+        return Err(RenderError::Sun(sun_dir.to_array()));
+    }
+    let sun_dir = sun_dir.normalize();
+    let mut stats = RenderStats { width: input.camera.width, height: input.camera.height, mode: p.mode, ..Default::default() };
+
+    // Blur and surface (seed 6.2 steps 1-4).
+    let t0 = Instant::now();
+    let mut blurred = snowscape_surface::surface_field(input.snow);
+    snowscape_surface::blur_box3(&mut blurred, p.blur_passes);
+    let snow_mesh = snowscape_surface::marching_tetrahedra(&blurred, &spec, p.threshold).map_err(|e| RenderError::Surface(e.to_string()))?;
+    stats.triangles = snow_mesh.len();
+    stats.surface_seconds = t0.elapsed().as_secs_f64();
+
+    // BVHs over the snow and the obstacles.
+    let t0 = Instant::now();
+    let world = World::new(&snow_mesh, input.objects);
+    stats.bvh_seconds = t0.elapsed().as_secs_f64();
+
+    // Volume: noise, grains, transmittance toward the sun.
+    let t0 = Instant::now();
+    let want_volume = p.mode != RenderMode::Polygon && !snow_mesh.is_empty();
+    let grains = Grains::new(p, input.seed).map_err(|e| RenderError::Texture(e.to_string()))?;
+    let (noise, trans) = if want_volume {
+        let tex = snowscape_texture::NoiseTexture::generate(p.noise_size as usize, p.beta, snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365))
+            .map_err(|e| RenderError::Texture(e.to_string()))?;
+        let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size).map_err(|e| RenderError::Texture(e.to_string()))?;
+        let noise = NoiseVolume::from_tiled(&tiled);
+        drop(tiled);
+        let t_spec = transmittance_spec(snow_mesh.bounds(), &spec, p.max_depth);
+        let (gamma, thr) = (p.gamma, p.threshold);
+        let sigma_t = |x: Vec3| gamma * snow_fraction(trilinear(&blurred, &spec, x), thr) * noise.sample(x).0.max(0.0);
+        let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
+        // Obstacle shadows, where light can still reach and there is snow nearby.
+        trans.apply_visibility(
+            |t, x| t > 1e-3 && trilinear(&blurred, &spec, x) > 0.01,
+            |x| !world.occluded_by_objects(&Ray::new(x, sun_dir), 0.0, f32::INFINITY),
+        );
+        stats.transmittance_cells = t_spec.dims.len();
+        (Some(noise), Some(trans))
+    } else {
+        (None, None)
+    };
+    drop(blurred);
+    stats.volume_setup_seconds = t0.elapsed().as_secs_f64();
+
+    // Trace.
+    let t0 = Instant::now();
+    let sky = Sky::clear(sun_dir);
+    let terms = Terms {
+        sun: p.i_0 * sky.sun,
+        ambient: p.i_a * sky.ambient,
+        i_a: p.i_a,
+        k_d: p.k_d,
+        phong_n: p.phong_n,
+        gamma: p.gamma,
+        step: p.step,
+        max_depth: p.max_depth,
+        scatter: FacetShading { k_d: p.k_d, k_s: p.scatter_k_s, n_s: p.phong_n },
+        eps: 0.02 * spec.voxel,
+        volume: want_volume,
+    };
+    let integ = Integrator { world: &world, sky, noise: noise.as_ref(), trans: trans.as_ref(), grains: &grains, terms };
+    let film = render_film(&integ, &input.camera, p.samples, p.exposure, input.seed, progress);
+    stats.camera_rays = film.rays;
+    stats.refined_pixels = film.refined;
+    stats.trace_seconds = t0.elapsed().as_secs_f64();
+    drop(integ);
+    drop(world);
+
+    // Exposure.
+    let (w, h) = (input.camera.width, input.camera.height);
+    let to_image = |v: Vec<Vec3>| LinearImage { width: w, height: h, rgb: v.into_iter().map(|c| (c * p.exposure).to_array()).collect() };
+    let (image, polygon_image) = match p.mode {
+        RenderMode::Full => (to_image(film.full), None),
+        RenderMode::Polygon => (to_image(film.polygon), None),
+        RenderMode::Both => (to_image(film.full), Some(to_image(film.polygon))),
+    };
+    progress.set(1.0);
+    Ok(RenderOutput { image, polygon_image, snow_mesh, stats })
+}
+
+/// Peak memory of a render of a snow grid of `snow_dims` (besides the input grid itself).
+pub fn estimate_memory(snow_dims: Dims, params: &RenderParams, camera: &Camera) -> MemoryEstimate {
+    let n = snow_dims.len() as u64;
+    let (nx, ny, nz) = (snow_dims.nx as u64, snow_dims.ny as u64, snow_dims.nz as u64);
+    // Blurred field and one scratch copy during the passes.
+    let blur = 2 * 4 * n;
+    // Surface: about 6 triangles per surface voxel, surface ≤ twice the box's face area;
+    // per triangle 12 B indices, ~0.5 vertex of 24 B, and ~64 B of BVH (nodes and copies).
+    let tris = 6 * 2 * (nx * nz + nx * ny + ny * nz);
+    let mesh = tris * (12 + 12 + 64 + 8);
+    let volume = if params.mode == RenderMode::Polygon {
+        0
+    } else {
+        let m = params.noise_size as u64;
+        let noise = (m / 2 + 1) * m * m * 8 + m * m * m * (4 + 12 + 16);
+        noise + 4 * (n.min(MAX_TRANSMITTANCE_CELLS as u64))
+    };
+    let pixels = camera.width as u64 * camera.height as u64;
+    let film = pixels * (40 + 24 + 24);
+    MemoryEstimate::new("render", blur + mesh + volume + film, "a coarser domain.voxel or a smaller camera size")
+}

@@ -1,0 +1,145 @@
+//! The snow's interior as the ray marcher sees it: the tiled 1/f-noise density `ρ` with its
+//! Sobel gradient (the iso-density normal), and the blurred snow field that says how much of
+//! a point is snow.
+//!
+//! [`NoiseVolume`] packs `(ρ, ∂ρ/∂x, ∂ρ/∂y, ∂ρ/∂z)` per texel, taken once from the texture
+//! crate's noise and its 3-D Sobel gradient, so one trilinear fetch of 8 texels gives density
+//! and normal together (seed section 6.3: both trilinearly interpolated). The texture repeats
+//! every `tile_m` metres along each axis (seed: laid out periodically over the snow).
+
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+use snowscape_core::{Grid3, GridSpec};
+
+/// The tiled noise density and gradient, world-space lookups.
+#[derive(Clone, Debug)]
+pub struct NoiseVolume {
+    n: usize,
+    tile_m: f32,
+    /// `(ρ, ∇ρ)` per texel, gradient in 1/m, C order (z fastest).
+    texels: Vec<Vec4>,
+}
+
+impl NoiseVolume {
+    /// Packs an `n³` noise from its value and gradient at each texel (gradient per texel),
+    /// tiled every `tile_m` metres. Texel `(i, j, k)` sits at world `(i, j, k) · tile_m / n`
+    /// (the texture crate's [`snowscape_texture::TiledNoise`] convention).
+    pub fn from_fn(n: usize, tile_m: f32, value_grad: impl Fn(usize, usize, usize) -> (f32, Vec3) + Sync) -> Self {
+        let scale = n as f32 / tile_m; // texels per metre: gradient per texel → per metre
+        let texels = (0..n * n * n)
+            .into_par_iter()
+            .map(|idx| {
+                let (i, j, k) = (idx / (n * n), (idx / n) % n, idx % n);
+                let (rho, g) = value_grad(i, j, k);
+                Vec4::new(rho, g.x * scale, g.y * scale, g.z * scale)
+            })
+            .collect();
+        Self { n, tile_m, texels }
+    }
+
+    /// Density `ρ` and its gradient (1/m) at a world point, trilinear, periodic.
+    #[inline]
+    pub fn sample(&self, p: Vec3) -> (f32, Vec3) {
+        let n = self.n;
+        let f = p * (n as f32 / self.tile_m);
+        let i0 = f.floor();
+        let w = f - i0;
+        let m = n as i64;
+        let wrap = |x: f32| (x as i64).rem_euclid(m) as usize;
+        let (x0, y0, z0) = (wrap(i0.x), wrap(i0.y), wrap(i0.z));
+        let (x1, y1, z1) = ((x0 + 1) % n, (y0 + 1) % n, (z0 + 1) % n);
+        let t = |x: usize, y: usize, z: usize| self.texels[(x * n + y) * n + z];
+        let c00 = t(x0, y0, z0).lerp(t(x1, y0, z0), w.x);
+        let c10 = t(x0, y1, z0).lerp(t(x1, y1, z0), w.x);
+        let c01 = t(x0, y0, z1).lerp(t(x1, y0, z1), w.x);
+        let c11 = t(x0, y1, z1).lerp(t(x1, y1, z1), w.x);
+        let v = c00.lerp(c10, w.y).lerp(c01.lerp(c11, w.y), w.z);
+        (v.x, Vec3::new(v.y, v.z, v.w))
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.texels.len() * 16
+    }
+
+    /// Packs the texture crate's tiled noise and its Sobel gradient table.
+    pub fn from_tiled(noise: &snowscape_texture::TiledNoise) -> Self {
+        let tex = &noise.texture;
+        let (n, data, grad) = (tex.n(), tex.data(), tex.gradient_table());
+        Self::from_fn(n, noise.tile_m, |i, j, k| {
+            let idx = (i * n + j) * n + k;
+            (data[idx], grad[idx])
+        })
+    }
+}
+
+/// Trilinear value of a voxel grid at a world point (voxel centres per `spec`); outside the
+/// grid the field is 0 (no snow).
+#[inline]
+pub fn trilinear(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3) -> f32 {
+    let d = grid.dims();
+    let f = spec.to_voxel(p) - Vec3::splat(0.5);
+    let i0 = f.floor();
+    let w = f - i0;
+    let (x0, y0, z0) = (i0.x as i64, i0.y as i64, i0.z as i64);
+    if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= d.nx as i64 || y0 >= d.ny as i64 || z0 >= d.nz as i64 {
+        return 0.0;
+    }
+    let get = |x: i64, y: i64, z: i64| -> f32 {
+        if x < 0 || y < 0 || z < 0 || x >= d.nx as i64 || y >= d.ny as i64 || z >= d.nz as i64 {
+            0.0
+        } else {
+            *grid.get(x as usize, y as usize, z as usize)
+        }
+    };
+    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let c00 = lerp(get(x0, y0, z0), get(x0 + 1, y0, z0), w.x);
+    let c10 = lerp(get(x0, y0 + 1, z0), get(x0 + 1, y0 + 1, z0), w.x);
+    let c01 = lerp(get(x0, y0, z0 + 1), get(x0 + 1, y0, z0 + 1), w.x);
+    let c11 = lerp(get(x0, y0 + 1, z0 + 1), get(x0 + 1, y0 + 1, z0 + 1), w.x);
+    lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+}
+
+/// How much of a point is snow, 0..1, from the blurred field `b` and the iso-level: a ramp
+/// of half-width 0.1 around the level, so the transmittance sweep sees the same boundary
+/// as the extracted surface, without stair steps.
+#[inline]
+pub fn snow_fraction(b: f32, threshold: f32) -> f32 {
+    ((b - threshold) / 0.2 + 0.5).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use snowscape_core::Dims;
+
+    #[test]
+    fn noise_lookup_is_periodic_and_interpolates_texels() {
+        let n = 8;
+        let v = NoiseVolume::from_fn(n, 0.4, |i, j, k| ((i + 2 * j + 3 * k) as f32, Vec3::new(i as f32, 0.0, 0.0)));
+        let h = 0.4 / n as f32;
+        let centre = Vec3::new(2.0, 3.0, 1.0) * h;
+        let (r, g) = v.sample(centre);
+        assert!((r - (2 + 6 + 3) as f32).abs() < 1e-4);
+        assert!((g.x - 2.0 / h).abs() < 1e-3);
+        let (r2, _) = v.sample(centre + Vec3::new(0.4, -0.8, 1.2));
+        assert!((r - r2).abs() < 1e-3, "periodic");
+    }
+
+    #[test]
+    fn trilinear_is_exact_on_linear_fields_and_zero_outside() {
+        let spec = GridSpec { origin: Vec3::new(-1.0, 0.0, 0.0), voxel: 0.5, dims: Dims::new(6, 5, 4) };
+        let mut g = Grid3::new(spec.dims);
+        for i in 0..6 {
+            for j in 0..5 {
+                for k in 0..4 {
+                    let c = spec.center(i, j, k);
+                    *g.get_mut(i, j, k) = c.x + 2.0 * c.y - c.z;
+                }
+            }
+        }
+        let p = Vec3::new(0.1, 1.3, 0.9);
+        assert!((trilinear(&g, &spec, p) - (p.x + 2.0 * p.y - p.z)).abs() < 1e-5);
+        assert_eq!(trilinear(&g, &spec, Vec3::new(-5.0, 1.0, 1.0)), 0.0);
+    }
+}
