@@ -1,0 +1,43 @@
+//! The built-in scenes: TOML texts compiled into the program.
+//!
+//! Promise: each text is a complete, richly commented scene file that validates (tested),
+//! printed verbatim by `snowscape new NAME`; together they use nearly every key of the
+//! format, so they are the documentation users start from.
+
+/// `(name, one-line description)` of every built-in scene.
+const BUILTINS: [(&str, &str); 3] = [
+    (
+        "lantern",
+        "a Japanese snow-viewing stone lantern (yukimi-doro) on level ground, wet snow",
+    ),
+    (
+        "hut",
+        "a mountain hut with a gabled roof, chimney, fence and conifers on a gentle slope",
+    ),
+    (
+        "garden",
+        "a garden corner: a bench, a low wall and a tree stump, dry powder snow",
+    ),
+];
+
+const NAMES: [&str; 3] = ["lantern", "hut", "garden"];
+
+/// Every built-in scene as `(name, one-line description)`.
+pub fn builtins() -> &'static [(&'static str, &'static str)] {
+    &BUILTINS
+}
+
+/// The names of the built-in scenes.
+pub fn builtin_names() -> &'static [&'static str] {
+    &NAMES
+}
+
+/// The TOML text of a built-in scene.
+pub fn builtin(name: &str) -> Option<&'static str> {
+    match name {
+        "lantern" => Some(include_str!("../scenes/lantern.toml")),
+        "hut" => Some(include_str!("../scenes/hut.toml")),
+        "garden" => Some(include_str!("../scenes/garden.toml")),
+        _ => None,
+    }
+}

@@ -1,0 +1,186 @@
+//! The summary `snowscape check` prints: grid, memory of the main grids, ground, objects,
+//! sun, camera and the stages that would run.
+
+use crate::Scene;
+use snowscape_core::memory::human_bytes;
+use snowscape_geometry::{Ground, Shape};
+use std::fmt::Write;
+
+fn shape_name(s: &Shape) -> &'static str {
+    match s {
+        Shape::Box(_) => "box",
+        Shape::Cylinder(_) => "cylinder",
+        Shape::Sphere(_) => "sphere",
+        Shape::Cone(_) => "cone",
+        Shape::Capsule(_) => "capsule",
+        Shape::Prism(_) => "prism",
+        Shape::Torus(_) => "torus",
+        Shape::Lathe(_) => "lathe",
+        Shape::Mesh(_) => "mesh",
+    }
+}
+
+/// Thousands separated by commas: 9216000 → "9,216,000".
+fn grouped(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+pub(crate) fn describe(s: &Scene) -> String {
+    let mut o = String::new();
+    let d = &s.domain;
+    let n = d.dims.len();
+    let _ = writeln!(
+        o,
+        "scene `{}` ({}), seed {}, quality {}",
+        s.name, s.source.file, s.seed, s.quality
+    );
+    if let Some(desc) = &s.description {
+        let _ = writeln!(o, "  {desc}");
+    }
+    let _ = writeln!(
+        o,
+        "domain: origin [{}, {}, {}] m, size {} × {} × {} m, voxel {} m",
+        d.origin.x,
+        d.origin.y,
+        d.origin.z,
+        s.domain_size.x,
+        s.domain_size.y,
+        s.domain_size.z,
+        d.voxel
+    );
+    let _ = writeln!(
+        o,
+        "grid: {} × {} × {} = {} voxels (solid grid {}, snow grid {})",
+        d.dims.nx,
+        d.dims.ny,
+        d.dims.nz,
+        grouped(n),
+        human_bytes(n as u64),
+        human_bytes(4 * n as u64)
+    );
+    let ground = match &s.ground {
+        Ground::None => "none".to_string(),
+        Ground::Plane { height, slope } if slope.length() == 0.0 => {
+            format!("level plane at y = {height} m")
+        }
+        Ground::Plane { height, slope } => {
+            let deg = slope.length().atan().to_degrees();
+            format!(
+                "plane at y = {height} m, slope [{}, {}] ({deg:.1}°)",
+                slope.x, slope.y
+            )
+        }
+        Ground::HeightField(h) => format!(
+            "height field {} × {} samples over {} × {} m",
+            h.nx, h.nz, h.size.x, h.size.y
+        ),
+    };
+    let _ = writeln!(o, "ground: {ground}, material {}", s.ground_material.name);
+    let _ = writeln!(o, "objects: {}", s.objects.len());
+    let width = s
+        .objects
+        .iter()
+        .map(|ob| ob.name.chars().count())
+        .max()
+        .unwrap_or(0);
+    let mwidth = s
+        .objects
+        .iter()
+        .map(|ob| ob.material.name.chars().count())
+        .max()
+        .unwrap_or(0);
+    for ob in &s.objects {
+        // Shape kinds with counts, in order of first appearance: "lathe ×6, capsule ×6".
+        let mut kinds: Vec<(&str, usize)> = Vec::new();
+        for p in &ob.parts {
+            let k = shape_name(&p.shape);
+            match kinds.iter_mut().find(|(n, _)| *n == k) {
+                Some((_, c)) => *c += 1,
+                None => kinds.push((k, 1)),
+            }
+        }
+        let kinds: Vec<String> = kinds
+            .iter()
+            .map(|(k, c)| {
+                if *c == 1 {
+                    k.to_string()
+                } else {
+                    format!("{k} ×{c}")
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            o,
+            "  {:width$}  {:mwidth$}  {}",
+            ob.name,
+            ob.material.name,
+            kinds.join(", ")
+        );
+    }
+    let dir = s.sun.direction;
+    let el = dir.y.clamp(-1.0, 1.0).asin().to_degrees();
+    let az = dir.x.atan2(-dir.z).to_degrees().rem_euclid(360.0);
+    let _ = writeln!(
+        o,
+        "sun: azimuth {az:.1}°, elevation {el:.1}°, {} W/m²",
+        s.sun.irradiance
+    );
+    let c = &s.camera;
+    let _ = writeln!(
+        o,
+        "camera: at [{:.2}, {:.2}, {:.2}] looking at [{:.2}, {:.2}, {:.2}], fov {}°, {} × {} pixels",
+        c.position.x,
+        c.position.y,
+        c.position.z,
+        c.look_at.x,
+        c.look_at.y,
+        c.look_at.z,
+        c.fov,
+        c.width,
+        c.height
+    );
+    if let Some(sf) = &s.snowfall {
+        let _ = writeln!(
+            o,
+            "snowfall: cloud {} °C, ground {} °C, depth {} m, wind [{}, {}, {}] m/s, {} vortices",
+            sf.cloud_temperature,
+            sf.ground_temperature,
+            sf.depth,
+            sf.wind.x,
+            sf.wind.y,
+            sf.wind.z,
+            sf.vortex.len()
+        );
+    }
+    let r = &s.render;
+    let mode = format!("{:?}", r.mode).to_lowercase();
+    let _ = writeln!(
+        o,
+        "render: mode {mode}, blur passes {}, threshold {}",
+        r.blur_passes, r.threshold
+    );
+    let _ = write!(o, "stages: {}", s.stages().join(", "));
+    if s.snowfall.is_none() {
+        let _ = write!(o, " (no [snowfall] table: nothing accumulates)");
+    }
+    o.push('\n');
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn groups_thousands() {
+        assert_eq!(super::grouped(9216000), "9,216,000");
+        assert_eq!(super::grouped(999), "999");
+        assert_eq!(super::grouped(1000), "1,000");
+    }
+}
