@@ -1,7 +1,39 @@
 //! Wind (vortex field), flakes and snow accumulation controlled by two virtual temperatures.
+//!
+//! Chapters 2 and 3 of Muraoka's thesis, reconstructed (design.md section 6):
+//!
+//! - [`habit`]: cloud temperature → crystal habit, flake size, fall speed, wind coupling;
+//! - [`density`]: ground temperature → fresh density, stickiness, repose, overhang;
+//! - [`wind`]: the vortex field (mean wind, boundary layer, Lamb–Oseen elements, shedding);
+//! - [`wind_grid`]: the field sampled on a coarse grid per frame, flowing around obstacles;
+//! - [`flake`]: one flake's equation of motion with implicit drag and flutter;
+//! - [`accumulate`]: parcels released, flown and settled into the snow grid;
+//! - [`snow`]: the stability rules (support, lateral hold, repose, sliding);
+//! - [`report`]: the figures for `report.json`.
+//!
+//! Entry points: [`accumulate()`] and [`estimate_memory`].
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod accumulate;
+pub mod density;
+pub mod error;
+pub mod flake;
+pub mod habit;
 pub mod params;
+pub mod report;
+pub mod snow;
+mod transport;
+pub mod wind;
+pub mod wind_grid;
 
-pub use params::{SnowfallParams, Vortex};
+pub use accumulate::{Accumulation, Source, accumulate, accumulate_from, estimate_memory};
+pub use density::SnowRules;
+pub use error::SnowfallError;
+pub use flake::Flake;
+pub use habit::{FlakeType, Habit};
+pub use params::{SnowfallParams, Vortex, WindPreset};
+pub use report::AccumulateReport;
+pub use snow::stability_violations;
+pub use wind::VortexField;
+pub use wind_grid::WindGrid;

@@ -1,0 +1,15 @@
+//! Errors of the snowfall stages.
+
+use snowscape_core::Invalid;
+use thiserror::Error;
+
+/// Why accumulation could not run.
+#[derive(Debug, Error, PartialEq)]
+pub enum SnowfallError {
+    /// Parameters out of range (key paths relative to `[snowfall]`).
+    #[error("invalid [snowfall] parameters: {}", .0.iter().map(|i| format!("{} (expected {})", i.path, i.expected)).collect::<Vec<_>>().join("; "))]
+    Params(Vec<Invalid>),
+    /// The solid grid cannot be used.
+    #[error("unusable solid grid: {0}")]
+    Grid(String),
+}

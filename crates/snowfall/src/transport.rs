@@ -1,0 +1,334 @@
+//! Flight of one snow parcel from its release to the voxel where it first meets solid or snow.
+//!
+//! A parcel flies as a flake ([`crate::flake`]) through the coarse wind ([`WindGrid`]).
+//! Collisions are exact on the fine voxel grid: each step's straight segment is walked voxel
+//! by voxel (Amanatides–Woo), so nothing tunnels through a thin object whatever the step.
+//!
+//! Speed comes from a **clearance map**: the columns are grouped into bricks of `B × B`; each
+//! brick column knows a height above which nothing solid or snowy exists within it and its 8
+//! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
+//! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to half
+//! the flutter's correlation time, and one wind cell). Near surfaces the steps are about one
+//! voxel and every voxel is tested.
+//!
+//! The flight records what it relied on ("path"): each voxel it walked through (all empty),
+//! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
+//! the path to tell whether snow placed meanwhile would have changed the flight.
+
+use crate::flake::{Flake, normals3};
+use crate::habit::FlakeType;
+use crate::wind_grid::WindGrid;
+use glam::Vec3;
+use rand::RngExt;
+use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
+
+/// Flag of a path entry that is a brick column (not a voxel).
+pub(crate) const FAR: u32 = 1 << 31;
+/// Columns per brick side.
+pub(crate) const BRICK: usize = 8;
+/// Margin of the clearance above the highest material, voxels.
+const MARGIN: u16 = 2;
+
+/// Heights above which each brick column's neighbourhood is empty.
+pub(crate) struct ClearMap {
+    pub nbx: usize,
+    pub nbz: usize,
+    /// Per brick column: clearance height in voxels.
+    pub clear: Vec<u16>,
+}
+
+impl ClearMap {
+    /// Builds the map from the column tops (one above the highest material per column).
+    pub fn build(dims: Dims, col_top: &[u16]) -> ClearMap {
+        let nbx = dims.nx.div_ceil(BRICK);
+        let nbz = dims.nz.div_ceil(BRICK);
+        let mut brick_top = vec![0u16; nbx * nbz];
+        for i in 0..dims.nx {
+            for k in 0..dims.nz {
+                let b = (i / BRICK) * nbz + k / BRICK;
+                brick_top[b] = brick_top[b].max(col_top[i * dims.nz + k]);
+            }
+        }
+        let mut clear = vec![0u16; nbx * nbz];
+        for bx in 0..nbx {
+            for bz in 0..nbz {
+                let mut t = 0u16;
+                for ax in bx.saturating_sub(1)..(bx + 2).min(nbx) {
+                    for az in bz.saturating_sub(1)..(bz + 2).min(nbz) {
+                        t = t.max(brick_top[ax * nbz + az]);
+                    }
+                }
+                clear[bx * nbz + bz] = t.saturating_add(MARGIN);
+            }
+        }
+        ClearMap { nbx, nbz, clear }
+    }
+
+    /// Brick column of voxel column (i, k).
+    #[inline(always)]
+    pub fn brick_of(&self, i: usize, k: usize) -> usize {
+        (i / BRICK) * self.nbz + k / BRICK
+    }
+
+    /// The brick columns whose neighbourhood holds column (i, k).
+    pub fn around(&self, i: usize, k: usize) -> impl Iterator<Item = usize> + '_ {
+        let (bx, bz) = (i / BRICK, k / BRICK);
+        (bx.saturating_sub(1)..(bx + 2).min(self.nbx))
+            .flat_map(move |ax| (bz.saturating_sub(1)..(bz + 2).min(self.nbz)).map(move |az| ax * self.nbz + az))
+    }
+}
+
+/// Where a flight ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Landing {
+    /// At this voxel (free, or holding some snow).
+    Voxel(u32),
+    /// Out of the domain.
+    Escaped,
+}
+
+/// Everything a flight reads.
+pub(crate) struct Tracer<'a> {
+    pub spec: GridSpec,
+    pub labels: &'a [u16],
+    pub count: &'a [u8],
+    pub clear: &'a ClearMap,
+    /// Brick columns whose clearance is stale (stamped in batch `batch`), if re-tracing.
+    pub stale: Option<(&'a [u32], u32)>,
+    pub wind: Option<&'a WindGrid>,
+    pub flake: FlakeType,
+    /// Longest step in open air, seconds.
+    pub dt_far: f32,
+    /// Time after which the wind and flutter are switched off (the parcel falls straight).
+    pub t_max: f32,
+    /// Per axis x, z (indices 0 and 2): +1 / −1 when the mean wind blows out through the
+    /// high / low face (parcels leaving there escape), 0 where sides wrap around.
+    pub downwind: Vec3,
+    /// Parcels per full voxel.
+    pub m: u8,
+}
+
+/// A parcel's start.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Release {
+    pub x: Vec3,
+    /// Wind time at release, seconds.
+    pub t0: f32,
+}
+
+enum Walk {
+    Free,
+    Hit(u32),
+    Escaped,
+}
+
+impl Tracer<'_> {
+    #[inline(always)]
+    fn wind_at(&self, p: Vec3, t: f32) -> Vec3 {
+        match self.wind {
+            Some(w) if t < self.t_max => w.sample_frame(p, w.frame_at(t)),
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// Flies one parcel, appending its path to `path`.
+    pub fn trace(&self, rel: Release, rng: &mut Rng, path: &mut Vec<u32>) -> Landing {
+        let d = self.spec.dims;
+        let h = self.spec.voxel;
+        let (nx, ny, nz) = (d.nx as f32, d.ny as f32, d.nz as f32);
+        let sigma = self.flake.flutter_sigma;
+        let a0 = sigma * normals3(rng.random(), rng.random());
+        let mut f = Flake::at_rest_in(rel.x, self.wind_at(rel.x, rel.t0), &self.flake, a0);
+        let mut t = 0.0f32;
+        let cell = self.wind.map(|w| w.spec.voxel).unwrap_or(f32::INFINITY);
+        let mut ft = self.flake;
+        let mut entered = false;
+        for _ in 0..1_000_000 {
+            let mut q = self.spec.to_voxel(f.x);
+            if q.y < 0.0 || q.y > 3.0 * ny + 10.0 {
+                return Landing::Escaped;
+            }
+            let mut inside = q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz;
+            if inside {
+                entered = true;
+            } else if entered {
+                // Left through a side: escaped downwind, else wrapped to the opposite side
+                // (flutter and eddies carry as much snow in as out there).
+                let size = self.spec.size();
+                let mut wrapped = f.x;
+                for (axis, n) in [(0usize, nx), (2usize, nz)] {
+                    let qa = q[axis];
+                    if qa < 0.0 || qa >= n {
+                        let outward = if qa < 0.0 { -1.0 } else { 1.0 };
+                        if self.downwind[axis] * outward > 0.0 {
+                            return Landing::Escaped;
+                        }
+                        wrapped[axis] -= outward * size[axis];
+                    }
+                }
+                f.x = wrapped;
+                q = self.spec.to_voxel(f.x);
+                inside = q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz;
+                if !inside {
+                    return Landing::Escaped;
+                }
+            } else {
+                // Released upwind: escaped if it moves away instead of coming in.
+                let away = (q.x < 0.0 && f.v.x <= 0.0)
+                    || (q.x >= nx && f.v.x >= 0.0)
+                    || (q.z < 0.0 && f.v.z <= 0.0)
+                    || (q.z >= nz && f.v.z >= 0.0);
+                if away {
+                    return Landing::Escaped;
+                }
+            }
+            if t >= self.t_max {
+                ft.flutter_sigma = 0.0;
+                f.a = Vec3::ZERO;
+            }
+            let u = self.wind_at(f.x, rel.t0 + t);
+            let speed = f.v.length().max(0.05);
+            let v_h = Vec3::new(f.v.x, 0.0, f.v.z).length();
+            // Far mode: above the clearance of this brick column (or outside the grid).
+            let col = inside.then(|| {
+                let (i, k) = (q.x as usize, q.z as usize);
+                let b = self.clear.brick_of(i, k);
+                let stale = self.stale.is_some_and(|(s, batch)| s[b] == batch);
+                (b, if stale { u16::MAX as f32 } else { self.clear.clear[b] as f32 })
+            });
+            let far_ok = match col {
+                Some((_, c)) => q.y >= c + 1.0,
+                None => true,
+            };
+            let dt = if far_ok {
+                let mut dt = self.dt_far.min(cell / speed);
+                if v_h > 0.0 {
+                    dt = dt.min(0.9 * BRICK as f32 * h / v_h);
+                }
+                if let Some((_, c)) = col {
+                    if f.v.y < 0.0 {
+                        dt = dt.min(((q.y - c) * h / -f.v.y).max(0.2 * h / speed));
+                    }
+                }
+                dt
+            } else {
+                (1.5 * h / speed).min(cell / speed)
+            };
+            let x0 = f.x;
+            let xi = if ft.flutter_sigma > 0.0 { normals3(rng.random(), rng.random()) } else { Vec3::ZERO };
+            f.step(u, &ft, dt, xi);
+            t += dt;
+            let q1 = self.spec.to_voxel(f.x);
+            // A far step needs no voxel walk when it ends above the same clearance.
+            if far_ok {
+                match col {
+                    None => {
+                        let inside1 = q1.x >= 0.0 && q1.z >= 0.0 && q1.x < nx && q1.z < nz;
+                        if !inside1 && q1.y < ny {
+                            // Still outside, below the top: nothing to hit out there.
+                            continue;
+                        }
+                        if !inside1 || q1.y >= ny {
+                            continue;
+                        }
+                        // Entered the grid from outside: walk the segment.
+                    }
+                    Some((b, c)) => {
+                        if q1.y >= c && (q1.x - q.x).abs() <= BRICK as f32 && (q1.z - q.z).abs() <= BRICK as f32 {
+                            if path.last() != Some(&(FAR | b as u32)) {
+                                path.push(FAR | b as u32);
+                            }
+                            continue;
+                        }
+                    }
+                }
+            }
+            match self.walk(self.spec.to_voxel(x0), q1, path) {
+                Walk::Free => {}
+                Walk::Hit(v) => return Landing::Voxel(v),
+                Walk::Escaped => return Landing::Escaped,
+            }
+        }
+        Landing::Escaped
+    }
+
+    /// Walks the voxels of the segment a → b (voxel coordinates), recording free ones.
+    fn walk(&self, a: Vec3, b: Vec3, path: &mut Vec<u32>) -> Walk {
+        let d = self.spec.dims;
+        let dir = b - a;
+        let mut cell = a.floor().as_ivec3();
+        let end = b.floor().as_ivec3();
+        let step = dir.signum().as_ivec3();
+        let inv = Vec3::new(
+            if dir.x != 0.0 { 1.0 / dir.x.abs() } else { f32::INFINITY },
+            if dir.y != 0.0 { 1.0 / dir.y.abs() } else { f32::INFINITY },
+            if dir.z != 0.0 { 1.0 / dir.z.abs() } else { f32::INFINITY },
+        );
+        let frac = a - a.floor();
+        let first = |f: f32, s: i32| if s > 0 { 1.0 - f } else { f };
+        let mut t_max = Vec3::new(
+            first(frac.x, step.x) * inv.x,
+            first(frac.y, step.y) * inv.y,
+            first(frac.z, step.z) * inv.z,
+        );
+        let mut prev: Option<u32> = d.contains(cell).then(|| d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32);
+        let mut guard = 0;
+        while cell != end && guard < 100_000 {
+            guard += 1;
+            // Step to the next voxel along the axis whose boundary comes first.
+            let t_hit;
+            if t_max.x <= t_max.y && t_max.x <= t_max.z {
+                cell.x += step.x;
+                t_hit = t_max.x;
+                t_max.x += inv.x;
+            } else if t_max.y <= t_max.z {
+                cell.y += step.y;
+                t_hit = t_max.y;
+                t_max.y += inv.y;
+            } else {
+                cell.z += step.z;
+                t_hit = t_max.z;
+                t_max.z += inv.z;
+            }
+            if t_hit > 1.0 {
+                break;
+            }
+            if cell.y < 0 {
+                return Walk::Escaped;
+            }
+            if !d.contains(cell) {
+                prev = None;
+                continue;
+            }
+            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
+            if self.labels[idx] != SolidGrid::AIR || self.count[idx] >= self.m {
+                return match prev {
+                    Some(p) => Walk::Hit(p),
+                    None => self.above_solid(cell),
+                };
+            }
+            if self.count[idx] > 0 {
+                return Walk::Hit(idx as u32);
+            }
+            if path.last() != Some(&(idx as u32)) {
+                path.push(idx as u32);
+            }
+            prev = Some(idx as u32);
+        }
+        Walk::Free
+    }
+
+    /// A parcel that hit a solid voxel straight from outside the grid lands on the first
+    /// voxel above it that is not solid.
+    fn above_solid(&self, mut cell: glam::IVec3) -> Walk {
+        let d = self.spec.dims;
+        while (cell.y as usize) < d.ny {
+            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
+            if self.labels[idx] == SolidGrid::AIR && self.count[idx] < self.m {
+                return Walk::Hit(idx as u32);
+            }
+            cell.y += 1;
+        }
+        Walk::Escaped
+    }
+}

@@ -1,0 +1,437 @@
+//! The vortex field sampled onto a coarse grid per time step, with obstacles, for fast lookup.
+//!
+//! Evaluating every vortex element for every flake at every step is too slow, so the field is
+//! sampled once per frame onto a coarse grid (cells of a few voxels) and flakes read it by
+//! trilinear interpolation (one lookup, eight cells).
+//!
+//! Obstacles: the **mean wind** is made to flow around them. It is sampled onto the faces of
+//! a staggered (MAC) grid, faces touching a solid cell are closed (u·n = 0), and a pressure
+//! projection (conjugate gradients, Jacobi preconditioned; open sides and top held at p = 0,
+//! the bottom closed) removes its divergence, so the air speeds up over a wall, slows in front
+//! of it and passes around a post instead of vanishing into it. The **vortex part** of each
+//! frame is zeroed inside solid cells and its component into a neighbouring solid removed.
+//! Flakes never tunnel through an object whatever the wind: collisions are tested on the fine
+//! voxel grid (see `transport`).
+//!
+//! Frames cover one period of the wind (after a spin-up, so the shed vortices have
+//! developed); time wraps around the period, so a long snowfall sees a statistically steady
+//! wind. A steady field (no vortex elements) has one frame.
+
+use crate::wind::VortexField;
+use glam::Vec3;
+use rayon::prelude::*;
+use snowscape_core::{Dims, GridSpec, SolidGrid};
+
+/// The wind on a coarse grid: one velocity per cell centre per frame.
+#[derive(Clone, Debug)]
+pub struct WindGrid {
+    /// Where the coarse cells are.
+    pub spec: GridSpec,
+    /// Time between frames, seconds.
+    pub dt_frame: f32,
+    /// Velocities per frame, C order over `spec.dims`.
+    pub frames: Vec<Vec<Vec3>>,
+    /// Solid flag per coarse cell.
+    pub solid: Vec<bool>,
+    /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
+    pub projection_residual: f32,
+}
+
+/// How finely and for how long the wind is sampled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindGridOptions {
+    /// Coarse cell edge, metres.
+    pub cell: f32,
+    /// Frames per period (for an unsteady field).
+    pub frames: usize,
+    /// Time between frames, seconds.
+    pub dt_frame: f32,
+    /// Time the field runs before the first frame, seconds.
+    pub spin_up: f32,
+}
+
+impl WindGridOptions {
+    /// Defaults for a domain: cells of at least 3 voxels and at most 48 along the longest
+    /// side, 48 frames of 0.1 s, 2 s of spin-up.
+    pub fn for_domain(spec: &GridSpec) -> Self {
+        let longest = spec.size().max_element();
+        Self { cell: (3.0 * spec.voxel).max(longest / 48.0), frames: 48, dt_frame: 0.1, spin_up: 2.0 }
+    }
+
+    /// Bytes the grid holds.
+    pub fn bytes(&self, spec: &GridSpec) -> u64 {
+        let d = coarse_spec(spec, self.cell).dims;
+        (d.len() as u64) * (12 * self.frames as u64 + 40)
+    }
+}
+
+/// The coarse grid covering `spec`'s domain with cells of edge `cell`.
+fn coarse_spec(spec: &GridSpec, cell: f32) -> GridSpec {
+    let s = spec.size();
+    let n = |x: f32| ((x / cell).ceil() as usize).max(2);
+    GridSpec { origin: spec.origin, voxel: cell, dims: Dims::new(n(s.x), n(s.y), n(s.z)) }
+}
+
+impl WindGrid {
+    /// Samples `field` (advancing it) over `solid`'s domain.
+    pub fn build(field: &mut VortexField, solid: &SolidGrid, opt: &WindGridOptions) -> WindGrid {
+        let spec = coarse_spec(&solid.spec, opt.cell);
+        let d = spec.dims;
+        let cells = coarse_solid(solid, &spec);
+        let (mean, projection_residual) = project_mean(field, &spec, &cells);
+        let steady = !field.is_unsteady();
+        let n_frames = if steady { 1 } else { opt.frames.max(1) };
+        if !steady {
+            let n_spin = (opt.spin_up / opt.dt_frame).ceil() as usize;
+            for _ in 0..n_spin {
+                field.step(opt.dt_frame);
+            }
+        }
+        let mut frames = Vec::with_capacity(n_frames);
+        for f in 0..n_frames {
+            if f > 0 {
+                field.step(opt.dt_frame);
+            }
+            let frame: Vec<Vec3> = (0..d.len())
+                .into_par_iter()
+                .map(|c| {
+                    if cells[c] {
+                        return Vec3::ZERO;
+                    }
+                    let (i, j, k) = d.coords(c);
+                    let mut u = field.vortex_velocity(spec.center(i, j, k));
+                    // Remove the component that would blow into a neighbouring solid.
+                    let mut n = Vec3::ZERO;
+                    for (di, dj, dk) in NEIGHBOURS {
+                        let (a, b, e) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
+                        if a >= 0 && b >= 0 && e >= 0 && (a as usize) < d.nx && (b as usize) < d.ny && (e as usize) < d.nz {
+                            if cells[d.index(a as usize, b as usize, e as usize)] {
+                                n += Vec3::new(di as f32, dj as f32, dk as f32);
+                            }
+                        } else if dj < 0 {
+                            n += Vec3::NEG_Y;
+                        }
+                    }
+                    if n != Vec3::ZERO {
+                        let n = n.normalize();
+                        let un = u.dot(n);
+                        if un > 0.0 {
+                            u -= un * n;
+                        }
+                    }
+                    mean[c] + u
+                })
+                .collect();
+            frames.push(frame);
+        }
+        WindGrid { spec, dt_frame: opt.dt_frame, frames, solid: cells, projection_residual }
+    }
+
+    /// The frame index at time `t` (wrapping around the period).
+    #[inline]
+    pub fn frame_at(&self, t: f32) -> usize {
+        let n = self.frames.len();
+        if n == 1 { 0 } else { ((t / self.dt_frame).floor() as i64).rem_euclid(n as i64) as usize }
+    }
+
+    /// Trilinear velocity at `p` in frame `f` (positions outside clamp to the edge cells).
+    #[inline]
+    pub fn sample_frame(&self, p: Vec3, f: usize) -> Vec3 {
+        let d = self.spec.dims;
+        let q = (p - self.spec.origin) / self.spec.voxel - Vec3::splat(0.5);
+        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
+        let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
+        let i0 = (q.x as usize).min(d.nx - 2);
+        let j0 = (q.y as usize).min(d.ny - 2);
+        let k0 = (q.z as usize).min(d.nz - 2);
+        let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        let u = &self.frames[f];
+        let at = |i: usize, j: usize, k: usize| u[(i * d.ny + j) * d.nz + k];
+        let x00 = at(i0, j0, k0).lerp(at(i0 + 1, j0, k0), t.x);
+        let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
+        let x10 = at(i0, j0 + 1, k0).lerp(at(i0 + 1, j0 + 1, k0), t.x);
+        let x11 = at(i0, j0 + 1, k0 + 1).lerp(at(i0 + 1, j0 + 1, k0 + 1), t.x);
+        x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
+    }
+
+    /// Trilinear velocity at `p` and time `t`, linear between frames.
+    pub fn sample(&self, p: Vec3, t: f32) -> Vec3 {
+        let n = self.frames.len();
+        if n == 1 {
+            return self.sample_frame(p, 0);
+        }
+        let s = t / self.dt_frame;
+        let f0 = (s.floor() as i64).rem_euclid(n as i64) as usize;
+        let w = s - s.floor();
+        self.sample_frame(p, f0).lerp(self.sample_frame(p, (f0 + 1) % n), w)
+    }
+}
+
+const NEIGHBOURS: [(i64, i64, i64); 6] = [(-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)];
+
+/// Coarse cells that are at least half solid.
+fn coarse_solid(solid: &SolidGrid, spec: &GridSpec) -> Vec<bool> {
+    let d = spec.dims;
+    let fd = solid.spec.dims;
+    let r = spec.voxel / solid.spec.voxel;
+    (0..d.len())
+        .into_par_iter()
+        .map(|c| {
+            let (i, j, k) = d.coords(c);
+            let lo = |a: usize, n: usize| ((a as f32 * r).floor() as usize).min(n);
+            let hi = |a: usize, n: usize| (((a + 1) as f32 * r).floor() as usize).min(n);
+            let (mut n_solid, mut n) = (0usize, 0usize);
+            for fi in lo(i, fd.nx)..hi(i, fd.nx) {
+                for fj in lo(j, fd.ny)..hi(j, fd.ny) {
+                    for fk in lo(k, fd.nz)..hi(k, fd.nz) {
+                        n += 1;
+                        n_solid += solid.is_solid(fi, fj, fk) as usize;
+                    }
+                }
+            }
+            n > 0 && 2 * n_solid >= n
+        })
+        .collect()
+}
+
+/// The mean wind on the coarse grid, projected to be divergence-free with closed solid faces;
+/// returns cell-centre velocities and the relative divergence left.
+fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Vec3>, f32) {
+    let d = spec.dims;
+    let (nx, ny, nz) = (d.nx, d.ny, d.nz);
+    let h = spec.voxel;
+    let o = spec.origin;
+    let is_solid = |i: usize, j: usize, k: usize| solid[d.index(i, j, k)];
+    // Face velocities: ux on (nx+1)·ny·nz faces, uy on nx·(ny+1)·nz, uz on nx·ny·(nz+1).
+    let ix = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
+    let iy = |i: usize, j: usize, k: usize| (i * (ny + 1) + j) * nz + k;
+    let iz = |i: usize, j: usize, k: usize| (i * ny + j) * (nz + 1) + k;
+    let mut ux = vec![0.0f32; (nx + 1) * ny * nz];
+    let mut uy = vec![0.0f32; nx * (ny + 1) * nz];
+    let mut uz = vec![0.0f32; nx * ny * (nz + 1)];
+    // A face is open unless a solid cell or the bottom wall is on either side.
+    let open_x = |i: usize, j: usize, k: usize| !((i > 0 && is_solid(i - 1, j, k)) || (i < nx && is_solid(i, j, k)));
+    let open_y = |i: usize, j: usize, k: usize| j > 0 && !(is_solid(i, j - 1, k) || (j < ny && is_solid(i, j, k)));
+    let open_z = |i: usize, j: usize, k: usize| !((k > 0 && is_solid(i, j, k - 1)) || (k < nz && is_solid(i, j, k)));
+    for i in 0..=nx {
+        for j in 0..ny {
+            for k in 0..nz {
+                if open_x(i, j, k) {
+                    let p = o + h * Vec3::new(i as f32, j as f32 + 0.5, k as f32 + 0.5);
+                    ux[ix(i, j, k)] = field.mean_velocity(p).x;
+                }
+            }
+        }
+    }
+    for i in 0..nx {
+        for j in 0..=ny {
+            for k in 0..nz {
+                if open_y(i, j, k) {
+                    let p = o + h * Vec3::new(i as f32 + 0.5, j as f32, k as f32 + 0.5);
+                    uy[iy(i, j, k)] = field.mean_velocity(p).y;
+                }
+            }
+        }
+    }
+    for i in 0..nx {
+        for j in 0..ny {
+            for k in 0..=nz {
+                if open_z(i, j, k) {
+                    let p = o + h * Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32);
+                    uz[iz(i, j, k)] = field.mean_velocity(p).z;
+                }
+            }
+        }
+    }
+    let divergence = |ux: &[f32], uy: &[f32], uz: &[f32]| -> Vec<f32> {
+        (0..d.len())
+            .map(|c| {
+                let (i, j, k) = d.coords(c);
+                if solid[c] {
+                    0.0
+                } else {
+                    ux[ix(i + 1, j, k)] - ux[ix(i, j, k)] + uy[iy(i, j + 1, k)] - uy[iy(i, j, k)] + uz[iz(i, j, k + 1)]
+                        - uz[iz(i, j, k)]
+                }
+            })
+            .collect()
+    };
+    let div = divergence(&ux, &uy, &uz);
+    let any_flow = ux.iter().chain(&uy).chain(&uz).any(|&v| v != 0.0);
+    if any_flow {
+        // Solve A p = div, (A p)_c = Σ_open faces (p_n − p_c), p = 0 beyond the open boundary.
+        // CG on the SPD operator M = −A (Jacobi preconditioned).
+        let n = d.len();
+        let mut diag = vec![0.0f32; n];
+        for c in 0..n {
+            if solid[c] {
+                continue;
+            }
+            let (i, j, k) = d.coords(c);
+            let faces = [
+                open_x(i, j, k),
+                open_x(i + 1, j, k),
+                open_y(i, j, k),
+                open_y(i, j + 1, k) || j + 1 == ny,
+                open_z(i, j, k),
+                open_z(i, j, k + 1),
+            ];
+            diag[c] = faces.iter().filter(|&&f| f).count() as f32;
+        }
+        let apply = |p: &[f32], out: &mut [f32]| {
+            out.par_iter_mut().enumerate().for_each(|(c, out)| {
+                if solid[c] || diag[c] == 0.0 {
+                    *out = 0.0;
+                    return;
+                }
+                let (i, j, k) = d.coords(c);
+                let mut s = diag[c] * p[c];
+                if i > 0 && open_x(i, j, k) {
+                    s -= p[d.index(i - 1, j, k)];
+                }
+                if i + 1 < nx && open_x(i + 1, j, k) {
+                    s -= p[d.index(i + 1, j, k)];
+                }
+                if j > 0 && open_y(i, j, k) {
+                    s -= p[d.index(i, j - 1, k)];
+                }
+                if j + 1 < ny && open_y(i, j + 1, k) {
+                    s -= p[d.index(i, j + 1, k)];
+                }
+                if k > 0 && open_z(i, j, k) {
+                    s -= p[d.index(i, j, k - 1)];
+                }
+                if k + 1 < nz && open_z(i, j, k + 1) {
+                    s -= p[d.index(i, j, k + 1)];
+                }
+                *out = s;
+            })
+        };
+        let b: Vec<f32> = div.iter().enumerate().map(|(c, &v)| if diag[c] > 0.0 { -v } else { 0.0 }).collect();
+        let mut p = vec![0.0f32; n];
+        let mut r = b.clone();
+        let precond = |r: &[f32]| -> Vec<f32> { r.iter().zip(&diag).map(|(&r, &m)| if m > 0.0 { r / m } else { 0.0 }).collect() };
+        let mut z = precond(&r);
+        let mut s = z.clone();
+        let mut rz: f64 = r.iter().zip(&z).map(|(&a, &b)| a as f64 * b as f64).sum();
+        let b_norm: f64 = b.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt();
+        let mut a_s = vec![0.0f32; n];
+        for _ in 0..1000 {
+            let r_norm: f64 = r.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt();
+            if r_norm <= 1e-6 * b_norm || b_norm == 0.0 {
+                break;
+            }
+            apply(&s, &mut a_s);
+            let s_as: f64 = s.iter().zip(&a_s).map(|(&a, &b)| a as f64 * b as f64).sum();
+            if s_as <= 0.0 {
+                break;
+            }
+            let alpha = rz / s_as;
+            for c in 0..n {
+                p[c] += (alpha * s[c] as f64) as f32;
+                r[c] -= (alpha * a_s[c] as f64) as f32;
+            }
+            z = precond(&r);
+            let rz_new: f64 = r.iter().zip(&z).map(|(&a, &b)| a as f64 * b as f64).sum();
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for c in 0..n {
+                s[c] = z[c] + (beta as f32) * s[c];
+            }
+        }
+        // Subtract the pressure gradient on every open face (p = 0 outside the open sides).
+        let pc = |i: i64, j: i64, k: i64| -> f32 {
+            if i < 0 || k < 0 || i >= nx as i64 || k >= nz as i64 || j >= ny as i64 || j < 0 {
+                0.0
+            } else {
+                p[d.index(i as usize, j as usize, k as usize)]
+            }
+        };
+        for i in 0..=nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    if open_x(i, j, k) {
+                        let (a, b) = (i as i64, j as i64);
+                        ux[ix(i, j, k)] -= pc(a, b, k as i64) - pc(a - 1, b, k as i64);
+                    }
+                }
+            }
+        }
+        for i in 0..nx {
+            for j in 0..=ny {
+                for k in 0..nz {
+                    if open_y(i, j, k) {
+                        let (a, b) = (i as i64, j as i64);
+                        uy[iy(i, j, k)] -= pc(a, b, k as i64) - pc(a, b - 1, k as i64);
+                    }
+                }
+            }
+        }
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..=nz {
+                    if open_z(i, j, k) {
+                        let (a, b) = (i as i64, j as i64);
+                        uz[iz(i, j, k)] -= pc(a, b, k as i64) - pc(a, b, k as i64 - 1);
+                    }
+                }
+            }
+        }
+    }
+    let div = divergence(&ux, &uy, &uz);
+    let u_max = ux.iter().chain(&uy).chain(&uz).fold(0.0f32, |m, &v| m.max(v.abs()));
+    let div_max = div.iter().fold(0.0f32, |m, &v| m.max(v.abs()));
+    let residual = if u_max > 0.0 { div_max / u_max } else { 0.0 };
+    // Cell-centre velocities: the mean of the two faces on each axis.
+    let centre = (0..d.len())
+        .map(|c| {
+            if solid[c] {
+                return Vec3::ZERO;
+            }
+            let (i, j, k) = d.coords(c);
+            0.5 * Vec3::new(
+                ux[ix(i, j, k)] + ux[ix(i + 1, j, k)],
+                uy[iy(i, j, k)] + uy[iy(i, j + 1, k)],
+                uz[iz(i, j, k)] + uz[iz(i, j, k + 1)],
+            )
+        })
+        .collect();
+    (centre, residual)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::SnowfallParams;
+    use snowscape_core::Grid3;
+
+    #[test]
+    fn mean_wind_goes_over_a_wall_not_into_it() {
+        // A wall across the domain, the wind blowing at it.
+        let spec = GridSpec::from_domain(Vec3::ZERO, Vec3::new(1.6, 0.8, 0.4), 0.02);
+        let mut labels = Grid3::new(spec.dims);
+        for i in 0..spec.dims.nx {
+            for j in 0..spec.dims.ny {
+                for k in 0..spec.dims.nz {
+                    if j < 2 {
+                        *labels.get_mut(i, j, k) = SolidGrid::GROUND;
+                    } else if (38..42).contains(&i) && j < 20 {
+                        *labels.get_mut(i, j, k) = 2;
+                    }
+                }
+            }
+        }
+        let solid = SolidGrid { spec, labels };
+        let params = SnowfallParams { wind: Vec3::new(2.0, 0.0, 0.0), shedding: 0.0, ..Default::default() };
+        let mut field = VortexField::for_solid(&params, &solid, 1);
+        let opt = WindGridOptions { cell: 0.04, frames: 1, dt_frame: 0.1, spin_up: 0.0 };
+        let g = WindGrid::build(&mut field, &solid, &opt);
+        assert!(g.projection_residual < 1e-3, "divergence left: {}", g.projection_residual);
+        // In front of the wall the air slows and rises; over it, it speeds up.
+        let front = g.sample_frame(Vec3::new(0.72, 0.2, 0.2), 0);
+        let over = g.sample_frame(Vec3::new(0.8, 0.5, 0.2), 0);
+        assert!(front.x < 1.0 && front.y > 0.1, "{front:?}");
+        assert!(over.x > 2.0, "{over:?}");
+        assert_eq!(g.sample_frame(Vec3::new(0.8, 0.2, 0.2), 0), Vec3::ZERO);
+    }
+}
