@@ -61,7 +61,7 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
-                        let (s, h) = site(key, [ci[0] + dx, ci[1] + dy, ci[2] + dz], jitter);
+                        let (s, h) = site(key, [ci[0].wrapping_add(dx), ci[1].wrapping_add(dy), ci[2].wrapping_add(dz)], jitter);
                         small[i] = (s, h, s.distance_squared(q));
                         i += 1;
                     }
@@ -73,7 +73,7 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
             for dx in -r..=r {
                 for dy in -r..=r {
                     for dz in -r..=r {
-                        let (s, h) = site(key, [ci[0] + dx, ci[1] + dy, ci[2] + dz], jitter);
+                        let (s, h) = site(key, [ci[0].wrapping_add(dx), ci[1].wrapping_add(dy), ci[2].wrapping_add(dz)], jitter);
                         sites.push((s, h, s.distance_squared(q)));
                     }
                 }
