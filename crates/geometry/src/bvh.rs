@@ -112,12 +112,13 @@ impl Bvh {
                 }
             })
             .collect();
-        let mut nodes = Vec::with_capacity(2 * prims.len() / 2 + 1);
+        let mut nodes = Vec::with_capacity(2 * prims.len());
         let mut tris = Vec::with_capacity(prims.len());
         if prims.is_empty() {
             return Bvh { nodes, tris };
         }
-        let root = build_rec(&mut prims);
+        let (bounds, cb) = bounds_of(&prims);
+        let root = build_rec(&mut prims, bounds, cb);
         flatten(&root, mesh, &mut nodes, &mut tris);
         Bvh { nodes, tris }
     }
@@ -235,9 +236,15 @@ fn moller_trumbore(tri: &Tri, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32,
     (t > t_min && t < t_max).then_some((t, u, v))
 }
 
-/// Builds the subtree over `prims`.
-fn build_rec(prims: &mut [Prim]) -> BuildNode {
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
+/// Bounds and centroid bounds of a set of triangle references.
+fn bounds_of(prims: &[Prim]) -> (Aabb, Aabb) {
+    prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| {
+        (b.union(p.bounds), c.grow(p.centroid))
+    })
+}
+
+/// Builds the subtree over `prims`, whose bounds and centroid bounds are `bounds`, `cb`.
+fn build_rec(prims: &mut [Prim], bounds: Aabb, cb: Aabb) -> BuildNode {
     let leaf = |prims: &[Prim]| BuildNode::Leaf {
         bounds,
         prims: prims.iter().map(|p| p.id).collect(),
@@ -246,37 +253,45 @@ fn build_rec(prims: &mut [Prim]) -> BuildNode {
     if n <= 2 {
         return leaf(prims);
     }
-    let cb = prims.iter().fold(Aabb::EMPTY, |b, p| b.grow(p.centroid));
     let extent = cb.size();
-    // Binned SAH over all three axes.
-    let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, split bin)
+    let scale = Vec3::select(
+        extent.cmpgt(Vec3::ZERO),
+        Vec3::splat(BINS as f32) / extent,
+        Vec3::ZERO,
+    );
+    let bin_of =
+        |c: Vec3, axis: usize| (((c[axis] - cb.min[axis]) * scale[axis]) as usize).min(BINS - 1);
+    // One pass bins every triangle on all three axes: counts, boxes and centroid boxes.
+    let mut counts = [[0usize; BINS]; 3];
+    let mut boxes = [[Aabb::EMPTY; BINS]; 3];
+    let mut cboxes = [[Aabb::EMPTY; BINS]; 3];
+    for p in prims.iter() {
+        for axis in 0..3 {
+            let b = bin_of(p.centroid, axis);
+            counts[axis][b] += 1;
+            boxes[axis][b] = boxes[axis][b].union(p.bounds);
+            cboxes[axis][b] = cboxes[axis][b].grow(p.centroid);
+        }
+    }
+    // SAH sweep per axis: cost N_l A_l + N_r A_r of each bin boundary.
+    let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, first bin on the right)
     for axis in 0..3 {
         if extent[axis].is_nan() || extent[axis] <= 0.0 {
             continue;
         }
-        let scale = BINS as f32 / extent[axis];
-        let bin_of = |c: Vec3| (((c[axis] - cb.min[axis]) * scale) as usize).min(BINS - 1);
-        let mut counts = [0usize; BINS];
-        let mut boxes = [Aabb::EMPTY; BINS];
-        for p in prims.iter() {
-            let b = bin_of(p.centroid);
-            counts[b] += 1;
-            boxes[b] = boxes[b].union(p.bounds);
-        }
-        // Right sweep: areas and counts of bins i.. .
         let mut right_area = [0.0f32; BINS];
         let mut right_count = [0usize; BINS];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
         for i in (1..BINS).rev() {
-            acc = acc.union(boxes[i]);
-            cnt += counts[i];
+            acc = acc.union(boxes[axis][i]);
+            cnt += counts[axis][i];
             right_area[i] = area(&acc);
             right_count[i] = cnt;
         }
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
         for i in 0..BINS - 1 {
-            acc = acc.union(boxes[i]);
-            cnt += counts[i];
+            acc = acc.union(boxes[axis][i]);
+            cnt += counts[axis][i];
             if cnt == 0 || right_count[i + 1] == 0 {
                 continue;
             }
@@ -287,33 +302,34 @@ fn build_rec(prims: &mut [Prim]) -> BuildNode {
         }
     }
     let node_area = area(&bounds).max(f32::MIN_POSITIVE);
-    let split = match best {
+    let (axis, mid, child_bounds) = match best {
         // Traversal cost 1, intersection cost 1 per triangle.
         Some((cost, axis, bin)) if n > MAX_LEAF || 1.0 + cost / node_area < n as f32 => {
-            let scale = BINS as f32 / extent[axis];
             let mut mid = 0;
             for i in 0..n {
-                let b = (((prims[i].centroid[axis] - cb.min[axis]) * scale) as usize).min(BINS - 1);
-                if b < bin {
+                if bin_of(prims[i].centroid, axis) < bin {
                     prims.swap(i, mid);
                     mid += 1;
                 }
             }
-            Some((axis, mid))
+            let fold = |r: std::ops::Range<usize>| {
+                r.fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), i| {
+                    (b.union(boxes[axis][i]), c.union(cboxes[axis][i]))
+                })
+            };
+            (axis, mid, Some([fold(0..bin), fold(bin..BINS)]))
         }
-        Some(_) => None,
-        // All centroids coincide: split in the middle of the list if too many.
-        None if n > MAX_LEAF => Some((extent.max_position(), n / 2)),
-        None => None,
-    };
-    let Some((axis, mid)) = split else {
-        return leaf(prims);
+        Some(_) => return leaf(prims),
+        // All centroids coincide: split the list in the middle if it is too long.
+        None if n > MAX_LEAF => (extent.max_position(), n / 2, None),
+        None => return leaf(prims),
     };
     let (l, r) = prims.split_at_mut(mid);
+    let [(bl, cl), (br, cr)] = child_bounds.unwrap_or_else(|| [bounds_of(l), bounds_of(r)]);
     let (a, b) = if n >= PAR_MIN {
-        rayon::join(|| build_rec(l), || build_rec(r))
+        rayon::join(|| build_rec(l, bl, cl), || build_rec(r, br, cr))
     } else {
-        (build_rec(l), build_rec(r))
+        (build_rec(l, bl, cl), build_rec(r, br, cr))
     };
     BuildNode::Inner {
         bounds,

@@ -54,7 +54,7 @@ pub fn voxelize(
                     part.fill_slab(spec, i, *label, out);
                 }
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if d % 16 == 0 || d == dims.nx {
+                if d.is_multiple_of(16) || d == dims.nx {
                     progress.set(d as f32 / dims.nx as f32);
                 }
             });
