@@ -76,7 +76,6 @@ fn run(command: Command) -> Result<(), CliError> {
             pipeline::check_memory(&scene, &stages, budget)?;
             let mut out = std::io::stdout().lock();
             let _ = writeln!(out, "{}", scene.describe());
-            let _ = writeln!(out, "stages: {}", stages.names().join(", "));
             let _ = writeln!(
                 out,
                 "memory: about {} at peak (budget {})",

@@ -296,7 +296,8 @@ pub fn mesh_command(file: &Path, out: &Path, blur: u32, threshold: f32, voxel: f
     }
     let grid = snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
     let spec = GridSpec { origin, voxel, dims: grid.dims() };
-    let mesh = snowscape_surface::extract_surface(&grid, &spec, blur, threshold);
+    let mesh = snowscape_surface::extract_surface(&grid, &spec, blur, threshold)
+        .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
     snowscape_io::mesh_out::write_mesh(out, &mesh).map_err(CliError::write(out))?;
     println!("wrote {} ({} triangles, {} vertices)", out.display(), mesh.len(), mesh.positions.len());
     Ok(())
