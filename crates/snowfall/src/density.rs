@@ -15,7 +15,11 @@
 //! 4. **Lateral support**: a parcel with no support below may hang on its side neighbours if
 //!    at least k = 3 − round(2 s) of its 4 side neighbours are solid or full snow
 //!    (literature.md §1.3: k = 3 dry … 1 wet).
-//! 5. **Overhang**: hanging snow may reach at most L = 0.10 m · s² sideways past the last
+//! 5. **Standing height** H_s = 0.3 m · s²: cohesive snow stands in a vertical wall at an
+//!    edge up to the critical height of a vertical cut, H = 4c / (ρ g) (soil mechanics,
+//!    Terzaghi); with a cohesion c of order 100 Pa for new wet snow and ρ ≈ 150 kg/m³ that is
+//!    about 0.3 m [R: order of magnitude]; dry snow (c → 0) ends at an edge in a bevel at θ.
+//! 6. **Overhang**: hanging snow may reach at most L = 0.10 m · s² sideways past the last
 //!    voxel supported from below, so wet snow builds caps (冠雪) that grow past a roof's edge
 //!    and dry snow (s = 0) builds none.
 
@@ -45,6 +49,8 @@ pub struct SnowRules {
     pub lateral_support: u32,
     /// How far hanging snow may reach past its support, metres.
     pub max_overhang_m: f32,
+    /// Height cohesive snow may stand in a vertical wall at an edge, metres.
+    pub standing_height_m: f32,
 }
 
 impl SnowRules {
@@ -57,6 +63,7 @@ impl SnowRules {
             repose_angle_deg: 38.0 + 24.0 * s,
             lateral_support: 3 - (2.0 * s).round() as u32,
             max_overhang_m: 0.10 * s * s,
+            standing_height_m: 0.3 * s * s,
         }
     }
 

@@ -9,7 +9,8 @@
 //! - [`flake`]: one flake's equation of motion with implicit drag and flutter;
 //! - [`accumulate`]: parcels released, flown and settled into the snow grid;
 //! - [`snow`]: the stability rules (support, lateral hold, repose, sliding);
-//! - [`report`]: the figures for `report.json`.
+//! - [`report`]: the figures for `report.json`;
+//! - [`testbed`]: solid grids of test and benchmark scenes (plate, roof, wall, lantern).
 //!
 //! Entry points: [`accumulate()`] and [`estimate_memory`].
 #![forbid(unsafe_code)]
@@ -23,6 +24,7 @@ pub mod habit;
 pub mod params;
 pub mod report;
 pub mod snow;
+pub mod testbed;
 mod transport;
 pub mod wind;
 pub mod wind_grid;

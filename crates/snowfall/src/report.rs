@@ -62,6 +62,8 @@ pub struct AccumulateReport {
     pub max_overhang_m: f32,
     /// Maximum overhang of snow caps, voxels.
     pub max_overhang_voxels: u32,
+    /// Height cohesive snow may stand in a vertical wall at an edge, m.
+    pub standing_height_m: f32,
     /// Coarse wind grid cells and frames (0 in still air).
     pub wind_cells: u64,
     /// Frames of the wind.
@@ -106,6 +108,7 @@ impl AccumulateReport {
             lateral_support: rules.lateral_support,
             max_overhang_m: rules.max_overhang_m,
             max_overhang_voxels: rules.max_overhang_voxels(h),
+            standing_height_m: rules.standing_height_m,
             wind_cells: wind.map(|w| w.spec.dims.len() as u64).unwrap_or(0),
             wind_frames: wind.map(|w| w.frames.len() as u32).unwrap_or(0),
         }

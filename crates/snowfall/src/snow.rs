@@ -7,21 +7,24 @@
 //! 1. **Anchored**: c already holds snow (it was placed under one of these rules) — go to 3.
 //! 2. **Supported** from below (the voxel below is occupied) — go to 3. Otherwise it may be
 //!    **held sideways** (only where it first touched, or where it rolled over an edge): at
-//!    least `k` of its 4 side neighbours are occupied and its overhang o ≤ o_max, where
-//!    o = 1 + the least o of those neighbours (solid 0; snow supported from below inherits
-//!    the o of what is under it). Else it drops straight down to the first support.
+//!    least `k` of its 4 side neighbours *hold* (are solid, or full snow that is itself
+//!    supported from below) and its overhang o ≤ o_max, where o = 1 + the least o of those
+//!    neighbours (solid 0; snow supported from below inherits the o of what is under it).
+//!    Hanging snow holds nothing, so a cap leans out at most one voxel per layer (45°) and
+//!    never grows a thin sheet. Else the parcel drops straight down to the first support.
 //! 3. **Repose**: with H the surface height (voxel units, fill counted from the voxel's
 //!    bottom), the parcel stays if H_c + 1/m − H_n ≤ tan θ · d for each of the 8 neighbouring
 //!    columns n at distance d (1 or √2). H_n is searched downward from the parcel's level to
 //!    the base of its own snow stack; a neighbour with nothing that high is an *edge*, and
-//!    the drop there is measured to the base (so a stack on a plate's edge may stand
-//!    tan θ · d high). Otherwise the parcel moves to one of the too-low neighbours (chosen at
+//!    the drop there is measured to the base, and the stack may stand max(tan θ · d, H_s)
+//!    high (H_s the standing height of cohesive snow: a wet cushion ends in a wall at a
+//!    plate's edge, dry snow in a bevel at the angle of repose). Otherwise the parcel moves to one of the too-low neighbours (chosen at
 //!    random weighted by the excess drop, from the parcel's seeded hash): onto its surface,
 //!    or over an edge, where it may be held sideways (wet snow grows a cap, 冠雪) or falls.
 //!
 //! Moving only ever lowers the parcel's surface, so the process ends. Every voxel with snow
 //! satisfies, when placed and forever after (snow is never removed): supported below, or held
-//! by `k` occupied side neighbours with o ≤ o_max ([`stability_violations`] checks this).
+//! by `k` side neighbours (solid, or full snow supported from below) with o ≤ o_max ([`stability_violations`] checks this).
 
 use crate::density::SnowRules;
 use snowscape_core::{Dims, Grid3, SolidGrid, rng};
@@ -49,6 +52,8 @@ pub(crate) struct VoxelRules {
     pub tan_theta: f32,
     pub k_lateral: u32,
     pub o_max: u32,
+    /// Height (voxels) a stack may stand over an edge.
+    pub stand: f32,
     pub m: u8,
 }
 
@@ -58,6 +63,7 @@ impl VoxelRules {
             tan_theta: rules.tan_repose(),
             k_lateral: rules.lateral_support,
             o_max: rules.max_overhang_voxels(h),
+            stand: rules.standing_height_m / h,
             m,
         }
     }
@@ -137,6 +143,15 @@ impl<'a> SnowState<'a> {
         (a >= 0 && b >= 0 && (a as usize) < self.dims.nx && (b as usize) < self.dims.nz).then_some((a as usize, b as usize))
     }
 
+    /// Can voxel (i, j, k) hold snow beside it? Solid can; snow only when full and itself
+    /// supported from below (hanging snow holds nothing, so a cap leans out one voxel per
+    /// layer, 45°, and never grows a thin sheet).
+    #[inline]
+    fn holds_sideways(&self, i: usize, j: usize, k: usize) -> bool {
+        let q = self.idx(i, j, k);
+        self.is_solid_idx(q) || (self.count[q] >= self.rules.m && j > 0 && self.occupied(self.idx(i, j - 1, k)))
+    }
+
     /// The overhang a parcel at (i, j, k) would have if held sideways, or `None` when it
     /// is not held (fewer than k occupied side neighbours, or too far out).
     fn lateral_hold(&self, i: usize, j: usize, k: usize) -> Option<u32> {
@@ -145,7 +160,7 @@ impl<'a> SnowState<'a> {
         for (dx, dz) in SIDES {
             if let Some((a, b)) = self.side(i, k, dx, dz) {
                 let q = self.idx(a, j, b);
-                if self.occupied(q) {
+                if self.holds_sideways(a, j, b) {
                     n += 1;
                     o_min = o_min.min(self.over_of(q));
                 }
@@ -247,7 +262,9 @@ impl<'a> SnowState<'a> {
                     Some(h) => (h, false),
                     None => (base as f32, true),
                 };
-                let excess = h_c - h - self.rules.tan_theta * d;
+                // At an edge cohesive snow may stand in a vertical wall up to `stand`.
+                let limit = if edge { (self.rules.tan_theta * d).max(self.rules.stand) } else { self.rules.tan_theta * d };
+                let excess = h_c - h - limit;
                 if excess > 1e-6 {
                     cand[n_cand] = (a, b, h, edge, excess);
                     n_cand += 1;
@@ -327,8 +344,9 @@ impl<'a> SnowState<'a> {
 }
 
 /// Counts snow voxels that break the stability rules: snow inside a solid, or snow that is
-/// neither supported from below (solid or full snow) nor held by at least `k` occupied side
-/// neighbours within the overhang limit. `snow` is a fill-fraction grid (full = 1).
+/// neither supported from below (solid or full snow) nor held by at least `k` side
+/// neighbours (solid, or full snow supported from below) within the overhang limit. `snow`
+/// is a fill-fraction grid (full = 1).
 pub fn stability_violations(solid: &SolidGrid, snow: &Grid3<f32>, rules: &SnowRules) -> usize {
     let d = solid.spec.dims;
     if snow.dims() != d {
@@ -339,72 +357,46 @@ pub fn stability_violations(solid: &SolidGrid, snow: &Grid3<f32>, rules: &SnowRu
     let o_max = rules.max_overhang_voxels(h);
     let full = |i: usize, j: usize, k: usize| *snow.get(i, j, k) >= 1.0 - 1e-4;
     let occ = |i: usize, j: usize, k: usize| solid.is_solid(i, j, k) || full(i, j, k);
-    // Overhang distances, layer by layer: supported voxels inherit from below, hanging
-    // ones are 1 + the least of their occupied side neighbours (a shortest-path sweep).
-    let mut over = vec![u32::MAX; d.len()];
+    // Overhang distances: solid 0; snow supported from below inherits from below; hanging
+    // snow is 1 + the least of the side neighbours that hold it (solid, or full snow that is
+    // itself supported from below).
+    let mut over = vec![0u32; d.len()];
     let mut bad = 0;
-    for j in 0..d.ny {
-        let mut queue = std::collections::VecDeque::new();
+    let holds = |i: usize, j: usize, k: usize| solid.is_solid(i, j, k) || (full(i, j, k) && j > 0 && occ(i, j - 1, k));
+    for (j, pass) in (0..d.ny).flat_map(|j| [(j, 0), (j, 1)]) {
+        // Pass 0 of a layer: solid and supported voxels; pass 1: hanging ones.
         for i in 0..d.nx {
             for k in 0..d.nz {
                 let c = d.index(i, j, k);
+                let supported = j > 0 && occ(i, j - 1, k);
                 if solid.is_solid(i, j, k) {
-                    bad += (*snow.get(i, j, k) > 0.0) as usize;
-                    over[c] = 0;
-                    queue.push_back(c);
-                } else if *snow.get(i, j, k) > 0.0 && j > 0 && occ(i, j - 1, k) {
+                    bad += (pass == 0 && *snow.get(i, j, k) > 0.0) as usize;
+                    continue;
+                }
+                if *snow.get(i, j, k) <= 0.0 || supported != (pass == 0) {
+                    if supported && pass == 0 {
+                        over[c] = over[d.index(i, j - 1, k)];
+                    }
+                    continue;
+                }
+                if supported {
                     over[c] = over[d.index(i, j - 1, k)];
-                    if full(i, j, k) {
-                        queue.push_back(c);
+                    continue;
+                }
+                let mut n = 0;
+                let mut o_min = u32::MAX;
+                for (dx, dz) in SIDES {
+                    let (a, b) = (i as i64 + dx, k as i64 + dz);
+                    if a < 0 || b < 0 || a as usize >= d.nx || b as usize >= d.nz {
+                        continue;
+                    }
+                    let (a, b) = (a as usize, b as usize);
+                    if holds(a, j, b) {
+                        n += 1;
+                        o_min = o_min.min(over[d.index(a, j, b)]);
                     }
                 }
-            }
-        }
-        // Dijkstra with unit weights over full snow, starting from all seeds (sorted by o).
-        let mut seeds: Vec<usize> = queue.drain(..).collect();
-        seeds.sort_by_key(|&c| over[c]);
-        let mut frontier: std::collections::BinaryHeap<std::cmp::Reverse<(u32, usize)>> =
-            seeds.into_iter().map(|c| std::cmp::Reverse((over[c], c))).collect();
-        while let Some(std::cmp::Reverse((o, c))) = frontier.pop() {
-            if o > over[c] {
-                continue;
-            }
-            let (i, _, k) = d.coords(c);
-            for (dx, dz) in SIDES {
-                let (a, b) = (i as i64 + dx, k as i64 + dz);
-                if a < 0 || b < 0 || a as usize >= d.nx || b as usize >= d.nz {
-                    continue;
-                }
-                let (a, b) = (a as usize, b as usize);
-                let q = d.index(a, j, b);
-                if solid.is_solid(a, j, b) || *snow.get(a, j, b) <= 0.0 {
-                    continue;
-                }
-                let supported = j > 0 && occ(a, j - 1, b);
-                if !supported && o + 1 < over[q] {
-                    over[q] = o + 1;
-                    if full(a, j, b) {
-                        frontier.push(std::cmp::Reverse((o + 1, q)));
-                    }
-                }
-            }
-        }
-        for i in 0..d.nx {
-            for k in 0..d.nz {
-                let c = d.index(i, j, k);
-                if solid.is_solid(i, j, k) || *snow.get(i, j, k) <= 0.0 {
-                    continue;
-                }
-                if j > 0 && occ(i, j - 1, k) {
-                    continue;
-                }
-                let n = SIDES
-                    .iter()
-                    .filter(|(dx, dz)| {
-                        let (a, b) = (i as i64 + dx, k as i64 + dz);
-                        a >= 0 && b >= 0 && (a as usize) < d.nx && (b as usize) < d.nz && occ(a as usize, j, b as usize)
-                    })
-                    .count() as u32;
+                over[c] = o_min.saturating_add(1);
                 if n < k_lat || over[c] > o_max {
                     bad += 1;
                 }

@@ -1,0 +1,71 @@
+//! Solid grids of test and benchmark scenes, built directly (no scene file needed): open
+//! ground, a plate on a post, a roof on posts, a wall, and a stone lantern (yukimi-dōrō).
+//!
+//! These are plain fixtures, public so tests, benchmarks and examples share them.
+
+use snowscape_core::{Grid3, GridSpec, SolidGrid, Vec3};
+
+/// A domain of `size` metres at voxel `h` with the ground's top at `ground` metres.
+pub fn ground(size: Vec3, h: f32, ground: f32) -> SolidGrid {
+    let spec = GridSpec::from_domain(Vec3::ZERO, size, h);
+    let mut labels = Grid3::new(spec.dims);
+    let g = ((ground / h).round() as usize).min(spec.dims.ny);
+    for i in 0..spec.dims.nx {
+        for j in 0..g {
+            for k in 0..spec.dims.nz {
+                *labels.get_mut(i, j, k) = SolidGrid::GROUND;
+            }
+        }
+    }
+    SolidGrid { spec, labels }
+}
+
+/// Fills every voxel whose centre lies inside `inside` with object label `label`.
+pub fn fill(s: &mut SolidGrid, label: u16, inside: impl Fn(Vec3) -> bool) {
+    let d = s.spec.dims;
+    for i in 0..d.nx {
+        for j in 0..d.ny {
+            for k in 0..d.nz {
+                if inside(s.spec.center(i, j, k)) {
+                    *s.labels.get_mut(i, j, k) = label;
+                }
+            }
+        }
+    }
+}
+
+/// Inside the box `lo..hi`.
+pub fn in_box(p: Vec3, lo: Vec3, hi: Vec3) -> bool {
+    p.cmpge(lo).all() && p.cmplt(hi).all()
+}
+
+/// A stone lantern (yukimi-dōrō, 雪見灯籠) on level ground in a 2.4 × 1.6 × 2.4 m domain
+/// centred on the origin: a base slab, a post, a fire box and a wide, low-pitched roof with a
+/// knob, about 0.9 m tall.
+pub fn lantern(h: f32) -> SolidGrid {
+    let size = Vec3::new(2.4, 1.6, 2.4);
+    let mut s = ground(size, h, 0.1);
+    s.spec.origin = Vec3::new(-1.2, -0.1, -1.2);
+    // Base slab, post, fire box.
+    fill(&mut s, 2, |p| in_box(p, Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 0.1, 0.2)));
+    fill(&mut s, 3, |p| p.y >= 0.1 && p.y < 0.5 && p.x * p.x + p.z * p.z < 0.08 * 0.08);
+    fill(&mut s, 4, |p| in_box(p, Vec3::new(-0.16, 0.5, -0.16), Vec3::new(0.16, 0.7, 0.16)));
+    // Roof: a wide square plate whose top slopes up gently to the centre, then a knob.
+    fill(&mut s, 5, |p| {
+        let r = p.x.abs().max(p.z.abs());
+        p.y >= 0.7 && r < 0.36 && p.y < 0.74 + 0.25 * (0.36 - r).max(0.0)
+    });
+    fill(&mut s, 6, |p| (p - Vec3::new(0.0, 0.87, 0.0)).length() < 0.05);
+    s
+}
+
+/// A plate `w` wide (square) and 3 voxels thick, its top at `y_top`, on a thin post,
+/// centred in a domain of `size`.
+pub fn plate_on_post(size: Vec3, h: f32, w: f32, y_top: f32) -> SolidGrid {
+    let mut s = ground(size, h, 2.0 * h);
+    let c = Vec3::new(0.5 * size.x, 0.0, 0.5 * size.z);
+    let t = 3.0 * h;
+    fill(&mut s, 2, |p| in_box(p, Vec3::new(c.x - 0.5 * w, y_top - t, c.z - 0.5 * w), Vec3::new(c.x + 0.5 * w, y_top, c.z + 0.5 * w)));
+    fill(&mut s, 3, |p| p.y < y_top - t && (p.x - c.x).abs() < 2.0 * h && (p.z - c.z).abs() < 2.0 * h);
+    s
+}
