@@ -2,10 +2,11 @@
 //!
 //! Promises: each pass replaces every voxel by the mean of the 27 voxels of its 3×3×3
 //! neighbourhood, counting voxels outside the grid as 0 (so the surface closes at the
-//! domain boundary). The box is separable, so a pass is three 3-tap sums; the x sum reads
-//! three planes of the input and writes one plane of a scratch grid, then the y and z sums run
-//! in place on that plane while it is in cache. Memory: one scratch grid, whatever the number
-//! of passes. Parallel over x-planes; every voxel's arithmetic is fixed, so the result is
+//! domain boundary). The box is separable, so a pass is three 3-tap sums, fused row by row:
+//! for output row (i, j) the x sums of rows j-1, j, j+1 (three input planes) are kept in a
+//! rolling set of three row buffers, summed along y, then along z, and written once to the
+//! scratch grid; everything between the input read and the output write stays in L1.
+//! Memory: one scratch grid, whatever the number of passes. Parallel over x-planes; every voxel's arithmetic is fixed, so the result is
 //! bit-identical for any number of threads.
 
 use rayon::prelude::*;
@@ -23,53 +24,51 @@ pub fn blur_box3(field: &mut Grid3<f32>, passes: u32) {
     let mut out = vec![0.0f32; cur.len()];
     for _ in 0..passes {
         let src = &cur;
+        let nx = d.nx;
         out.par_chunks_mut(plane).enumerate().for_each_init(
-            || (vec![0.0f32; nz], vec![0.0f32; nz], vec![0.0f32; nz + 2]),
-            |(prev, keep, pad), (i, dst)| {
-                // x: dst = src[i-1] + src[i] + src[i+1].
-                let mid = &src[i * plane..][..plane];
-                dst.copy_from_slice(mid);
-                if i > 0 {
-                    add(dst, &src[(i - 1) * plane..][..plane]);
-                }
-                if (i + 1) * plane < src.len() {
-                    add(dst, &src[(i + 1) * plane..][..plane]);
-                }
-                // y, in place: row j = old(j-1) + old(j) + old(j+1).
-                prev.fill(0.0);
-                for j in 0..ny {
-                    let (head, tail) = dst.split_at_mut((j + 1) * nz);
-                    let row = &mut head[j * nz..];
-                    keep.copy_from_slice(row);
-                    if j + 1 < ny {
-                        for ((r, &p), &n) in row.iter_mut().zip(prev.iter()).zip(&tail[..nz]) {
-                            *r = (p + *r) + n;
+            // Three zero-padded rows of x-sums (rolling over j) and one of y-sums.
+            || ([vec![0.0f32; nz + 2], vec![0.0f32; nz + 2], vec![0.0f32; nz + 2]], vec![0.0f32; nz + 2]),
+            |(xs, ys), (i, dst)| {
+                let lo = i.saturating_sub(1);
+                let hi = (i + 1).min(nx - 1);
+                // x: sum of row j over planes i-1 ..= i+1 (zero outside), into a padded row.
+                let x_row = |j: usize, row: &mut [f32]| {
+                    let row = &mut row[1..=nz];
+                    if j >= ny {
+                        row.fill(0.0);
+                        return;
+                    }
+                    row.copy_from_slice(&src[(lo * ny + j) * nz..][..nz]);
+                    for p in lo + 1..=hi {
+                        for (o, &s) in row.iter_mut().zip(&src[(p * ny + j) * nz..][..nz]) {
+                            *o += s;
                         }
-                    } else {
-                        add(row, prev);
                     }
-                    std::mem::swap(prev, keep);
-                }
-                // z, in place with a zero-padded copy of the row, and the 1/27 of the mean.
+                };
+                let (mut a, mut b, mut c) = (0usize, 1usize, 2usize);
+                xs[a][1..=nz].fill(0.0);
+                x_row(0, &mut xs[b]);
                 const INV27: f32 = 1.0 / 27.0;
-                for row in dst.chunks_exact_mut(nz) {
-                    pad[1..=nz].copy_from_slice(row);
-                    for (k, r) in row.iter_mut().enumerate() {
-                        *r = ((pad[k] + pad[k + 1]) + pad[k + 2]) * INV27;
+                for (j, out_row) in dst.chunks_exact_mut(nz).enumerate() {
+                    x_row(j + 1, &mut xs[c]);
+                    // y: rows j-1, j, j+1 of x-sums.
+                    {
+                        let (r0, r1, r2) = (&xs[a][1..=nz], &xs[b][1..=nz], &xs[c][1..=nz]);
+                        for (((y, &u), &v), &w) in ys[1..=nz].iter_mut().zip(r0).zip(r1).zip(r2) {
+                            *y = (u + v) + w;
+                        }
                     }
+                    // z: three neighbours in the padded y-row, and the 1/27 of the mean.
+                    for (k, o) in out_row.iter_mut().enumerate() {
+                        *o = ((ys[k] + ys[k + 1]) + ys[k + 2]) * INV27;
+                    }
+                    (a, b, c) = (b, c, a);
                 }
             },
         );
         std::mem::swap(&mut cur, &mut out);
     }
     *field = Grid3::from_vec(d, cur).expect("blur keeps the grid's length");
-}
-
-#[inline]
-fn add(dst: &mut [f32], src: &[f32]) {
-    for (o, &s) in dst.iter_mut().zip(src) {
-        *o += s;
-    }
 }
 
 #[cfg(test)]

@@ -310,13 +310,14 @@ impl<'a> Slab<'a> {
     }
 
     /// Value at lattice point `(p, j, k)`, zero off the lattice in `j`/`k`.
-    #[inline]
+    #[inline(always)]
     fn val(&self, p: i64, j: i64, k: i64) -> f32 {
         let [_, ny1, nz1] = self.lat.n;
-        if j < 0 || k < 0 || j >= ny1 as i64 || k >= nz1 as i64 {
-            return 0.0;
+        if (j as u64) < ny1 as u64 && (k as u64) < nz1 as u64 {
+            self.plane(p).v[j as usize * nz1 + k as usize]
+        } else {
+            0.0
         }
-        self.plane(p).v[j as usize * nz1 + k as usize]
     }
 
     /// Snap candidates of plane `p` (needs values `p-1 ..= p+1`).
@@ -339,26 +340,42 @@ impl<'a> Slab<'a> {
         c.list.clear();
         c.id = p;
         if p >= 0 && p < n0 as i64 {
-            let pl = self.plane(p);
+            let planes = [self.plane(p - 1), self.plane(p), self.plane(p + 1)];
+            let pl = planes[1];
             let limit = snap * lat.range;
-            for jk in 0..ny1 * nz1 {
-                let v = pl.v[jk];
-                if (v - t).abs() > limit {
+            let simple = &*SIMPLE;
+            for j in 0..ny1 {
+                // Only rows next to a mixed row can hold points with crossing edges.
+                let (j0, j1) = (j.saturating_sub(1), (j + 1).min(ny1 - 1));
+                let first = planes[0].row[j0];
+                let uniform = first != 2 && planes.iter().all(|q| q.row[j0..=j1].iter().all(|&r| r == first));
+                if uniform {
                     continue;
                 }
-                let (j, k) = ((jk / nz1) as i64, (jk % nz1) as i64);
-                let side = v > t;
-                let (mut mask, mut s_max) = (0u16, 0.0f32);
-                for (b, nb) in NEIGHBOURS.iter().enumerate() {
-                    let w = self.val(p + nb.x as i64, j + nb.y as i64, k + nb.z as i64);
-                    if (w > t) != side {
-                        mask |= 1 << b;
-                        s_max = s_max.max((t - v) / (w - v));
+                let interior = j > 0 && j + 1 < ny1;
+                for k in 0..nz1 {
+                    let jk = j * nz1 + k;
+                    let v = pl.v[jk];
+                    if (v - t).abs() > limit {
+                        continue;
                     }
-                }
-                if mask != 0 && s_max <= snap && SIMPLE[mask as usize] {
-                    c.key[jk] = s_max;
-                    c.list.push(jk as u32);
+                    let side = v > t;
+                    let (mut mask, mut s_max) = (0u16, 0.0f32);
+                    for (b, nb) in NEIGHBOURS.iter().enumerate() {
+                        let w = if interior && k > 0 && k + 1 < nz1 {
+                            planes[(1 + nb.x) as usize].v[(jk as isize + nb.y as isize * nz1 as isize + nb.z as isize) as usize]
+                        } else {
+                            self.val(p + nb.x as i64, j as i64 + nb.y as i64, k as i64 + nb.z as i64)
+                        };
+                        if (w > t) != side {
+                            mask |= 1 << b;
+                            s_max = s_max.max((t - v) / (w - v));
+                        }
+                    }
+                    if mask != 0 && s_max <= snap && simple[mask as usize] {
+                        c.key[jk] = s_max;
+                        c.list.push(jk as u32);
+                    }
                 }
             }
         }
@@ -427,6 +444,17 @@ impl<'a> Slab<'a> {
     /// Central-difference gradient at a lattice point (values `p-1 ..= p+1` loaded).
     #[inline]
     fn grad(&self, p: i64, j: i64, k: i64) -> Vec3 {
+        let [_, ny1, nz1] = self.lat.n;
+        if j > 0 && k > 0 && j + 1 < ny1 as i64 && k + 1 < nz1 as i64 {
+            let jk = j as usize * nz1 + k as usize;
+            let c = &self.plane(p).v;
+            return 0.5
+                * Vec3::new(
+                    self.plane(p + 1).v[jk] - self.plane(p - 1).v[jk],
+                    c[jk + nz1] - c[jk - nz1],
+                    c[jk + 1] - c[jk - 1],
+                );
+        }
         0.5 * Vec3::new(
             self.val(p + 1, j, k) - self.val(p - 1, j, k),
             self.val(p, j + 1, k) - self.val(p, j - 1, k),
@@ -596,9 +624,10 @@ impl<'a> Slab<'a> {
             let pos = |v: u32| {
                 if v < pend_off { main.positions[v as usize] } else { pend.positions[(v - pend_off) as usize] }
             };
+            let cases = &*CASES;
             for &(jk, code) in &mixed {
                 let jk = jk as usize;
-                for poly in &CASES[code as usize] {
+                for poly in &cases[code as usize] {
                     let mut v = [0u32; 4];
                     for (slot, &e) in v.iter_mut().zip(&poly.e[..poly.n as usize]) {
                         let (cache, off, s) = self.edge_map[e as usize];
