@@ -47,11 +47,15 @@ fn field() -> Grid3<f32> {
 /// Writes the field as a little-endian float32 `.npy` of shape (N, N, N), C order.
 fn save_npy(g: &Grid3<f32>) {
     let path = std::env::var("SURFACE_BENCH_NPY").unwrap_or_else(|_| {
-        let dir = std::env::var("CARGO_TARGET_DIR").unwrap_or_else(|_| format!("{}/../../target", env!("CARGO_MANIFEST_DIR")));
+        let dir = std::env::var("CARGO_TARGET_DIR")
+            .unwrap_or_else(|_| format!("{}/../../target", env!("CARGO_MANIFEST_DIR")));
         format!("{dir}/surface_bench_field.npy")
     });
     let d = g.dims();
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}, {}), }}", d.nx, d.ny, d.nz);
+    let mut header = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}, {}), }}",
+        d.nx, d.ny, d.nz
+    );
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
     }
@@ -72,7 +76,11 @@ fn save_npy(g: &Grid3<f32>) {
 fn bench(c: &mut Criterion) {
     let raw = field();
     save_npy(&raw);
-    let spec = GridSpec { origin: Vec3::ZERO, voxel: 1.0 / N as f32, dims: raw.dims() };
+    let spec = GridSpec {
+        origin: Vec3::ZERO,
+        voxel: 1.0 / N as f32,
+        dims: raw.dims(),
+    };
     let mut blurred = raw.clone();
     blur_box3(&mut blurred, 3);
     let m = marching_tetrahedra(&blurred, &spec, 0.5).expect("valid input");
@@ -87,9 +95,15 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("surface_256");
     g.sample_size(10);
     g.bench_function("blur_box3_3_passes", |b| {
-        b.iter_batched_ref(|| raw.clone(), |f| blur_box3(black_box(f), 3), criterion::BatchSize::LargeInput)
+        b.iter_batched_ref(
+            || raw.clone(),
+            |f| blur_box3(black_box(f), 3),
+            criterion::BatchSize::LargeInput,
+        )
     });
-    g.bench_function("marching_tetrahedra_t0.5", |b| b.iter(|| marching_tetrahedra(black_box(&blurred), &spec, 0.5)));
+    g.bench_function("marching_tetrahedra_t0.5", |b| {
+        b.iter(|| marching_tetrahedra(black_box(&blurred), &spec, 0.5))
+    });
     g.finish();
 }
 

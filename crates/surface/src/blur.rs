@@ -27,7 +27,16 @@ pub fn blur_box3(field: &mut Grid3<f32>, passes: u32) {
         let nx = d.nx;
         out.par_chunks_mut(plane).enumerate().for_each_init(
             // Three zero-padded rows of x-sums (rolling over j) and one of y-sums.
-            || ([vec![0.0f32; nz + 2], vec![0.0f32; nz + 2], vec![0.0f32; nz + 2]], vec![0.0f32; nz + 2]),
+            || {
+                (
+                    [
+                        vec![0.0f32; nz + 2],
+                        vec![0.0f32; nz + 2],
+                        vec![0.0f32; nz + 2],
+                    ],
+                    vec![0.0f32; nz + 2],
+                )
+            },
             |(xs, ys), (i, dst)| {
                 let lo = i.saturating_sub(1);
                 let hi = (i + 1).min(nx - 1);
@@ -86,7 +95,11 @@ mod tests {
                     for a in -1..=1 {
                         for b in -1..=1 {
                             for c in -1..=1 {
-                                if let Some(v) = g.get_checked(glam::IVec3::new((i + a) as i32, (j + b) as i32, (k + c) as i32)) {
+                                if let Some(v) = g.get_checked(glam::IVec3::new(
+                                    (i + a) as i32,
+                                    (j + b) as i32,
+                                    (k + c) as i32,
+                                )) {
                                     s += *v as f64;
                                 }
                             }
@@ -142,7 +155,9 @@ mod tests {
         // Symmetric spread: (1,2,3,2,1)-like weights along each axis.
         assert!((c.get(5, 6, 6) - c.get(7, 6, 6)).abs() < 1e-9);
         assert!((c.get(6, 4, 6) - c.get(6, 6, 8)).abs() < 1e-9);
-        assert!(c.get(6, 6, 6) > c.get(6, 6, 7) && c.get(6, 6, 9) > &0.0 && c.get(6, 6, 10) == &0.0);
+        assert!(
+            c.get(6, 6, 6) > c.get(6, 6, 7) && c.get(6, 6, 9) > &0.0 && c.get(6, 6, 10) == &0.0
+        );
     }
 
     #[test]

@@ -10,8 +10,17 @@ use snowscape_core::Grid3;
 
 /// The field of seed 6.2: the fill fraction clamped to 0..1 (NaN and infinities give 0).
 pub fn surface_field(snow: &Grid3<f32>) -> Grid3<f32> {
-    let data: Vec<f32> =
-        snow.as_slice().par_iter().map(|&v| if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 }).collect();
+    let data: Vec<f32> = snow
+        .as_slice()
+        .par_iter()
+        .map(|&v| {
+            if v.is_finite() {
+                v.clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
     Grid3::from_vec(snow.dims(), data).expect("same length as the snow grid")
 }
 
@@ -22,7 +31,11 @@ mod tests {
 
     #[test]
     fn clamps_fill_fraction_and_cleans_non_finite() {
-        let g = Grid3::from_vec(Dims::new(1, 1, 5), vec![-1.0, 0.25, 2.0, f32::NAN, f32::INFINITY]).unwrap();
+        let g = Grid3::from_vec(
+            Dims::new(1, 1, 5),
+            vec![-1.0, 0.25, 2.0, f32::NAN, f32::INFINITY],
+        )
+        .unwrap();
         assert_eq!(surface_field(&g).as_slice(), &[0.0, 0.25, 1.0, 0.0, 0.0]);
     }
 }

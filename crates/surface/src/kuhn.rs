@@ -50,7 +50,10 @@ pub(crate) static CUBE_EDGES: LazyLock<Vec<CubeEdge>> = LazyLock::new(|| {
         for (dir, d) in DIRS.iter().enumerate() {
             let e = corner(c) + *d;
             if e.max_element() <= 1 {
-                edges.push(CubeEdge { base: corner(c), dir: dir as u8 });
+                edges.push(CubeEdge {
+                    base: corner(c),
+                    dir: dir as u8,
+                });
             }
         }
     }
@@ -60,8 +63,15 @@ pub(crate) static CUBE_EDGES: LazyLock<Vec<CubeEdge>> = LazyLock::new(|| {
 /// Index in [`CUBE_EDGES`] of the edge joining corners `a` and `b`.
 fn edge_id(a: u8, b: u8) -> u8 {
     let (pa, pb) = (corner(a), corner(b));
-    let (base, d) = if (pb - pa).min_element() >= 0 { (pa, pb - pa) } else { (pb, pa - pb) };
-    let dir = DIRS.iter().position(|x| *x == d).expect("tetrahedron edges are lattice edges");
+    let (base, d) = if (pb - pa).min_element() >= 0 {
+        (pa, pb - pa)
+    } else {
+        (pb, pa - pb)
+    };
+    let dir = DIRS
+        .iter()
+        .position(|x| *x == d)
+        .expect("tetrahedron edges are lattice edges");
     CUBE_EDGES
         .iter()
         .position(|e| e.base == base && e.dir as usize == dir)
@@ -71,7 +81,14 @@ fn edge_id(a: u8, b: u8) -> u8 {
 /// The six tetrahedra of a cube, as corner indices: the monotone paths from corner 0 to
 /// corner 7, one per permutation of the axes.
 pub(crate) fn tetrahedra() -> [[u8; 4]; 6] {
-    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     perms.map(|[a, b, _]| [0, 1 << a, (1 << a) | (1 << b), 7])
 }
 
@@ -85,7 +102,8 @@ pub(crate) struct Poly {
 }
 
 /// For each of the 256 corner patterns (bit `c` set = corner `c` inside), the polygons.
-pub(crate) static CASES: LazyLock<Vec<Vec<Poly>>> = LazyLock::new(|| (0..256u32).map(|m| case(m as u8)).collect());
+pub(crate) static CASES: LazyLock<Vec<Vec<Poly>>> =
+    LazyLock::new(|| (0..256u32).map(|m| case(m as u8)).collect());
 
 /// The polygons of the six tetrahedra for one corner pattern.
 fn case(mask: u8) -> Vec<Poly> {
@@ -98,11 +116,16 @@ fn case(mask: u8) -> Vec<Poly> {
             continue;
         }
         // Direction from the inside corners toward the outside ones: the outward normal.
-        let centroid = |s: &[u8]| s.iter().map(|&c| corner(c).as_vec3()).sum::<Vec3>() / s.len() as f32;
+        let centroid =
+            |s: &[u8]| s.iter().map(|&c| corner(c).as_vec3()).sum::<Vec3>() / s.len() as f32;
         let outward = centroid(&outs) - centroid(&ins);
         // The crossing edges in cyclic order.
         let pairs: Vec<(u8, u8)> = if ins.len() == 1 || outs.len() == 1 {
-            let (lone, rest) = if ins.len() == 1 { (ins[0], outs) } else { (outs[0], ins) };
+            let (lone, rest) = if ins.len() == 1 {
+                (ins[0], outs)
+            } else {
+                (outs[0], ins)
+            };
             rest.iter().map(|&r| (lone, r)).collect()
         } else {
             let (a, b, c, d) = (ins[0], ins[1], outs[0], outs[1]);
@@ -120,7 +143,10 @@ fn case(mask: u8) -> Vec<Poly> {
         }
         let mut e = [0u8; 4];
         e[..ids.len()].copy_from_slice(&ids);
-        out.push(Poly { n: ids.len() as u8, e });
+        out.push(Poly {
+            n: ids.len() as u8,
+            e,
+        });
     }
     out
 }
@@ -163,7 +189,9 @@ pub(crate) fn link_edges() -> Vec<(usize, usize)> {
 pub(crate) static SIMPLE: LazyLock<Vec<bool>> = LazyLock::new(|| {
     let edges = link_edges();
     let connected = |set: u16| -> bool {
-        let Some(start) = (0..14).find(|&i| set >> i & 1 == 1) else { return false };
+        let Some(start) = (0..14).find(|&i| set >> i & 1 == 1) else {
+            return false;
+        };
         let mut seen: u16 = 1 << start;
         loop {
             let before = seen;

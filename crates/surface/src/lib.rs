@@ -45,7 +45,9 @@ pub enum SurfaceError {
     #[error("snap must lie in 0 ..= 0.45 of an edge, got {0}")]
     Snap(f32),
     /// The mesh would not fit 32-bit indices.
-    #[error("the surface would have {vertices} vertices, more than 2^31; use a larger domain.voxel")]
+    #[error(
+        "the surface would have {vertices} vertices, more than 2^31; use a larger domain.voxel"
+    )]
     TooLarge {
         /// Vertices counted so far.
         vertices: u64,
@@ -61,7 +63,10 @@ pub fn extract_surface(
     threshold: f32,
 ) -> Result<TriMesh, SurfaceError> {
     if spec.dims != snow.dims() {
-        return Err(SurfaceError::DimsMismatch { field: snow.dims().as_array(), spec: spec.dims.as_array() });
+        return Err(SurfaceError::DimsMismatch {
+            field: snow.dims().as_array(),
+            spec: spec.dims.as_array(),
+        });
     }
     let mut field = surface_field(snow);
     blur_box3(&mut field, blur_passes);
@@ -71,9 +76,9 @@ pub fn extract_surface(
 /// Peak bytes of [`extract_surface`] on a grid of `dims`, beyond the caller's snow grid:
 /// the field copy and the blur's one scratch buffer (`blur_passes > 0`), or the field and the
 /// mesher's slab planes and the mesh. The mesh is estimated from the area of a snow cover
-/// that is a height field over x-z plus the domain's walls (about 4.5 triangles and 2.3
-/// vertices per crossed voxel column face with 1 to 3 blur passes, measured on blurred
-/// terrains), so a very convoluted snow shape can need more.
+/// that is a height field over x-z plus the domain's walls, at 8 triangles and 4 vertices
+/// per voxel face of that area (the 256³ benchmark terrain-plus-ball, blurred 3 times, has
+/// 6.4 and 3.2), so a very convoluted snow shape can need more.
 pub fn estimate_memory(dims: Dims, blur_passes: u32, threads: usize) -> MemoryEstimate {
     let cells = dims.len() as u64;
     let field = 4 * cells;
@@ -83,9 +88,13 @@ pub fn estimate_memory(dims: Dims, blur_passes: u32, threads: usize) -> MemoryEs
     let slab = plane * (6 * 5 + 4 * 4 + 3 + 3 * 16);
     let (nx, ny, nz) = (dims.nx as u64, dims.ny as u64, dims.nz as u64);
     let faces = nx * nz + 2 * (nx * ny + ny * nz);
-    let tris = faces * 9 / 2;
-    let verts = faces * 23 / 10;
+    let tris = faces * 8;
+    let verts = faces * 4;
     let mesh = tris * 12 + verts * 24;
     let bytes = field + scratch.max(slab * threads.max(1) as u64 + mesh);
-    MemoryEstimate::new("surface: blurred field, scratch and mesh", bytes, "a larger domain.voxel")
+    MemoryEstimate::new(
+        "surface: blurred field, scratch and mesh",
+        bytes,
+        "a larger domain.voxel",
+    )
 }

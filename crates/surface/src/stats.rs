@@ -194,7 +194,10 @@ mod tests {
             }
         }
         let s = mesh_stats(&m);
-        assert_eq!((s.boundary_edges, s.non_manifold_edges, s.misoriented_edges), (0, 0, 0));
+        assert_eq!(
+            (s.boundary_edges, s.non_manifold_edges, s.misoriented_edges),
+            (0, 0, 0)
+        );
         assert_eq!(s.non_manifold_vertices, 1);
     }
 }

@@ -42,7 +42,9 @@ pub struct TetraOptions {
 
 impl Default for TetraOptions {
     fn default() -> Self {
-        Self { snap: Some(DEFAULT_SNAP) }
+        Self {
+            snap: Some(DEFAULT_SNAP),
+        }
     }
 }
 
@@ -56,7 +58,11 @@ const CAND_RING: usize = 4;
 const SNAP_RING: usize = 3;
 
 /// The iso-surface `field = threshold` with default options ([`TetraOptions::default`]).
-pub fn marching_tetrahedra(field: &Grid3<f32>, spec: &GridSpec, threshold: f32) -> Result<TriMesh, SurfaceError> {
+pub fn marching_tetrahedra(
+    field: &Grid3<f32>,
+    spec: &GridSpec,
+    threshold: f32,
+) -> Result<TriMesh, SurfaceError> {
     marching_tetrahedra_with(field, spec, threshold, &TetraOptions::default())
 }
 
@@ -73,7 +79,10 @@ pub fn marching_tetrahedra_with(
 ) -> Result<TriMesh, SurfaceError> {
     let d = field.dims();
     if spec.dims != d {
-        return Err(SurfaceError::DimsMismatch { field: d.as_array(), spec: spec.dims.as_array() });
+        return Err(SurfaceError::DimsMismatch {
+            field: d.as_array(),
+            spec: spec.dims.as_array(),
+        });
     }
     if !threshold.is_finite() {
         return Err(SurfaceError::Threshold(threshold));
@@ -93,7 +102,11 @@ pub fn marching_tetrahedra_with(
     let (lo, hi) = field
         .as_slice()
         .par_chunks(1 << 16)
-        .map(|c| c.iter().map(|&v| clean(v)).fold((0.0f32, 0.0f32), |(a, b), v| (a.min(v), b.max(v))))
+        .map(|c| {
+            c.iter()
+                .map(|&v| clean(v))
+                .fold((0.0f32, 0.0f32), |(a, b), v| (a.min(v), b.max(v)))
+        })
         .reduce(|| (0.0, 0.0), |x, y| (x.0.min(y.0), x.1.max(y.1)));
     let lat = Lattice {
         field: field.as_slice(),
@@ -115,7 +128,9 @@ pub fn marching_tetrahedra_with(
     // its own vertices land on the next slab's first plane, which it shares).
     let total: usize = slabs.iter().map(|s| s.positions.len()).sum();
     if total >= TAG as usize {
-        return Err(SurfaceError::TooLarge { vertices: total as u64 });
+        return Err(SurfaceError::TooLarge {
+            vertices: total as u64,
+        });
     }
     let n_tris: usize = slabs.iter().map(|s| s.triangles.len()).sum();
     let mut mesh = TriMesh {
@@ -125,7 +140,8 @@ pub fn marching_tetrahedra_with(
     };
     for s in slabs {
         let off = mesh.positions.len() as u32;
-        mesh.triangles.extend(s.triangles.iter().map(|t| t.map(|x| x + off)));
+        mesh.triangles
+            .extend(s.triangles.iter().map(|t| t.map(|x| x + off)));
         mesh.positions.extend_from_slice(&s.positions);
         mesh.normals.extend_from_slice(&s.normals);
     }
@@ -238,12 +254,27 @@ impl<'a> Slab<'a> {
         let np = lat.n[1] * lat.n[2];
         let snapping = lat.snap >= 0.0;
         let vals = (0..VALUE_RING)
-            .map(|_| Plane { id: i64::MIN, v: vec![0.0; np], ins: vec![0; np], row: vec![0; lat.n[1]] })
+            .map(|_| Plane {
+                id: i64::MIN,
+                v: vec![0.0; np],
+                ins: vec![0; np],
+                row: vec![0; lat.n[1]],
+            })
             .collect();
         let cands = (0..CAND_RING)
-            .map(|_| Cand { id: i64::MIN, key: vec![f32::INFINITY; if snapping { np } else { 0 }], list: Vec::new() })
+            .map(|_| Cand {
+                id: i64::MIN,
+                key: vec![f32::INFINITY; if snapping { np } else { 0 }],
+                list: Vec::new(),
+            })
             .collect();
-        let snaps = (0..SNAP_RING).map(|_| Snapped { id: i64::MIN, flag: vec![0; np], list: Vec::new() }).collect();
+        let snaps = (0..SNAP_RING)
+            .map(|_| Snapped {
+                id: i64::MIN,
+                flag: vec![0; np],
+                list: Vec::new(),
+            })
+            .collect();
         let edge_map = CUBE_EDGES
             .iter()
             .map(|e| {
@@ -256,7 +287,13 @@ impl<'a> Slab<'a> {
                 }
             })
             .collect();
-        Self { lat, vals, cands, snaps, edge_map }
+        Self {
+            lat,
+            vals,
+            cands,
+            snaps,
+            edge_map,
+        }
     }
 
     // ----- plane rings -------------------------------------------------------------------
@@ -333,7 +370,14 @@ impl<'a> Slab<'a> {
         let lat = self.lat;
         let [n0, ny1, nz1] = lat.n;
         let (t, snap) = (lat.t, lat.snap);
-        let mut c = std::mem::replace(&mut self.cands[slot], Cand { id: p, key: Vec::new(), list: Vec::new() });
+        let mut c = std::mem::replace(
+            &mut self.cands[slot],
+            Cand {
+                id: p,
+                key: Vec::new(),
+                list: Vec::new(),
+            },
+        );
         for &jk in &c.list {
             c.key[jk as usize] = f32::INFINITY;
         }
@@ -348,33 +392,53 @@ impl<'a> Slab<'a> {
                 // Only rows next to a mixed row can hold points with crossing edges.
                 let (j0, j1) = (j.saturating_sub(1), (j + 1).min(ny1 - 1));
                 let first = planes[0].row[j0];
-                let uniform = first != 2 && planes.iter().all(|q| q.row[j0..=j1].iter().all(|&r| r == first));
+                let uniform = first != 2
+                    && planes
+                        .iter()
+                        .all(|q| q.row[j0..=j1].iter().all(|&r| r == first));
                 if uniform {
                     continue;
                 }
                 let interior = j > 0 && j + 1 < ny1;
-                for k in 0..nz1 {
-                    let jk = j * nz1 + k;
-                    let v = pl.v[jk];
-                    if (v - t).abs() > limit {
+                let row = &pl.v[j * nz1..][..nz1];
+                for (ci, chunk) in row.chunks(16).enumerate() {
+                    // Branch-free test of 16 values at a time (vectorises), then the few hits.
+                    if !chunk
+                        .iter()
+                        .fold(false, |a, &v| a | ((v - t).abs() <= limit))
+                    {
                         continue;
                     }
-                    let side = v > t;
-                    let (mut mask, mut s_max) = (0u16, 0.0f32);
-                    for (b, nb) in NEIGHBOURS.iter().enumerate() {
-                        let w = if interior && k > 0 && k + 1 < nz1 {
-                            planes[(1 + nb.x) as usize].v[(jk as isize + nb.y as isize * nz1 as isize + nb.z as isize) as usize]
-                        } else {
-                            self.val(p + nb.x as i64, j as i64 + nb.y as i64, k as i64 + nb.z as i64)
-                        };
-                        if (w > t) != side {
-                            mask |= 1 << b;
-                            s_max = s_max.max((t - v) / (w - v));
+                    for k in ci * 16..ci * 16 + chunk.len() {
+                        let jk = j * nz1 + k;
+                        let v = pl.v[jk];
+                        if (v - t).abs() > limit {
+                            continue;
                         }
-                    }
-                    if mask != 0 && s_max <= snap && simple[mask as usize] {
-                        c.key[jk] = s_max;
-                        c.list.push(jk as u32);
+                        let side = v > t;
+                        let (mut mask, mut s_max) = (0u16, 0.0f32);
+                        for (b, nb) in NEIGHBOURS.iter().enumerate() {
+                            let w = if interior && k > 0 && k + 1 < nz1 {
+                                planes[(1 + nb.x) as usize].v[(jk as isize
+                                    + nb.y as isize * nz1 as isize
+                                    + nb.z as isize)
+                                    as usize]
+                            } else {
+                                self.val(
+                                    p + nb.x as i64,
+                                    j as i64 + nb.y as i64,
+                                    k as i64 + nb.z as i64,
+                                )
+                            };
+                            if (w > t) != side {
+                                mask |= 1 << b;
+                                s_max = s_max.max((t - v) / (w - v));
+                            }
+                        }
+                        if mask != 0 && s_max <= snap && simple[mask as usize] {
+                            c.key[jk] = s_max;
+                            c.list.push(jk as u32);
+                        }
                     }
                 }
             }
@@ -399,7 +463,14 @@ impl<'a> Slab<'a> {
             self.ensure_cand(q);
         }
         let [_, ny1, nz1] = self.lat.n;
-        let mut s = std::mem::replace(&mut self.snaps[slot], Snapped { id: p, flag: Vec::new(), list: Vec::new() });
+        let mut s = std::mem::replace(
+            &mut self.snaps[slot],
+            Snapped {
+                id: p,
+                flag: Vec::new(),
+                list: Vec::new(),
+            },
+        );
         for &jk in &s.list {
             s.flag[jk as usize] = 0;
         }
@@ -490,7 +561,9 @@ impl<'a> Slab<'a> {
             let v = self.val(p, j, k);
             let g2: Vec3 = NEIGHBOURS
                 .iter()
-                .map(|nb| nb.as_vec3() * (self.val(p + nb.x as i64, j + nb.y as i64, k + nb.z as i64) - v))
+                .map(|nb| {
+                    nb.as_vec3() * (self.val(p + nb.x as i64, j + nb.y as i64, k + nb.z as i64) - v)
+                })
                 .sum();
             (-g2).normalize_or(Vec3::Y)
         };
@@ -504,7 +577,11 @@ impl<'a> Slab<'a> {
         pend.clear();
         let sn = self.snapped(q);
         for &jk in &sn.list {
-            let a = IVec3::new(q as i32, (jk as usize / nz1) as i32, (jk as usize % nz1) as i32);
+            let a = IVec3::new(
+                q as i32,
+                (jk as usize / nz1) as i32,
+                (jk as usize % nz1) as i32,
+            );
             let (p, n) = self.point_vertex(a);
             table[jk as usize * 4 + 3] = TAG | pend.push(p, n);
         }
@@ -545,7 +622,10 @@ impl<'a> Slab<'a> {
                 continue;
             }
             let (a0, a1) = (&p0.ins[j * nz1..][..nz1], &p1.ins[j * nz1..][..nz1]);
-            let (b0, b1) = (&p0.ins[(j + 1) * nz1..][..nz1], &p1.ins[(j + 1) * nz1..][..nz1]);
+            let (b0, b1) = (
+                &p0.ins[(j + 1) * nz1..][..nz1],
+                &p1.ins[(j + 1) * nz1..][..nz1],
+            );
             // Corner bit c = dx + 2 dy + 4 dz; `col` holds the dz = 0 half of a cube.
             let col = |k: usize| a0[k] | a1[k] << 1 | b0[k] << 2 | b1[k] << 3;
             let mut lo = col(0);
@@ -616,13 +696,19 @@ impl<'a> Slab<'a> {
                 }
             }
             if main.positions.len() + pend.positions.len() >= TAG as usize {
-                return Err(SurfaceError::TooLarge { vertices: (main.positions.len() + pend.positions.len()) as u64 });
+                return Err(SurfaceError::TooLarge {
+                    vertices: (main.positions.len() + pend.positions.len()) as u64,
+                });
             }
             // 3. Triangles of the mixed cubes.
             let pend_off = main.len();
             let resolve = |x: u32, base: u32| if x & TAG != 0 { base + (x & !TAG) } else { x };
             let pos = |v: u32| {
-                if v < pend_off { main.positions[v as usize] } else { pend.positions[(v - pend_off) as usize] }
+                if v < pend_off {
+                    main.positions[v as usize]
+                } else {
+                    pend.positions[(v - pend_off) as usize]
+                }
             };
             let cases = &*CASES;
             for &(jk, code) in &mixed {
@@ -667,6 +753,10 @@ impl<'a> Slab<'a> {
             }
             std::mem::swap(&mut cur, &mut next);
         }
-        Ok(SlabOut { positions: main.positions, normals: main.normals, triangles: tris })
+        Ok(SlabOut {
+            positions: main.positions,
+            normals: main.normals,
+            triangles: tris,
+        })
     }
 }

@@ -8,7 +8,11 @@ use snowscape_core::{Dims, Grid3, GridSpec, TriMesh};
 use snowscape_surface::*;
 
 fn unit_spec(d: Dims) -> GridSpec {
-    GridSpec { origin: Vec3::ZERO, voxel: 1.0, dims: d }
+    GridSpec {
+        origin: Vec3::ZERO,
+        voxel: 1.0,
+        dims: d,
+    }
 }
 
 /// Padded lattice value (voxel centres; zero outside the grid).
@@ -36,7 +40,12 @@ fn pl_value(f: &Grid3<f32>, p: Vec3) -> f64 {
     }
     let mut ax = [0usize, 1, 2];
     ax.sort_by(|&a, &b| fr[b].partial_cmp(&fr[a]).unwrap());
-    let w = [1.0 - fr[ax[0]], fr[ax[0]] - fr[ax[1]], fr[ax[1]] - fr[ax[2]], fr[ax[2]]];
+    let w = [
+        1.0 - fr[ax[0]],
+        fr[ax[0]] - fr[ax[1]],
+        fr[ax[1]] - fr[ax[2]],
+        fr[ax[2]],
+    ];
     let mut at = c;
     let mut v = w[0] * lattice(f, at) as f64;
     for s in 0..3 {
@@ -48,14 +57,20 @@ fn pl_value(f: &Grid3<f32>, p: Vec3) -> f64 {
 
 /// Is `p` a lattice point (a snapped vertex)?
 fn at_lattice_point(p: Vec3) -> bool {
-    (p + Vec3::splat(0.5)).to_array().iter().all(|x| (x - x.round()).abs() < 1e-5)
+    (p + Vec3::splat(0.5))
+        .to_array()
+        .iter()
+        .all(|x| (x - x.round()).abs() < 1e-5)
 }
 
 fn grid_strategy(max_x: usize, max_yz: usize) -> impl Strategy<Value = Grid3<f32>> {
     (1..=max_x, 1..=max_yz, 1..=max_yz).prop_flat_map(|(a, b, c)| {
         let d = Dims::new(a, b, c);
-        prop::collection::vec(prop_oneof![3 => 0.0f32..1.0, 1 => Just(0.0f32), 1 => Just(1.0f32)], d.len())
-            .prop_map(move |v| Grid3::from_vec(d, v).unwrap())
+        prop::collection::vec(
+            prop_oneof![3 => 0.0f32..1.0, 1 => Just(0.0f32), 1 => Just(1.0f32)],
+            d.len(),
+        )
+        .prop_map(move |v| Grid3::from_vec(d, v).unwrap())
     })
 }
 
@@ -68,7 +83,10 @@ fn check_closed(m: &TriMesh) -> MeshStats {
         assert!((n.length() - 1.0).abs() < 1e-4);
     }
     if !m.is_empty() {
-        assert!(s.volume > 0.0, "outward orientation gives positive volume: {s:?}");
+        assert!(
+            s.volume > 0.0,
+            "outward orientation gives positive volume: {s:?}"
+        );
     }
     s
 }
@@ -143,16 +161,37 @@ fn voxel_sphere_radius_20_has_euler_2_and_its_volume() {
         // of the analytic volume, and every pass within 1 % of the shrunk sphere.
         let r_blur = 20.0 - passes as f64 * (2.0 / 3.0) / 20.0;
         let rel_blur = s.volume / (4.0 / 3.0 * std::f64::consts::PI * r_blur.powi(3)) - 1.0;
-        eprintln!("sphere r=20, {passes} passes: {} triangles, volume {:+.3} % vs analytic, {:+.3} % vs shrunk", s.triangles, rel * 100.0, rel_blur * 100.0);
+        eprintln!(
+            "sphere r=20, {passes} passes: {} triangles, volume {:+.3} % vs analytic, {:+.3} % vs shrunk",
+            s.triangles,
+            rel * 100.0,
+            rel_blur * 100.0
+        );
         if passes <= 1 {
-            assert!(rel.abs() < 0.01, "passes {passes}: volume {} vs {analytic}", s.volume);
+            assert!(
+                rel.abs() < 0.01,
+                "passes {passes}: volume {} vs {analytic}",
+                s.volume
+            );
         }
-        assert!(rel_blur.abs() < 0.01, "passes {passes}: volume {}", s.volume);
+        assert!(
+            rel_blur.abs() < 0.01,
+            "passes {passes}: volume {}",
+            s.volume
+        );
         // Normals point away from the centre (blocky without blur, close to radial with it).
         let c = Vec3::splat(24.0);
-        let min_dot = m.positions.iter().zip(&m.normals).map(|(p, n)| n.dot((*p - c).normalize())).fold(1.0f32, f32::min);
+        let min_dot = m
+            .positions
+            .iter()
+            .zip(&m.normals)
+            .map(|(p, n)| n.dot((*p - c).normalize()))
+            .fold(1.0f32, f32::min);
         eprintln!("  smallest cos(normal, radial) {min_dot:.3}");
-        assert!(min_dot > if passes == 0 { 0.5 } else { 0.9 }, "passes {passes}: {min_dot}");
+        assert!(
+            min_dot > if passes == 0 { 0.5 } else { 0.9 },
+            "passes {passes}: {min_dot}"
+        );
     }
 }
 
@@ -164,7 +203,11 @@ fn torus_has_euler_0() {
     for i in 0..n {
         for j in 0..n / 2 {
             for k in 0..n {
-                let p = Vec3::new(i as f32 + 0.5 - c, j as f32 + 0.5 - n as f32 / 4.0, k as f32 + 0.5 - c);
+                let p = Vec3::new(
+                    i as f32 + 0.5 - c,
+                    j as f32 + 0.5 - n as f32 / 4.0,
+                    k as f32 + 0.5 - c,
+                );
                 let q = (Vec3::new(p.x, 0.0, p.z).length() - big_r, p.y);
                 *g.get_mut(i, j, k) = ((q.0 * q.0 + q.1 * q.1).sqrt() <= r) as u8 as f32;
             }
@@ -177,9 +220,17 @@ fn torus_has_euler_0() {
         let s = check_closed(&m);
         assert_eq!(s.euler_characteristic, 0, "{s:?}");
         let (ra, rv) = (s.volume / analytic - 1.0, s.volume / voxels - 1.0);
-        eprintln!("torus, {passes} passes: volume {:+.2} % vs analytic, {:+.2} % vs voxel count", ra * 100.0, rv * 100.0);
+        eprintln!(
+            "torus, {passes} passes: volume {:+.2} % vs analytic, {:+.2} % vs voxel count",
+            ra * 100.0,
+            rv * 100.0
+        );
         // A thin tube (r = 5 voxels) shrinks under the blur at the 0.5 level.
-        assert!(rv.abs() < 0.01 + 0.04 * passes as f64, "{} vs {voxels}", s.volume);
+        assert!(
+            rv.abs() < 0.01 + 0.04 * passes as f64,
+            "{} vs {voxels}",
+            s.volume
+        );
     }
 }
 
@@ -187,7 +238,11 @@ fn torus_has_euler_0() {
 fn full_grid_closes_at_the_domain_boundary_and_sits_in_world_coordinates() {
     let d = Dims::new(3, 4, 5);
     let g = Grid3::filled(d, 1.0f32);
-    let spec = GridSpec { origin: Vec3::new(1.0, -2.0, 3.0), voxel: 0.1, dims: d };
+    let spec = GridSpec {
+        origin: Vec3::new(1.0, -2.0, 3.0),
+        voxel: 0.1,
+        dims: d,
+    };
     let m = marching_tetrahedra(&g, &spec, 0.5).unwrap();
     let s = check_closed(&m);
     assert_eq!(s.euler_characteristic, 2);
@@ -195,16 +250,26 @@ fn full_grid_closes_at_the_domain_boundary_and_sits_in_world_coordinates() {
     // exactly on the domain box.
     let b = m.bounds();
     assert!((b.min - spec.origin).abs().max_element() < 1e-5, "{b:?}");
-    assert!((b.max - (spec.origin + spec.size())).abs().max_element() < 1e-5, "{b:?}");
+    assert!(
+        (b.max - (spec.origin + spec.size())).abs().max_element() < 1e-5,
+        "{b:?}"
+    );
     // Faces are exact; the box's edges and corners are bevelled by the tetrahedra.
-    assert!(s.volume < 0.3 * 0.4 * 0.5 && s.volume > 0.9 * 0.3 * 0.4 * 0.5, "{s:?}");
+    assert!(
+        s.volume < 0.3 * 0.4 * 0.5 && s.volume > 0.9 * 0.3 * 0.4 * 0.5,
+        "{s:?}"
+    );
 }
 
 #[test]
 fn single_voxel_is_an_octahedron_like_closed_blob_around_its_centre() {
     let d = Dims::new(1, 1, 1);
     let g = Grid3::filled(d, 1.0f32);
-    let spec = GridSpec { origin: Vec3::new(0.0, 0.0, 0.0), voxel: 2.0, dims: d };
+    let spec = GridSpec {
+        origin: Vec3::new(0.0, 0.0, 0.0),
+        voxel: 2.0,
+        dims: d,
+    };
     let m = marching_tetrahedra(&g, &spec, 0.5).unwrap();
     let s = check_closed(&m);
     assert_eq!(s.euler_characteristic, 2);
@@ -213,32 +278,64 @@ fn single_voxel_is_an_octahedron_like_closed_blob_around_its_centre() {
     for p in &m.positions {
         // Half-way along edges of length h, h√2 or h√3 from the centre.
         let r = p.distance(Vec3::ONE);
-        assert!([1.0, 2f32.sqrt(), 3f32.sqrt()].iter().any(|x| (r - x).abs() < 1e-5), "{r}");
+        assert!(
+            [1.0, 2f32.sqrt(), 3f32.sqrt()]
+                .iter()
+                .any(|x| (r - x).abs() < 1e-5),
+            "{r}"
+        );
     }
 }
 
 #[test]
 fn empty_field_gives_empty_mesh() {
     let g = Grid3::new(Dims::new(4, 4, 4));
-    assert!(marching_tetrahedra(&g, &unit_spec(g.dims()), 0.5).unwrap().is_empty());
+    assert!(
+        marching_tetrahedra(&g, &unit_spec(g.dims()), 0.5)
+            .unwrap()
+            .is_empty()
+    );
     let g: Grid3<f32> = Grid3::new(Dims::new(0, 4, 4));
-    assert!(marching_tetrahedra(&g, &unit_spec(g.dims()), 0.5).unwrap().is_empty());
+    assert!(
+        marching_tetrahedra(&g, &unit_spec(g.dims()), 0.5)
+            .unwrap()
+            .is_empty()
+    );
 }
 
 #[test]
 fn bad_inputs_are_errors_not_panics() {
     let g = Grid3::filled(Dims::new(2, 2, 2), 1.0f32);
     let spec = unit_spec(g.dims());
-    assert!(matches!(marching_tetrahedra(&g, &spec, f32::NAN), Err(SurfaceError::Threshold(_))));
-    let bad = GridSpec { dims: Dims::new(2, 2, 3), ..spec };
-    assert!(matches!(marching_tetrahedra(&g, &bad, 0.5), Err(SurfaceError::DimsMismatch { .. })));
+    assert!(matches!(
+        marching_tetrahedra(&g, &spec, f32::NAN),
+        Err(SurfaceError::Threshold(_))
+    ));
+    let bad = GridSpec {
+        dims: Dims::new(2, 2, 3),
+        ..spec
+    };
+    assert!(matches!(
+        marching_tetrahedra(&g, &bad, 0.5),
+        Err(SurfaceError::DimsMismatch { .. })
+    ));
     let bad = GridSpec { voxel: 0.0, ..spec };
-    assert!(matches!(marching_tetrahedra(&g, &bad, 0.5), Err(SurfaceError::Voxel(_))));
+    assert!(matches!(
+        marching_tetrahedra(&g, &bad, 0.5),
+        Err(SurfaceError::Voxel(_))
+    ));
     let o = TetraOptions { snap: Some(0.7) };
-    assert!(matches!(marching_tetrahedra_with(&g, &spec, 0.5, &o), Err(SurfaceError::Snap(_))));
+    assert!(matches!(
+        marching_tetrahedra_with(&g, &spec, 0.5, &o),
+        Err(SurfaceError::Snap(_))
+    ));
     // NaN and infinite voxels count as empty; a negative threshold still closes.
     let g = Grid3::from_vec(Dims::new(2, 1, 1), vec![f32::NAN, f32::INFINITY]).unwrap();
-    assert!(marching_tetrahedra(&g, &unit_spec(g.dims()), 0.5).unwrap().is_empty());
+    assert!(
+        marching_tetrahedra(&g, &unit_spec(g.dims()), 0.5)
+            .unwrap()
+            .is_empty()
+    );
     // (The enclosed region is then the outside, so the signed volume is negative.)
     let g = Grid3::filled(Dims::new(3, 3, 3), -1.0f32);
     let s = mesh_stats(&marching_tetrahedra(&g, &unit_spec(g.dims()), -0.5).unwrap());
@@ -281,17 +378,35 @@ fn snapping_removes_slivers_without_holes() {
     let raw = marching_tetrahedra_with(&f, &spec, t, &TetraOptions { snap: None }).unwrap();
     let snapped = marching_tetrahedra(&f, &spec, t).unwrap();
     let (sr, ss) = (check_closed(&raw), check_closed(&snapped));
-    let tiny = |m: &TriMesh| (0..m.len()).filter(|&i| {
-        let [a, b, c] = m.corners(i);
-        (b - a).cross(c - a).length() < 1e-4
-    }).count();
-    eprintln!("raw {} tris, {} tiny; snapped {} tris, {} tiny", sr.triangles, tiny(&raw), ss.triangles, tiny(&snapped));
+    let tiny = |m: &TriMesh| {
+        (0..m.len())
+            .filter(|&i| {
+                let [a, b, c] = m.corners(i);
+                (b - a).cross(c - a).length() < 1e-4
+            })
+            .count()
+    };
+    eprintln!(
+        "raw {} tris, {} tiny; snapped {} tris, {} tiny",
+        sr.triangles,
+        tiny(&raw),
+        ss.triangles,
+        tiny(&snapped)
+    );
     assert!(tiny(&raw) > 100);
     // Only an independent set of points is snapped (no two neighbours), which keeps the proof
     // of manifoldness local; in clusters of near-level points some slivers remain.
-    assert!(tiny(&snapped) * 10 < tiny(&raw) * 6, "{} vs {}", tiny(&snapped), tiny(&raw));
+    assert!(
+        tiny(&snapped) * 10 < tiny(&raw) * 6,
+        "{} vs {}",
+        tiny(&snapped),
+        tiny(&raw)
+    );
     assert!(ss.triangles < sr.triangles);
-    assert_eq!(ss.euler_characteristic, sr.euler_characteristic, "snapping keeps the topology");
+    assert_eq!(
+        ss.euler_characteristic, sr.euler_characteristic,
+        "snapping keeps the topology"
+    );
     assert!((ss.volume - sr.volume).abs() < 1e-3 * sr.volume);
 }
 
@@ -306,7 +421,13 @@ fn exact_hits_of_a_blurred_binary_field_are_merged() {
     let raw = marching_tetrahedra_with(&f, &spec, t, &TetraOptions { snap: None }).unwrap();
     let snapped = marching_tetrahedra(&f, &spec, t).unwrap();
     let (sr, ss) = (check_closed(&raw), check_closed(&snapped));
-    eprintln!("exact hits: raw {} tris, {} zero-area; snapped {} tris, {} zero-area", sr.triangles, zero_area(&raw), ss.triangles, zero_area(&snapped));
+    eprintln!(
+        "exact hits: raw {} tris, {} zero-area; snapped {} tris, {} zero-area",
+        sr.triangles,
+        zero_area(&raw),
+        ss.triangles,
+        zero_area(&snapped)
+    );
     assert!(zero_area(&raw) > 100);
     assert!(zero_area(&snapped) * 10 < zero_area(&raw) * 6);
     assert_eq!(ss.euler_characteristic, sr.euler_characteristic);
@@ -318,11 +439,15 @@ fn same_mesh_for_any_thread_count() {
     blur_box3(&mut f, 2);
     let spec = unit_spec(f.dims());
     let run = |n| {
-        rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(|| {
-            let mut g = f.clone();
-            blur_box3(&mut g, 1);
-            (g, marching_tetrahedra(&f, &spec, 0.45).unwrap())
-        })
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut g = f.clone();
+                blur_box3(&mut g, 1);
+                (g, marching_tetrahedra(&f, &spec, 0.45).unwrap())
+            })
     };
     let (g1, m1) = run(1);
     let (g3, m3) = run(3);
