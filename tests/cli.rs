@@ -21,7 +21,8 @@ fn scenes_lists_the_builtins_and_new_prints_checkable_toml() {
         fs::write(&p, &o.stdout).unwrap();
         let o = run(&["check", p.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
-        assert!(String::from_utf8_lossy(&o.stdout).contains("voxelize"), "{}", text(&o));
+        let said = String::from_utf8_lossy(&o.stdout);
+        assert!(said.contains("grid:") && said.contains("memory:"), "{}", text(&o));
     }
     let o = run(&["new", "igloo"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));

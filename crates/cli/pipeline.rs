@@ -64,18 +64,6 @@ impl StageSet {
         }
         Ok(s)
     }
-
-    /// Names of the stages that run, in order.
-    pub fn names(&self) -> Vec<&'static str> {
-        let mut v = vec!["voxelize"];
-        if self.accumulate {
-            v.push("accumulate");
-        }
-        if self.render {
-            v.push("render");
-        }
-        v
-    }
 }
 
 /// How a run is performed.
