@@ -118,8 +118,7 @@ pub fn accumulate_from(
     let (n_parcels, drift) = match source {
         Source::Sky => {
             let n = (p.depth as f64 / h as f64 * m as f64 * n_cols as f64).round() as u64;
-            let t_fall = spec.size().y / flake.terminal_speed;
-            (n, Vec3::new(u_top.x, 0.0, u_top.z) * t_fall)
+            (n, fall_drift(&field, &flake, top, spec.origin.y))
         }
         Source::Point { parcels, .. } => (parcels, Vec3::ZERO),
     };
@@ -167,6 +166,7 @@ pub fn accumulate_from(
             t_max,
             downwind,
             m,
+            col_top: &state.col_top,
         };
         // Flights, in parallel against the grid at the batch's start.
         let chunks: Vec<(u64, Vec<(Landing, u32, u32)>, Vec<u32>)> = (b0..b1)
@@ -215,6 +215,7 @@ pub fn accumulate_from(
                         t_max,
                         downwind,
                         m,
+                        col_top: &state.col_top,
                     };
                     let mut r = rng::stream(seed, "accumulate", pi);
                     let rel = release(pi, &mut r);
@@ -268,6 +269,23 @@ pub(crate) struct AccumulateCounts {
     pub retraced: u64,
     pub forced: u64,
     pub parcels_per_voxel: u8,
+}
+
+/// Sideways drift of a flake falling in the free-air mean wind from `top` to the ground
+/// (or the domain's bottom): the release plane is shifted upwind by this much.
+fn fall_drift(field: &VortexField, flake: &FlakeType, top: f32, bottom: f32) -> Vec3 {
+    let ground = field.boundary.map(|b| b.ground_y).unwrap_or(bottom);
+    let still = FlakeType { flutter_sigma: 0.0, ..*flake };
+    let x0 = Vec3::new(0.0, top, 0.0);
+    let mut f = crate::flake::Flake::at_rest_in(x0, field.mean_velocity(x0), &still, Vec3::ZERO);
+    let dt = 0.01;
+    for _ in 0..100_000 {
+        if f.x.y <= ground {
+            break;
+        }
+        f.step(field.mean_velocity(f.x), &still, dt, Vec3::ZERO);
+    }
+    Vec3::new(f.x.x, 0.0, f.x.z)
 }
 
 /// A stride coprime with `n` near n/φ, so consecutive parcels of a round land far apart.

@@ -106,6 +106,8 @@ pub(crate) struct Tracer<'a> {
     pub downwind: Vec3,
     /// Parcels per full voxel.
     pub m: u8,
+    /// Per column: one above the highest solid or snow voxel.
+    pub col_top: &'a [u16],
 }
 
 /// A parcel's start.
@@ -173,7 +175,12 @@ impl Tracer<'_> {
                     return Landing::Escaped;
                 }
             } else {
-                // Released upwind: escaped if it moves away instead of coming in.
+                // Released upwind: it lands outside (escaped) when it sinks below the ground
+                // at the nearest edge column, or when it moves away instead of coming in.
+                let (ei, ek) = (q.x.clamp(0.0, nx - 1.0) as usize, q.z.clamp(0.0, nz - 1.0) as usize);
+                if q.y < self.col_top[ei * d.nz + ek] as f32 {
+                    return Landing::Escaped;
+                }
                 let away = (q.x < 0.0 && f.v.x <= 0.0)
                     || (q.x >= nx && f.v.x >= 0.0)
                     || (q.z < 0.0 && f.v.z <= 0.0)

@@ -160,6 +160,8 @@ pub struct VortexField {
     /// Time since the start, seconds.
     pub time: f32,
     shedders: Vec<Shedder>,
+    obstacles: Vec<Obstacle>,
+    ground_y: Option<f32>,
     shedding: f32,
     turbulence: f32,
     seed: u64,
@@ -200,6 +202,8 @@ impl VortexField {
             bounds,
             time: 0.0,
             shedders: Vec::new(),
+            obstacles: obstacles.to_vec(),
+            ground_y,
             shedding: p.shedding,
             turbulence: p.turbulence,
             seed,
@@ -235,6 +239,44 @@ impl VortexField {
             }
             None => self.mean,
         }
+    }
+
+    /// Factor (0..1) on the mean wind in the separation bubble behind obstacles: 0.2 at
+    /// the lee face, rising linearly to 1 at 5 heights downwind, under a bubble that falls
+    /// from the obstacle's top to the ground over that length (the recirculation zone of a
+    /// wall or fence is about 5–10 heights long; Tabler 1980). Used before the projection,
+    /// which then turns the flow over the bubble instead of through it.
+    pub fn wake_factor(&self, p: Vec3) -> f32 {
+        let u_h = Vec3::new(self.mean.x, 0.0, self.mean.z);
+        let u = u_h.length();
+        if u < 0.05 || self.shedding <= 0.0 {
+            return 1.0;
+        }
+        let d = u_h / u;
+        let cross = Vec3::Y.cross(d);
+        let mut f = 1.0f32;
+        for o in &self.obstacles {
+            let b = o.bounds;
+            let c = b.center();
+            let half = 0.5 * b.size();
+            let along = half.x * d.x.abs() + half.z * d.z.abs();
+            let across = half.x * cross.x.abs() + half.z * cross.z.abs();
+            let g = self.ground_y.unwrap_or(b.min.y).max(b.min.y - 1.0);
+            let height = (b.max.y - g).max(1e-3);
+            let l_w = 5.0 * height;
+            let r = p - c;
+            let s = r.dot(d) - along;
+            if s <= 0.0 || s >= l_w {
+                continue;
+            }
+            let lateral = r.dot(cross).abs() - across;
+            let w_l = if lateral <= 0.0 { 1.0 } else { (1.0 - lateral / (0.5 * height)).max(0.0) };
+            let bubble = height * (1.0 - s / l_w);
+            if p.y - g < bubble && w_l > 0.0 {
+                f = f.min(1.0 - 0.8 * (1.0 - s / l_w) * w_l);
+            }
+        }
+        f
     }
 
     /// The part of the velocity the vortex elements induce at `p`.

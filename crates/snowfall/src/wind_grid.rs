@@ -5,7 +5,8 @@
 //! trilinear interpolation (one lookup, eight cells).
 //!
 //! Obstacles: the **mean wind** is made to flow around them. It is sampled onto the faces of
-//! a staggered (MAC) grid, faces touching a solid cell are closed (u·n = 0), and a pressure
+//! a staggered (MAC) grid, slowed in the separation bubble behind each obstacle
+//! ([`VortexField::wake_factor`]), faces touching a solid cell are closed (u·n = 0), and a pressure
 //! projection (conjugate gradients, Jacobi preconditioned; open sides and top held at p = 0,
 //! the bottom closed) removes its divergence, so the air speeds up over a wall, slows in front
 //! of it and passes around a post instead of vanishing into it. The **vortex part** of each
@@ -218,7 +219,7 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
             for k in 0..nz {
                 if open_x(i, j, k) {
                     let p = o + h * Vec3::new(i as f32, j as f32 + 0.5, k as f32 + 0.5);
-                    ux[ix(i, j, k)] = field.mean_velocity(p).x;
+                    ux[ix(i, j, k)] = field.mean_velocity(p).x * field.wake_factor(p);
                 }
             }
         }
@@ -238,7 +239,7 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
             for k in 0..=nz {
                 if open_z(i, j, k) {
                     let p = o + h * Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32);
-                    uz[iz(i, j, k)] = field.mean_velocity(p).z;
+                    uz[iz(i, j, k)] = field.mean_velocity(p).z * field.wake_factor(p);
                 }
             }
         }
