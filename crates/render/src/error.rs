@@ -15,7 +15,9 @@ pub enum RenderError {
         expected: String,
     },
     /// The camera cannot form an image.
-    #[error("the camera cannot form an image (eye on the target, up along the view, fov outside 0..180 or zero size)")]
+    #[error(
+        "the camera cannot form an image (eye on the target, up along the view, fov outside 0..180 or zero size)"
+    )]
     Camera,
     /// The snow grid's data does not match its spec.
     #[error("the snow grid has dims {grid:?} but its spec says {spec:?}")]

@@ -62,7 +62,16 @@ pub fn render_film(
     let needs = |x: usize, y: usize| -> bool {
         let c = &first[y * w + x];
         let (dc, dp) = (display(c.full, exposure), display(c.polygon, exposure));
-        for (ox, oy) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+        for (ox, oy) in [
+            (-1i64, -1i64),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ] {
             let (nx, ny) = (x as i64 + ox, y as i64 + oy);
             if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
                 continue;
@@ -97,8 +106,10 @@ pub fn render_film(
                 for s in 0..spp {
                     // Stratum s of a k×k grid, jittered within the middle half of the stratum.
                     let (sx, sy) = ((s % k) as f32, (s / k) as f32);
-                    let jx = 0.25 + 0.5 * rng::hash01(seed, "render-aa", pix * 128 + 2 * s as u64) as f32;
-                    let jy = 0.25 + 0.5 * rng::hash01(seed, "render-aa", pix * 128 + 2 * s as u64 + 1) as f32;
+                    let jx = 0.25
+                        + 0.5 * rng::hash01(seed, "render-aa", pix * 128 + 2 * s as u64) as f32;
+                    let jy = 0.25
+                        + 0.5 * rng::hash01(seed, "render-aa", pix * 128 + 2 * s as u64 + 1) as f32;
                     let rows_k = spp.div_ceil(k) as f32;
                     let px = x as f32 + (sx + jx) / k as f32;
                     let py = y as f32 + (sy + jy) / rows_k;
@@ -121,5 +132,10 @@ pub fn render_film(
         full.extend(f);
         polygon.extend(p);
     }
-    Film { full, polygon, rays: (w * h) as u64 + refined * spp as u64, refined }
+    Film {
+        full,
+        polygon,
+        rays: (w * h) as u64 + refined * spp as u64,
+        refined,
+    }
 }

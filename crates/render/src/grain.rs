@@ -2,18 +2,18 @@
 //! from the texture crate's cellular grain field (seed 6.2's specular 2-D texture of ice
 //! grains, made a solid texture so it has no seams).
 //!
-//! The shading normal of the specular lobe is the surface normal tilted toward the grain's
-//! random facet by at most `atan(FACET_TILT)` ≈ 17°: each grain then flashes only when its
-//! facet mirrors the sun into the eye, so sparkles move with sun and view.
+//! The shading normal of the specular lobe is the grain's own mirror facet, a random
+//! direction turned to the outer side of the surface: grains in snow lie every which way, so
+//! facets take any orientation over the hemisphere, and each grain flashes only when its
+//! facet mirrors the sun into the eye. Sparkles move with sun and view, and appear whatever
+//! the angle between sun, surface and eye (a tilt limited around the normal would leave
+//! a low sun or a grazing view without any).
 
 use glam::Vec3;
 use snowscape_texture::{GrainParams, GrainTexture, TextureError};
 
 use crate::RenderParams;
 use crate::integrator::GrainLookup;
-
-/// Tangent of the largest facet tilt.
-const FACET_TILT: f32 = 0.3;
 
 /// The grain texture of a render.
 pub struct Grains {
@@ -27,7 +27,9 @@ impl Grains {
         if params.grain_size > 0.0 {
             g.grain_size_mm = params.grain_size * 1e3;
         }
-        Ok(Self { tex: GrainTexture::try_new(g, seed)? })
+        Ok(Self {
+            tex: GrainTexture::try_new(g, seed)?,
+        })
     }
 }
 
@@ -35,6 +37,11 @@ impl GrainLookup for Grains {
     #[inline]
     fn lookup(&self, p: Vec3, n: Vec3) -> (f32, Vec3) {
         let g = self.tex.grain_at(p);
-        (g.k_s, g.facet_normal(n, FACET_TILT))
+        let facet = if g.facet.dot(n) < 0.0 {
+            -g.facet
+        } else {
+            g.facet
+        };
+        (g.k_s, facet)
     }
 }

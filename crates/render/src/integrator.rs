@@ -4,14 +4,17 @@
 //! On the snow (seed section 6.3, our readings marked in `seed-notes.md`):
 //!
 //! ```text
-//! surface  = I_0 c_sun V_sun (K_d cos θ + K_s cos^n ψ) + I_a c_sky K_d h(n)
+//! surface  = I_0 c_sun V_sun (K_d cos θ + K_s (n+2)/2 cos^n ψ) + I_a c_sky K_d h(n)
 //! volume   = Σ_{t_in}^{t_out} T_view(t) (1 − e^{−γ ρ Δs}) [ I_0 c_sun T_sun(t) π f(n_ρ, l, v) |n_ρ·l|
 //!                                                        + I_a c_sky K_d h(n) T_view(t) ]
 //! I_e      = surface + (1 − K_s) volume          (polygon mode: surface only)
 //! ```
 //!
 //! - `V_sun`: a shadow ray toward the sun through snow and obstacles (hard shadows);
-//!   `K_s` and the facet normal that sets `ψ` come from the ice-grain texture.
+//!   `K_s` and the facet normal that sets `ψ` come from the ice-grain texture. The Phong lobe
+//!   carries the energy normalisation `(n+2)/2` (our change to the seed's plain `cos^n ψ`):
+//!   an ice facet mirrors the sun far brighter than the diffuse snow around it, which is what
+//!   makes a sparkle, and the glints' total energy no longer depends on `n`.
 //! - `h(n) = (1 + n_y)/2 + 0.3 (1 − n_y)/2`: sky light from above plus light bounced by the
 //!   snow field below (our addition to the seed's constant `I_a K_d`, so overhangs darken).
 //! - `T_view = exp(−γ Σ ρ Δs)` is the seed's attenuation; `1 − e^{−γρΔs}` is `γ ρ Δs` integrated
@@ -20,9 +23,9 @@
 //!   `n_ρ = −∇ρ/|∇ρ|` (Sobel gradient of the noise); `π f` makes a facet facing the light
 //!   return `K_d`, matching the surface term's units. `T_sun` comes from the transmittance
 //!   grid (snow and obstacle shadows). Sky light reaching depth is attenuated like the view.
-//! - `t_out` is where the ray leaves the snow mesh or meets an obstacle, at most `max_depth`
-//!   below `t_in`: snow is optically thick, so light from deeper cannot show (T_view < 2 %
-//!   at the defaults). Light behind `t_out` is not added (the snow is treated as opaque).
+//! - `t_out` is where the ray leaves the snow (the blurred field, whose iso-surface the mesh
+//!   is, drops below the threshold) or meets an obstacle, at most `max_depth` below `t_in`, or where `T_view` < 2 %: snow is optically thick, so light
+//!   from deeper cannot show. Light behind `t_out` is not added (the snow is treated as opaque).
 //!
 //! Colours: `c_sun` warm by the sun's elevation, `c_sky` the bluish mean of the clear sky
 //! ([`crate::sky`]), linear RGB. Every lookup is deterministic; nothing is sampled at random.
@@ -33,7 +36,7 @@ use snowscape_core::Ray;
 use crate::scatter::FacetShading;
 use crate::sky::Sky;
 use crate::transmittance::TransmittanceGrid;
-use crate::volume::NoiseVolume;
+use crate::volume::{self, NoiseVolume};
 use crate::world::{Surface, SurfaceHit, World};
 
 /// The ice-grain specular texture as the integrator reads it.
@@ -78,6 +81,8 @@ pub struct Terms {
     pub eps: f32,
     /// Whether to march the volume at all.
     pub volume: bool,
+    /// Iso-level of the surface in the blurred field.
+    pub threshold: f32,
 }
 
 /// Everything a ray needs.
@@ -90,10 +95,20 @@ pub struct Integrator<'a> {
     pub noise: Option<&'a NoiseVolume>,
     /// Sun transmittance (full mode).
     pub trans: Option<&'a TransmittanceGrid>,
+    /// The blurred snow field and its placement (full mode): where the snow ends inside.
+    pub field: Option<(&'a snowscape_core::Grid3<f32>, snowscape_core::GridSpec)>,
     /// Ice grains.
     pub grains: &'a dyn GrainLookup,
     /// Equation constants.
     pub terms: Terms,
+}
+
+impl Integrator<'_> {
+    /// The iso-level of the snow surface in the blurred field.
+    #[inline]
+    fn threshold_level(&self) -> f32 {
+        self.terms.threshold
+    }
 }
 
 #[inline]
@@ -106,13 +121,21 @@ impl Integrator<'_> {
     pub fn trace(&self, ray: &Ray) -> Sample {
         let Some(hit) = self.world.intersect(ray, 0.0, f32::INFINITY) else {
             let c = self.terms.i_a * self.sky.radiance(ray.dir);
-            return Sample { full: c, polygon: c, id: 0 };
+            return Sample {
+                full: c,
+                polygon: c,
+                id: 0,
+            };
         };
         match hit.what {
             Surface::Snow => self.snow(ray, &hit),
             Surface::Object(n) => {
                 let c = self.object(ray, &hit, n);
-                Sample { full: c, polygon: c, id: n + 2 }
+                Sample {
+                    full: c,
+                    polygon: c,
+                    id: n + 2,
+                }
             }
         }
     }
@@ -125,7 +148,11 @@ impl Integrator<'_> {
             return 0.0;
         }
         let origin = hit.p + hit.n_g * self.terms.eps;
-        f32::from(u8::from(!self.world.occluded(&Ray::new(origin, l), 0.0, f32::INFINITY)))
+        f32::from(u8::from(!self.world.occluded(
+            &Ray::new(origin, l),
+            0.0,
+            f32::INFINITY,
+        )))
     }
 
     /// Obstacle or ground: Lambert plus a faint dielectric Blinn–Phong highlight.
@@ -134,12 +161,17 @@ impl Integrator<'_> {
         let albedo = Vec3::from_array(m.albedo);
         let (n, l, v) = (hit.n, self.sky.sun_dir, -ray.dir);
         let cos_t = n.dot(l).max(0.0);
-        let vis = if cos_t > 0.0 { self.sun_visible(hit) } else { 0.0 };
+        let vis = if cos_t > 0.0 {
+            self.sun_visible(hit)
+        } else {
+            0.0
+        };
         let r = m.roughness.clamp(0.02, 1.0);
         let n_s = (2.0 / (r * r * r * r) - 2.0).clamp(1.0, 4000.0);
         let h = (l + v).normalize_or_zero();
         let spec = 0.04 * (n_s + 8.0) / 8.0 * n.dot(h).max(0.0).powf(n_s);
-        self.terms.sun * vis * (albedo * cos_t + Vec3::splat(spec * cos_t)) + self.terms.ambient * albedo * hemi(n)
+        self.terms.sun * vis * (albedo * cos_t + Vec3::splat(spec * cos_t))
+            + self.terms.ambient * albedo * hemi(n)
     }
 
     /// Equation (26) at a snow hit.
@@ -149,31 +181,56 @@ impl Integrator<'_> {
 
         // Surface term: Phong with K_s and facet normal from the ice-grain texture.
         let cos_t = n.dot(l).max(0.0);
-        let vis = if cos_t > 0.0 { self.sun_visible(hit) } else { 0.0 };
+        let vis = if cos_t > 0.0 {
+            self.sun_visible(hit)
+        } else {
+            0.0
+        };
         let (k_s, n_f) = self.grains.lookup(hit.p, n);
         let k_s = k_s.clamp(0.0, 1.0);
-        let cos_psi = if n_f.dot(l) > 0.0 { (2.0 * n_f.dot(l) * n_f - l).dot(v).max(0.0) } else { 0.0 };
+        let cos_psi = if n_f.dot(l) > 0.0 {
+            (2.0 * n_f.dot(l) * n_f - l).dot(v).max(0.0)
+        } else {
+            0.0
+        };
         let ambient = t.ambient * t.k_d * hemi(n);
-        let surface = t.sun * vis * (t.k_d * cos_t + k_s * cos_psi.powf(t.phong_n)) + ambient;
+        let glint = k_s * 0.5 * (t.phong_n + 2.0) * cos_psi.powf(t.phong_n);
+        let surface = t.sun * vis * (t.k_d * cos_t + glint) + ambient;
         if !hit.front {
             // Seen from inside the snow (camera buried): no volume, just the surface.
-            return Sample { full: surface, polygon: surface, id: 1 };
+            return Sample {
+                full: surface,
+                polygon: surface,
+                id: 1,
+            };
         }
-        let volume = if t.volume { self.march(ray, hit, ambient) } else { Vec3::ZERO };
-        Sample { full: surface + (1.0 - k_s) * volume, polygon: surface, id: 1 }
+        let volume = if t.volume {
+            self.march(ray, hit, ambient)
+        } else {
+            Vec3::ZERO
+        };
+        Sample {
+            full: surface + (1.0 - k_s) * volume,
+            polygon: surface,
+            id: 1,
+        }
     }
 
     /// The volume term from `t_in` (the snow hit) to `t_out`.
     fn march(&self, ray: &Ray, hit: &SurfaceHit, ambient: Vec3) -> Vec3 {
-        let (Some(noise), Some(trans)) = (self.noise, self.trans) else { return Vec3::ZERO };
+        let (Some(noise), Some(trans), Some((field, spec))) = (self.noise, self.trans, self.field)
+        else {
+            return Vec3::ZERO;
+        };
         let t = &self.terms;
         let (l, v) = (self.sky.sun_dir, -ray.dir);
-        // t_out: the next surface along the ray (snow exit or obstacle), at most max_depth.
+        // t_out: an obstacle along the ray, at most max_depth; leaving the snow is found on
+        // the way, where the blurred field drops below the iso-level (the mesh's own level).
         let inside = Ray::new(hit.p, ray.dir);
         let depth = self
             .world
-            .intersect(&inside, t.eps, t.max_depth)
-            .map_or(t.max_depth, |h| h.t);
+            .first_object_hit(&inside, t.eps, t.max_depth)
+            .unwrap_or(t.max_depth);
         if depth <= 0.0 {
             return Vec3::ZERO;
         }
@@ -183,6 +240,10 @@ impl Integrator<'_> {
         let mut sum = Vec3::ZERO;
         for i in 0..steps {
             let x = inside.at((i as f32 + 0.5) * ds);
+            // Past the first step, stop where the ray has left the snow (thin caps, edges).
+            if i > 0 && volume::trilinear(field, &spec, x) < self.threshold_level() {
+                break;
+            }
             let (rho, grad) = noise.sample(x);
             let alpha = 1.0 - (-t.gamma * rho.max(0.0) * ds).exp();
             if alpha > 0.0 {
@@ -192,7 +253,7 @@ impl Integrator<'_> {
                 let lit = t.sun * (t_sun * std::f32::consts::PI * t.scatter.shade(n_rho, l, v));
                 sum += t_view * alpha * (lit + ambient * t_view);
                 t_view *= 1.0 - alpha;
-                if t_view < 1e-3 {
+                if t_view < 0.02 {
                     break;
                 }
             }

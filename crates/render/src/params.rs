@@ -55,19 +55,23 @@ pub struct RenderParams {
     /// to a mirror, so a grain flashes only within a few degrees of the mirror direction.
     pub phong_n: f32,
     /// `γ`: attenuation coefficient per unit noise density, 1/m (the seed leaves it undefined).
-    /// Default 200: with the noise's mean density of about 0.5 the view ray's transmittance
-    /// falls by 1/e in about 1 cm, so the fine structure of the top centimetres shows, as in
-    /// the seed's figure 38(b); bulk snow is optically thick at this scale.
+    /// Default 250: with the noise's mean density of about 0.5 the view ray's transmittance
+    /// falls by 1/e in 8 mm, so the fine structure of the top centimetre or two shows, as in
+    /// the seed's figure 38(b); bulk snow is optically thick at this scale (its flux
+    /// e-folding of 3–30 1/m, Perovich 2007, is about diffusion deep inside, which the
+    /// ambient term stands for).
     pub gamma: f32,
-    /// Length of one ray-marching step through the snow, metres. Default 2 mm: finer than a
-    /// noise texel at the default tile size, so the march does not alias the noise.
+    /// Length of one ray-marching step through the snow, metres. Default 3 mm: half a noise
+    /// texel at the default tile size, so the march does not alias the noise.
     pub step: f32,
     /// Deepest point below the surface that the volume march reaches (`t_out` when the ray has
-    /// not left the snow before), metres. Default 4 cm = 4 e-folding lengths at the default
-    /// `gamma`, where the view transmittance is under 2 % and further light cannot show.
+    /// not left the snow before), metres. Default 3 cm, about 4 e-folding lengths at the
+    /// default `gamma`: the view transmittance is under 3 % there, so deeper light cannot show.
     pub max_depth: f32,
-    /// Edge of one tile of the 1/f-noise 3-D texture in the world, metres. Default 0.2 m: with
-    /// 64³ texels one texel is about 3 mm, the scale of the bumps the seed wants to show.
+    /// Edge of one tile of the 1/f-noise 3-D texture in the world, metres. Default 0.4 m: with
+    /// 64³ texels one texel is about 6 mm, so the density variation shows as soft bumps of a
+    /// centimetre or so at scene scale (the seed's "feel of fine surface bumps"), not as
+    /// sub-pixel grain.
     pub tile_size: f32,
     /// Texels per edge of the 1/f-noise texture (a power of two, 16..256). Default 64.
     pub noise_size: u32,
@@ -80,13 +84,19 @@ pub struct RenderParams {
     /// snow type's own (0.5 mm new, 1 mm compacted, 2 mm granular: Fierz et al. 2009).
     pub grain_size: f32,
     /// Weight of the specular lobe of the flake shading function used as the volume's
-    /// scattering function (the diffuse weight is `k_d`). Default 0.25.
+    /// scattering function (the diffuse weight is `k_d`; `k_d + scatter_k_s ≤ 1`). Default 0.2.
     pub scatter_k_s: f32,
+    /// Phong exponent of that specular lobe. Default 20: iso-density surfaces of the noise are
+    /// soft, curved "faces"; a sharp lobe on them draws thin bright lines that read as wire,
+    /// a broad one gives the satin sheen of snow seen in low sun.
+    pub scatter_n: f32,
     /// Most samples per pixel (anti-aliasing). Every pixel gets one sample at its centre;
     /// pixels at edges or strong contrast get up to this many, on a fixed stratified pattern,
     /// so the picture stays deterministic and free of noise. Default 4.
     pub samples: u32,
-    /// Exposure multiplier applied before the filmic tone curve. Default 1.0.
+    /// Exposure multiplier applied before the filmic tone curve. Default 1.8: sunlit snow
+    /// then sits near the top of the curve's linear part (as a photographer exposes snow
+    /// +1 to +2 stops over a grey card), shadows stay in the mid-tones.
     pub exposure: f32,
     /// Also write the linear picture as OpenEXR (`image.exr`).
     pub exr: bool,
@@ -102,17 +112,18 @@ impl Default for RenderParams {
             i_a: 0.3,
             k_d: 0.6,
             phong_n: 120.0,
-            gamma: 200.0,
-            step: 0.002,
-            max_depth: 0.04,
-            tile_size: 0.2,
+            gamma: 250.0,
+            step: 0.003,
+            max_depth: 0.03,
+            tile_size: 0.4,
             noise_size: 64,
             beta: 1.5,
             snow_type: SnowType::New,
             grain_size: 0.0,
-            scatter_k_s: 0.25,
+            scatter_k_s: 0.2,
+            scatter_n: 20.0,
             samples: 4,
-            exposure: 1.0,
+            exposure: 1.8,
             exr: false,
         }
     }
@@ -130,12 +141,24 @@ impl RenderParams {
         c.range("gamma", self.gamma as f64, 1.0, 1e5);
         c.range("step", self.step as f64, 1e-5, 0.1);
         c.range("max_depth", self.max_depth as f64, 0.0, 10.0);
-        if self.step.is_finite() && self.max_depth.is_finite() && self.max_depth / self.step > 4096.0 {
-            c.fail("step", format!("at most 4096 steps per ray (max_depth / step), found {}", self.max_depth / self.step));
+        if self.step.is_finite()
+            && self.max_depth.is_finite()
+            && self.max_depth / self.step > 4096.0
+        {
+            c.fail(
+                "step",
+                format!(
+                    "at most 4096 steps per ray (max_depth / step), found {}",
+                    self.max_depth / self.step
+                ),
+            );
         }
         c.range("tile_size", self.tile_size as f64, 1e-3, 100.0);
         if !(16..=256).contains(&self.noise_size) || !self.noise_size.is_power_of_two() {
-            c.fail("noise_size", format!("a power of two in 16..=256, found {}", self.noise_size));
+            c.fail(
+                "noise_size",
+                format!("a power of two in 16..=256, found {}", self.noise_size),
+            );
         }
         c.range("beta", self.beta as f64, 0.0, 4.0);
         if self.grain_size != 0.0 {
@@ -143,8 +166,15 @@ impl RenderParams {
         }
         c.range("scatter_k_s", self.scatter_k_s as f64, 0.0, 1.0);
         if self.k_d + self.scatter_k_s > 1.0 + 1e-6 {
-            c.fail("scatter_k_s", format!("k_d + scatter_k_s <= 1 (energy), found {}", self.k_d + self.scatter_k_s));
+            c.fail(
+                "scatter_k_s",
+                format!(
+                    "k_d + scatter_k_s <= 1 (energy), found {}",
+                    self.k_d + self.scatter_k_s
+                ),
+            );
         }
+        c.range("scatter_n", self.scatter_n as f64, 1.0, 1e4);
         c.range("samples", self.samples as f64, 1.0, 64.0);
         c.range("exposure", self.exposure as f64, 1e-4, 1e4);
     }
@@ -165,8 +195,20 @@ mod tests {
     fn defaults_are_valid_and_out_of_range_is_caught() {
         assert!(RenderParams::default().is_valid());
         let mut c = Checker::new();
-        RenderParams { noise_size: 48, gamma: -1.0, k_d: 0.9, scatter_k_s: 0.5, ..Default::default() }.check(&mut c);
+        RenderParams {
+            noise_size: 48,
+            gamma: -1.0,
+            k_d: 0.9,
+            scatter_k_s: 0.5,
+            ..Default::default()
+        }
+        .check(&mut c);
         let paths: Vec<_> = c.found.iter().map(|i| i.path.as_str()).collect();
-        assert!(paths.contains(&"noise_size") && paths.contains(&"gamma") && paths.contains(&"scatter_k_s"), "{paths:?}");
+        assert!(
+            paths.contains(&"noise_size")
+                && paths.contains(&"gamma")
+                && paths.contains(&"scatter_k_s"),
+            "{paths:?}"
+        );
     }
 }

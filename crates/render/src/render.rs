@@ -7,7 +7,9 @@
 
 use glam::Vec3;
 use serde::Serialize;
-use snowscape_core::{Camera, Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, Ray, Sun, TriMesh};
+use snowscape_core::{
+    Camera, Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, Ray, Sun, TriMesh,
+};
 use std::time::Instant;
 
 use crate::error::RenderError;
@@ -94,7 +96,10 @@ fn first_invalid(params: &RenderParams) -> Result<(), RenderError> {
     let mut c = Checker::new();
     params.check(&mut c);
     match c.found.into_iter().next() {
-        Some(i) => Err(RenderError::Param { path: i.path, expected: i.expected }),
+        Some(i) => Err(RenderError::Param {
+            path: i.path,
+            expected: i.expected,
+        }),
         None => Ok(()),
     }
 }
@@ -102,18 +107,45 @@ fn first_invalid(params: &RenderParams) -> Result<(), RenderError> {
 /// The cells of the transmittance grid: the snow mesh's box grown by the march depth,
 /// aligned with the snow grid, coarsened to stay within the cell budget.
 fn transmittance_spec(mesh_bounds: snowscape_core::Aabb, spec: &GridSpec, margin: f32) -> GridSpec {
-    let b = mesh_bounds.expand(margin + 2.0 * spec.voxel).intersect(spec.bounds().expand(2.0 * spec.voxel));
-    let mut h = spec.voxel;
+    let b = mesh_bounds
+        .expand(margin + 2.0 * spec.voxel)
+        .intersect(spec.bounds().expand(2.0 * spec.voxel));
+    // Cells of two voxels: the grid carries depth attenuation and shadows of snow and
+    // obstacles (the fine shading comes from the iso-density normals), 8× fewer cells.
+    let mut h = 2.0 * spec.voxel;
     loop {
         let lo = ((b.min - spec.origin) / h).floor();
         let hi = ((b.max - spec.origin) / h).ceil();
         let n = (hi - lo).max(Vec3::ONE);
         let dims = Dims::new(n.x as usize, n.y as usize, n.z as usize);
         if dims.len() <= MAX_TRANSMITTANCE_CELLS {
-            return GridSpec { origin: spec.origin + lo * h, voxel: h, dims };
+            return GridSpec {
+                origin: spec.origin + lo * h,
+                voxel: h,
+                dims,
+            };
         }
         h *= 1.25;
     }
+}
+
+/// True when the voxel holding `x` or one of its 6 neighbours holds blurred snow.
+fn near_snow(b: &Grid3<f32>, spec: &GridSpec, x: Vec3) -> bool {
+    let c = spec.voxel_of(x);
+    [
+        (0, 0, 0),
+        (1, 0, 0),
+        (-1, 0, 0),
+        (0, 1, 0),
+        (0, -1, 0),
+        (0, 0, 1),
+        (0, 0, -1),
+    ]
+    .iter()
+    .any(|&(dx, dy, dz)| {
+        b.get_checked(c + glam::IVec3::new(dx, dy, dz))
+            .is_some_and(|&v| v > 0.01)
+    })
 }
 
 /// Renders the snow scene by equation (26) (see the crate documentation).
@@ -127,23 +159,35 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         return Err(RenderError::Camera);
     }
     if input.snow.dims() != spec.dims {
-        return Err(RenderError::Dims { grid: input.snow.dims().as_array(), spec: spec.dims.as_array() });
+        return Err(RenderError::Dims {
+            grid: input.snow.dims().as_array(),
+            spec: spec.dims.as_array(),
+        });
     }
     if !(spec.voxel.is_finite() && spec.voxel > 0.0 && spec.origin.is_finite()) {
-        return Err(RenderError::Spec { voxel: spec.voxel, origin: spec.origin.to_array() });
+        return Err(RenderError::Spec {
+            voxel: spec.voxel,
+            origin: spec.origin.to_array(),
+        });
     }
     let sun_dir = input.sun.direction;
     if !(sun_dir.is_finite() && sun_dir.length() > 1e-6) {
         return Err(RenderError::Sun(sun_dir.to_array()));
     }
     let sun_dir = sun_dir.normalize();
-    let mut stats = RenderStats { width: input.camera.width, height: input.camera.height, mode: p.mode, ..Default::default() };
+    let mut stats = RenderStats {
+        width: input.camera.width,
+        height: input.camera.height,
+        mode: p.mode,
+        ..Default::default()
+    };
 
     // Blur and surface (seed 6.2 steps 1-4).
     let t0 = Instant::now();
     let mut blurred = snowscape_surface::surface_field(input.snow);
     snowscape_surface::blur_box3(&mut blurred, p.blur_passes);
-    let snow_mesh = snowscape_surface::marching_tetrahedra(&blurred, &spec, p.threshold).map_err(|e| RenderError::Surface(e.to_string()))?;
+    let snow_mesh = snowscape_surface::marching_tetrahedra(&blurred, &spec, p.threshold)
+        .map_err(|e| RenderError::Surface(e.to_string()))?;
     stats.triangles = snow_mesh.len();
     stats.surface_seconds = t0.elapsed().as_secs_f64();
 
@@ -157,18 +201,26 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
     let want_volume = p.mode != RenderMode::Polygon && !snow_mesh.is_empty();
     let grains = Grains::new(p, input.seed).map_err(|e| RenderError::Texture(e.to_string()))?;
     let (noise, trans) = if want_volume {
-        let tex = snowscape_texture::NoiseTexture::generate(p.noise_size as usize, p.beta, snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365))
+        let tex = snowscape_texture::NoiseTexture::generate(
+            p.noise_size as usize,
+            p.beta,
+            snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
+        )
+        .map_err(|e| RenderError::Texture(e.to_string()))?;
+        let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)
             .map_err(|e| RenderError::Texture(e.to_string()))?;
-        let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size).map_err(|e| RenderError::Texture(e.to_string()))?;
         let noise = NoiseVolume::from_tiled(&tiled);
         drop(tiled);
         let t_spec = transmittance_spec(snow_mesh.bounds(), &spec, p.max_depth);
         let (gamma, thr) = (p.gamma, p.threshold);
-        let sigma_t = |x: Vec3| gamma * snow_fraction(trilinear(&blurred, &spec, x), thr) * noise.sample(x).0.max(0.0);
+        let sigma_t = |x: Vec3| {
+            gamma * snow_fraction(trilinear(&blurred, &spec, x), thr) * noise.sample(x).0.max(0.0)
+        };
         let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
         // Obstacle shadows, where light can still reach and there is snow nearby.
+        let (bl, sp) = (&blurred, &spec);
         trans.apply_visibility(
-            |t, x| t > 1e-3 && trilinear(&blurred, &spec, x) > 0.01,
+            |t, x| t > 1e-3 && near_snow(bl, sp, x),
             |x| !world.occluded_by_objects(&Ray::new(x, sun_dir), 0.0, f32::INFINITY),
         );
         stats.transmittance_cells = t_spec.dims.len();
@@ -176,7 +228,6 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
     } else {
         (None, None)
     };
-    drop(blurred);
     stats.volume_setup_seconds = t0.elapsed().as_secs_f64();
 
     // Trace.
@@ -191,34 +242,69 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         gamma: p.gamma,
         step: p.step,
         max_depth: p.max_depth,
-        scatter: FacetShading { k_d: p.k_d, k_s: p.scatter_k_s, n_s: p.phong_n },
+        scatter: FacetShading {
+            k_d: p.k_d,
+            k_s: p.scatter_k_s,
+            n_s: p.scatter_n,
+        },
         eps: 0.02 * spec.voxel,
         volume: want_volume,
+        threshold: p.threshold,
     };
-    let integ = Integrator { world: &world, sky, noise: noise.as_ref(), trans: trans.as_ref(), grains: &grains, terms };
-    let film = render_film(&integ, &input.camera, p.samples, p.exposure, input.seed, progress);
+    let field = want_volume.then_some((&blurred, spec));
+    let integ = Integrator {
+        world: &world,
+        sky,
+        noise: noise.as_ref(),
+        trans: trans.as_ref(),
+        field,
+        grains: &grains,
+        terms,
+    };
+    let film = render_film(
+        &integ,
+        &input.camera,
+        p.samples,
+        p.exposure,
+        input.seed,
+        progress,
+    );
     stats.camera_rays = film.rays;
     stats.refined_pixels = film.refined;
     stats.trace_seconds = t0.elapsed().as_secs_f64();
-    drop(integ);
+
     drop(world);
+    drop(blurred);
 
     // Exposure.
     let (w, h) = (input.camera.width, input.camera.height);
-    let to_image = |v: Vec<Vec3>| LinearImage { width: w, height: h, rgb: v.into_iter().map(|c| (c * p.exposure).to_array()).collect() };
+    let to_image = |v: Vec<Vec3>| LinearImage {
+        width: w,
+        height: h,
+        rgb: v.into_iter().map(|c| (c * p.exposure).to_array()).collect(),
+    };
     let (image, polygon_image) = match p.mode {
         RenderMode::Full => (to_image(film.full), None),
         RenderMode::Polygon => (to_image(film.polygon), None),
         RenderMode::Both => (to_image(film.full), Some(to_image(film.polygon))),
     };
     progress.set(1.0);
-    Ok(RenderOutput { image, polygon_image, snow_mesh, stats })
+    Ok(RenderOutput {
+        image,
+        polygon_image,
+        snow_mesh,
+        stats,
+    })
 }
 
 /// Peak memory of a render of a snow grid of `snow_dims` (besides the input grid itself).
 pub fn estimate_memory(snow_dims: Dims, params: &RenderParams, camera: &Camera) -> MemoryEstimate {
     let n = snow_dims.len() as u64;
-    let (nx, ny, nz) = (snow_dims.nx as u64, snow_dims.ny as u64, snow_dims.nz as u64);
+    let (nx, ny, nz) = (
+        snow_dims.nx as u64,
+        snow_dims.ny as u64,
+        snow_dims.nz as u64,
+    );
     // Blurred field and one scratch copy during the passes.
     let blur = 2 * 4 * n;
     // Surface: about 6 triangles per surface voxel, surface ≤ twice the box's face area;
@@ -234,5 +320,9 @@ pub fn estimate_memory(snow_dims: Dims, params: &RenderParams, camera: &Camera) 
     };
     let pixels = camera.width as u64 * camera.height as u64;
     let film = pixels * (40 + 24 + 24);
-    MemoryEstimate::new("render", blur + mesh + volume + film, "a coarser domain.voxel or a smaller camera size")
+    MemoryEstimate::new(
+        "render",
+        blur + mesh + volume + film,
+        "a coarser domain.voxel or a smaller camera size",
+    )
 }

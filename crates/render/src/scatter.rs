@@ -67,7 +67,12 @@ mod tests {
 
     fn unit(rng: &mut snowscape_core::rng::Rng) -> Vec3 {
         loop {
-            let p = Vec3::new(rng.random::<f32>(), rng.random::<f32>(), rng.random::<f32>()) * 2.0 - 1.0;
+            let p = Vec3::new(
+                rng.random::<f32>(),
+                rng.random::<f32>(),
+                rng.random::<f32>(),
+            ) * 2.0
+                - 1.0;
             if p.length_squared() > 1e-4 && p.length_squared() <= 1.0 {
                 return p.normalize();
             }
@@ -76,7 +81,11 @@ mod tests {
 
     #[test]
     fn non_negative_and_reciprocal() {
-        let s = FacetShading { k_d: 0.6, k_s: 0.4, n_s: 50.0 };
+        let s = FacetShading {
+            k_d: 0.6,
+            k_s: 0.4,
+            n_s: 50.0,
+        };
         let mut rng = snowscape_core::rng::stream(1, "test", 0);
         for _ in 0..2000 {
             let (n, l, v) = (unit(&mut rng), unit(&mut rng), unit(&mut rng));
@@ -92,7 +101,11 @@ mod tests {
     #[test]
     fn energy_is_conserved() {
         for n_s in [1.0f32, 10.0, 120.0, 1000.0] {
-            let s = FacetShading { k_d: 0.5, k_s: 0.5, n_s };
+            let s = FacetShading {
+                k_d: 0.5,
+                k_s: 0.5,
+                n_s,
+            };
             let n = Vec3::Z;
             for view_deg in [0.0f32, 30.0, 60.0, 85.0] {
                 let t = view_deg.to_radians();
@@ -109,7 +122,10 @@ mod tests {
                         albedo += (s.shade(n, l, v) * 2.0 * PI / (n_t * n_p) as f32) as f64;
                     }
                 }
-                assert!(albedo <= 1.0 + 1e-3, "n_s={n_s} view={view_deg}: albedo {albedo}");
+                assert!(
+                    albedo <= 1.0 + 1e-3,
+                    "n_s={n_s} view={view_deg}: albedo {albedo}"
+                );
                 if view_deg == 0.0 && n_s <= 120.0 {
                     assert!(albedo > 0.9, "n_s={n_s}: albedo {albedo} too low");
                 }

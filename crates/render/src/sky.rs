@@ -83,7 +83,13 @@ impl Sky {
         }
         let mean = sum / (0.5 * n as f32);
         let ambient = mean / luminance(mean).max(1e-6);
-        Self { sun_dir, sun, zenith, horizon, ambient }
+        Self {
+            sun_dir,
+            sun,
+            zenith,
+            horizon,
+            ambient,
+        }
     }
 
     fn gradient(zenith: Vec3, horizon: Vec3, up: f32) -> Vec3 {
@@ -118,7 +124,11 @@ mod tests {
         assert!(low.x > low.y && low.y > low.z, "warm: {low}");
         assert!(sun_color(5.0).z < sun_color(30.0).z);
         let sky = Sky::clear(Vec3::new(0.3, 0.5, 0.8).normalize());
-        assert!(sky.ambient.z > sky.ambient.x, "ambient bluish: {}", sky.ambient);
+        assert!(
+            sky.ambient.z > sky.ambient.x,
+            "ambient bluish: {}",
+            sky.ambient
+        );
         assert!((luminance(sky.ambient) - 1.0).abs() < 1e-4);
         assert!((air_mass(90.0) - 1.0).abs() < 1e-3 && air_mass(0.0) > 30.0);
     }

@@ -11,7 +11,13 @@ use crate::LinearImage;
 /// The filmic tone curve (see the module documentation).
 #[inline]
 pub fn filmic(x: f32) -> f32 {
-    let x = if x.is_finite() { x.max(0.0) } else if x > 0.0 { 1e6 } else { 0.0 };
+    let x = if x.is_finite() {
+        x.max(0.0)
+    } else if x > 0.0 {
+        1e6
+    } else {
+        0.0
+    };
     let y = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14);
     y.clamp(0.0, 1.0)
 }
@@ -20,7 +26,11 @@ pub fn filmic(x: f32) -> f32 {
 #[inline]
 pub fn srgb_oetf(c: f32) -> f32 {
     let c = c.clamp(0.0, 1.0);
-    if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// One linear value to an 8-bit sRGB code: filmic curve, sRGB transfer, rounding.

@@ -37,7 +37,13 @@ impl TransmittanceGrid {
         let l = to_sun.normalize_or(Vec3::Y);
         let la = l.abs();
         // Dominant axis a and the two lateral axes b, c.
-        let a = if la.x >= la.y && la.x >= la.z { 0 } else if la.y >= la.z { 1 } else { 2 };
+        let a = if la.x >= la.y && la.x >= la.z {
+            0
+        } else if la.y >= la.z {
+            1
+        } else {
+            2
+        };
         let (b, c) = ((a + 1) % 3, (a + 2) % 3);
         let l_arr = l.to_array();
         let delta_s = spec.voxel / la[a];
@@ -50,7 +56,11 @@ impl TransmittanceGrid {
         let mut prev = vec![1.0f32; nb * nc];
         let mut cur = vec![0.0f32; nb * nc];
         for step in 0..n[a] {
-            let s = if toward_sun_is_up { n[a] - 1 - step } else { step };
+            let s = if toward_sun_is_up {
+                n[a] - 1 - step
+            } else {
+                step
+            };
             let first = step == 0;
             // Fill slice s from the previous one (rows along b in parallel).
             cur.par_chunks_mut(nc).enumerate().for_each(|(ib, row)| {
@@ -64,7 +74,11 @@ impl TransmittanceGrid {
                     mid[b] += 0.5 * ub;
                     mid[c] += 0.5 * uc;
                     let x_mid = spec.origin + spec.voxel * Vec3::from_array(mid);
-                    let t_up = if first { 1.0 } else { bilinear(&prev, nb, nc, ib as f32 + ub, ic as f32 + uc) };
+                    let t_up = if first {
+                        1.0
+                    } else {
+                        bilinear(&prev, nb, nc, ib as f32 + ub, ic as f32 + uc)
+                    };
                     *out = t_up * (-sigma_t(x_mid).max(0.0) * delta_s).exp();
                 }
             });
@@ -92,15 +106,19 @@ impl TransmittanceGrid {
     ) {
         let spec = self.spec;
         let d = spec.dims;
-        self.t.as_mut_slice().par_chunks_mut(d.nz).enumerate().for_each(|(row, ts)| {
-            let (i, j) = (row / d.ny, row % d.ny);
-            for (k, t) in ts.iter_mut().enumerate() {
-                let x = spec.center(i, j, k);
-                if *t > 0.0 && needed(*t, x) && !visible(x) {
-                    *t = 0.0;
+        self.t
+            .as_mut_slice()
+            .par_chunks_mut(d.nz)
+            .enumerate()
+            .for_each(|(row, ts)| {
+                let (i, j) = (row / d.ny, row % d.ny);
+                for (k, t) in ts.iter_mut().enumerate() {
+                    let x = spec.center(i, j, k);
+                    if *t > 0.0 && needed(*t, x) && !visible(x) {
+                        *t = 0.0;
+                    }
                 }
-            }
-        });
+            });
     }
 
     /// Trilinear transmittance at a world point (corners outside the grid count as 1).
@@ -140,7 +158,11 @@ fn bilinear(slice: &[f32], nb: usize, nc: usize, fb: f32, fc: f32) -> f32 {
     let (wb, wc) = (fb - b0, fc - c0);
     let (b0, c0) = (b0 as i64, c0 as i64);
     let get = |b: i64, c: i64| -> f32 {
-        if b < 0 || c < 0 || b >= nb as i64 || c >= nc as i64 { 1.0 } else { slice[b as usize * nc + c as usize] }
+        if b < 0 || c < 0 || b >= nb as i64 || c >= nc as i64 {
+            1.0
+        } else {
+            slice[b as usize * nc + c as usize]
+        }
     };
     let top = get(b0, c0) * (1.0 - wc) + get(b0, c0 + 1) * wc;
     let bot = get(b0 + 1, c0) * (1.0 - wc) + get(b0 + 1, c0 + 1) * wc;
@@ -159,7 +181,9 @@ mod tests {
         let (_, t1) = bounds.hit(&ray, 0.0, f32::INFINITY).unwrap_or((0.0, 0.0));
         let n = 2000;
         let ds = t1 / n as f32;
-        let tau: f32 = (0..n).map(|i| sigma(x + l * (i as f32 + 0.5) * ds) * ds).sum();
+        let tau: f32 = (0..n)
+            .map(|i| sigma(x + l * (i as f32 + 0.5) * ds) * ds)
+            .sum();
         (-tau).exp()
     }
 
@@ -167,10 +191,22 @@ mod tests {
     /// five cells wide the largest error is about 0.06, the mean 0.005.
     #[test]
     fn sweep_matches_brute_force_march() {
-        let spec = GridSpec { origin: Vec3::new(-0.5, 0.0, -0.5), voxel: 0.025, dims: Dims::new(40, 24, 40) };
+        let spec = GridSpec {
+            origin: Vec3::new(-0.5, 0.0, -0.5),
+            voxel: 0.025,
+            dims: Dims::new(40, 24, 40),
+        };
         // A smooth snow mound: Gaussian blob of extinction, 40 1/m at the centre.
-        let sigma = |p: Vec3| 40.0 * (-(p - Vec3::new(0.05, 0.2, -0.05)).length_squared() / (2.0 * 0.12f32.powi(2))).exp();
-        for l in [Vec3::new(0.3, 0.8, 0.5), Vec3::new(-0.9, 0.35, 0.2), Vec3::Y, Vec3::new(0.1, 0.4, -0.9)] {
+        let sigma = |p: Vec3| {
+            40.0 * (-(p - Vec3::new(0.05, 0.2, -0.05)).length_squared() / (2.0 * 0.12f32.powi(2)))
+                .exp()
+        };
+        for l in [
+            Vec3::new(0.3, 0.8, 0.5),
+            Vec3::new(-0.9, 0.35, 0.2),
+            Vec3::Y,
+            Vec3::new(0.1, 0.4, -0.9),
+        ] {
             let l = l.normalize();
             let g = TransmittanceGrid::sweep(spec, l, sigma);
             let (mut max_err, mut sum_err, mut n) = (0.0f32, 0.0f32, 0);
@@ -187,13 +223,21 @@ mod tests {
             }
             // The medium is dense enough to matter: the blob's centre is in deep shadow.
             assert!(g.sample(Vec3::new(0.05, 0.2, -0.05) - 0.1 * l) < 0.2);
-            assert!(max_err < 0.08 && sum_err / (n as f32) < 0.008, "l={l}: max {max_err}, mean {}", sum_err / n as f32);
+            assert!(
+                max_err < 0.08 && sum_err / (n as f32) < 0.008,
+                "l={l}: max {max_err}, mean {}",
+                sum_err / n as f32
+            );
         }
     }
 
     #[test]
     fn visibility_darkens_only_blocked_cells() {
-        let spec = GridSpec { origin: Vec3::ZERO, voxel: 0.1, dims: Dims::new(8, 8, 8) };
+        let spec = GridSpec {
+            origin: Vec3::ZERO,
+            voxel: 0.1,
+            dims: Dims::new(8, 8, 8),
+        };
         let mut g = TransmittanceGrid::sweep(spec, Vec3::Y, |_| 0.0);
         assert!(g.t.as_slice().iter().all(|&t| (t - 1.0).abs() < 1e-6));
         g.apply_visibility(|_, _| true, |x| x.x > 0.4);

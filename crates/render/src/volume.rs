@@ -24,7 +24,11 @@ impl NoiseVolume {
     /// Packs an `n³` noise from its value and gradient at each texel (gradient per texel),
     /// tiled every `tile_m` metres. Texel `(i, j, k)` sits at world `(i, j, k) · tile_m / n`
     /// (the texture crate's [`snowscape_texture::TiledNoise`] convention).
-    pub fn from_fn(n: usize, tile_m: f32, value_grad: impl Fn(usize, usize, usize) -> (f32, Vec3) + Sync) -> Self {
+    pub fn from_fn(
+        n: usize,
+        tile_m: f32,
+        value_grad: impl Fn(usize, usize, usize) -> (f32, Vec3) + Sync,
+    ) -> Self {
         let scale = n as f32 / tile_m; // texels per metre: gradient per texel → per metre
         let texels = (0..n * n * n)
             .into_par_iter()
@@ -82,7 +86,8 @@ pub fn trilinear(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3) -> f32 {
     let i0 = f.floor();
     let w = f - i0;
     let (x0, y0, z0) = (i0.x as i64, i0.y as i64, i0.z as i64);
-    if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= d.nx as i64 || y0 >= d.ny as i64 || z0 >= d.nz as i64 {
+    if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= d.nx as i64 || y0 >= d.ny as i64 || z0 >= d.nz as i64
+    {
         return 0.0;
     }
     let get = |x: i64, y: i64, z: i64| -> f32 {
@@ -116,7 +121,9 @@ mod tests {
     #[test]
     fn noise_lookup_is_periodic_and_interpolates_texels() {
         let n = 8;
-        let v = NoiseVolume::from_fn(n, 0.4, |i, j, k| ((i + 2 * j + 3 * k) as f32, Vec3::new(i as f32, 0.0, 0.0)));
+        let v = NoiseVolume::from_fn(n, 0.4, |i, j, k| {
+            ((i + 2 * j + 3 * k) as f32, Vec3::new(i as f32, 0.0, 0.0))
+        });
         let h = 0.4 / n as f32;
         let centre = Vec3::new(2.0, 3.0, 1.0) * h;
         let (r, g) = v.sample(centre);
@@ -128,7 +135,11 @@ mod tests {
 
     #[test]
     fn trilinear_is_exact_on_linear_fields_and_zero_outside() {
-        let spec = GridSpec { origin: Vec3::new(-1.0, 0.0, 0.0), voxel: 0.5, dims: Dims::new(6, 5, 4) };
+        let spec = GridSpec {
+            origin: Vec3::new(-1.0, 0.0, 0.0),
+            voxel: 0.5,
+            dims: Dims::new(6, 5, 4),
+        };
         let mut g = Grid3::new(spec.dims);
         for i in 0..6 {
             for j in 0..5 {

@@ -64,7 +64,14 @@ impl<'a> World<'a> {
         let snow_bvh = Bvh::build(snow);
         let objects_bvh = Bvh::build(&merged);
         let materials = objects.iter().map(|o| &o.material).collect();
-        Self { snow, snow_bvh, objects: merged, object_of, objects_bvh, materials }
+        Self {
+            snow,
+            snow_bvh,
+            objects: merged,
+            object_of,
+            objects_bvh,
+            materials,
+        }
     }
 
     /// Material of obstacle `n`.
@@ -81,17 +88,43 @@ impl<'a> World<'a> {
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
         let s = self.snow_bvh.intersect(self.snow, ray, t_min, t_max);
         let t_obj_max = s.as_ref().map_or(t_max, |h| h.t);
-        let o = self.objects_bvh.intersect(&self.objects, ray, t_min, t_obj_max);
+        let o = self
+            .objects_bvh
+            .intersect(&self.objects, ray, t_min, t_obj_max);
         match (s, o) {
-            (_, Some(h)) => Some(self.frame(ray, &self.objects, h.t, h.triangle as usize, h.u, h.v, Surface::Object(self.object_of[h.triangle as usize]))),
-            (Some(h), None) => Some(self.frame(ray, self.snow, h.t, h.triangle as usize, h.u, h.v, Surface::Snow)),
+            (_, Some(h)) => Some(self.frame(
+                ray,
+                &self.objects,
+                h.t,
+                h.triangle as usize,
+                h.u,
+                h.v,
+                Surface::Object(self.object_of[h.triangle as usize]),
+            )),
+            (Some(h), None) => Some(self.frame(
+                ray,
+                self.snow,
+                h.t,
+                h.triangle as usize,
+                h.u,
+                h.v,
+                Surface::Snow,
+            )),
             (None, None) => None,
         }
     }
 
     /// True when anything lies on the ray in `(t_min, t_max)`.
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        self.objects_bvh.occluded(&self.objects, ray, t_min, t_max) || self.snow_bvh.occluded(self.snow, ray, t_min, t_max)
+        self.objects_bvh.occluded(&self.objects, ray, t_min, t_max)
+            || self.snow_bvh.occluded(self.snow, ray, t_min, t_max)
+    }
+
+    /// Ray parameter of the nearest obstacle (not snow) hit in `(t_min, t_max)`.
+    pub fn first_object_hit(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+        self.objects_bvh
+            .intersect(&self.objects, ray, t_min, t_max)
+            .map(|h| h.t)
     }
 
     /// True when an obstacle (not snow) lies on the ray in `(t_min, t_max)`.
@@ -100,12 +133,22 @@ impl<'a> World<'a> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn frame(&self, ray: &Ray, mesh: &TriMesh, t: f32, tri: usize, u: f32, v: f32, what: Surface) -> SurfaceHit {
+    fn frame(
+        &self,
+        ray: &Ray,
+        mesh: &TriMesh,
+        t: f32,
+        tri: usize,
+        u: f32,
+        v: f32,
+        what: Surface,
+    ) -> SurfaceHit {
         let [a, b, c] = mesh.corners(tri);
         let n_face = (b - a).cross(c - a).normalize_or(Vec3::Y);
         let n_s = if mesh.normals.len() == mesh.positions.len() {
             let [ia, ib, ic] = mesh.triangles[tri].map(|i| i as usize);
-            ((1.0 - u - v) * mesh.normals[ia] + u * mesh.normals[ib] + v * mesh.normals[ic]).normalize_or(n_face)
+            ((1.0 - u - v) * mesh.normals[ia] + u * mesh.normals[ib] + v * mesh.normals[ic])
+                .normalize_or(n_face)
         } else {
             n_face
         };
@@ -117,6 +160,13 @@ impl<'a> World<'a> {
         if n.dot(ray.dir) > 0.0 {
             n = (n - ray.dir * (n.dot(ray.dir) + 1e-3)).normalize_or(n_g);
         }
-        SurfaceHit { t, p: ray.at(t), n, n_g, front, what }
+        SurfaceHit {
+            t,
+            p: ray.at(t),
+            n,
+            n_g,
+            front,
+            what,
+        }
     }
 }

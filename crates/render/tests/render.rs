@@ -8,8 +8,20 @@ use snowscape_core::NoProgress;
 use snowscape_render::{LinearImage, RenderInput, RenderMode, RenderParams, render, to_srgb8};
 use std::path::PathBuf;
 
-fn input<'a>(f: &'a Fixture, params: &'a RenderParams, camera: snowscape_core::Camera) -> RenderInput<'a> {
-    RenderInput { snow: &f.snow, spec: f.spec, objects: &f.objects, camera, sun: sun(), params, seed: 11 }
+fn input<'a>(
+    f: &'a Fixture,
+    params: &'a RenderParams,
+    camera: snowscape_core::Camera,
+) -> RenderInput<'a> {
+    RenderInput {
+        snow: &f.snow,
+        spec: f.spec,
+        objects: &f.objects,
+        camera,
+        sun: sun(),
+        params,
+        seed: 11,
+    }
 }
 
 fn golden_dir() -> PathBuf {
@@ -17,7 +29,14 @@ fn golden_dir() -> PathBuf {
 }
 
 fn save_png(path: &std::path::Path, img: &LinearImage) {
-    image::save_buffer(path, &to_srgb8(img), img.width, img.height, image::ColorType::Rgb8).unwrap();
+    image::save_buffer(
+        path,
+        &to_srgb8(img),
+        img.width,
+        img.height,
+        image::ColorType::Rgb8,
+    )
+    .unwrap();
 }
 
 /// Compares with the golden PNG (mean absolute difference of 8-bit codes ≤ 1.5 and at most
@@ -32,20 +51,48 @@ fn check_golden(name: &str, img: &LinearImage) {
         save_png(&path, img);
         return;
     }
-    let golden = image::open(&path).unwrap_or_else(|e| panic!("{}: {e} (run with SNOWSCAPE_BLESS=1 to create)", path.display())).to_rgb8();
-    assert_eq!((golden.width(), golden.height()), (img.width, img.height), "{name}: size");
+    let golden = image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (run with SNOWSCAPE_BLESS=1 to create)",
+                path.display()
+            )
+        })
+        .to_rgb8();
+    assert_eq!(
+        (golden.width(), golden.height()),
+        (img.width, img.height),
+        "{name}: size"
+    );
     let ours = to_srgb8(img);
-    let diffs: Vec<u32> = golden.as_raw().iter().zip(&ours).map(|(&a, &b)| (a as i32 - b as i32).unsigned_abs()).collect();
+    let diffs: Vec<u32> = golden
+        .as_raw()
+        .iter()
+        .zip(&ours)
+        .map(|(&a, &b)| (a as i32 - b as i32).unsigned_abs())
+        .collect();
     let mad = diffs.iter().sum::<u32>() as f64 / diffs.len() as f64;
-    let big = diffs.chunks(3).filter(|p| p.iter().any(|&d| d > 24)).count() as f64 / (diffs.len() / 3) as f64;
-    assert!(mad <= 1.5 && big <= 0.01, "{name}: mean abs diff {mad:.2}, {:.2} % pixels off; see {}", big * 100.0, out.display());
+    let big = diffs
+        .chunks(3)
+        .filter(|p| p.iter().any(|&d| d > 24))
+        .count() as f64
+        / (diffs.len() / 3) as f64;
+    assert!(
+        mad <= 1.5 && big <= 0.01,
+        "{name}: mean abs diff {mad:.2}, {:.2} % pixels off; see {}",
+        big * 100.0,
+        out.display()
+    );
 }
 
 #[test]
 fn golden_images_of_each_mode() {
     let f = fixture(0.01);
     for mode in [RenderMode::Full, RenderMode::Polygon, RenderMode::Both] {
-        let params = RenderParams { mode, ..Default::default() };
+        let params = RenderParams {
+            mode,
+            ..Default::default()
+        };
         let out = render(&input(&f, &params, camera(96, 64)), &NoProgress).unwrap();
         assert!(out.stats.triangles > 1000);
         let name = format!("{mode:?}").to_lowercase();
@@ -59,7 +106,10 @@ fn golden_images_of_each_mode() {
 
 /// Luminance of each pixel.
 fn luma(img: &LinearImage) -> Vec<f32> {
-    img.rgb.iter().map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]).collect()
+    img.rgb
+        .iter()
+        .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
+        .collect()
 }
 
 /// Variance of a 3×3 high-pass (pixel minus its neighbourhood mean), relative to the mean².
@@ -88,10 +138,19 @@ fn fine_variation(img: &LinearImage) -> f64 {
 #[test]
 fn full_mode_shows_more_fine_structure_than_polygons() {
     let f = fixture(0.01);
-    let params = RenderParams { mode: RenderMode::Both, ..Default::default() };
+    let params = RenderParams {
+        mode: RenderMode::Both,
+        ..Default::default()
+    };
     let out = render(&input(&f, &params, camera_on_slab(96, 64)), &NoProgress).unwrap();
-    let (full, poly) = (fine_variation(&out.image), fine_variation(out.polygon_image.as_ref().unwrap()));
-    assert!(full > 2.0 * poly, "fine variation: full {full:.2e} vs polygon {poly:.2e}");
+    let (full, poly) = (
+        fine_variation(&out.image),
+        fine_variation(out.polygon_image.as_ref().unwrap()),
+    );
+    assert!(
+        full > 2.0 * poly,
+        "fine variation: full {full:.2e} vs polygon {poly:.2e}"
+    );
     // The slab is bright snow, not fog: mean display level high, shadows bluish.
     let l = luma(&out.image);
     let mean = l.iter().sum::<f32>() / l.len() as f32;
@@ -101,9 +160,15 @@ fn full_mode_shows_more_fine_structure_than_polygons() {
 #[test]
 fn same_picture_for_one_and_two_threads() {
     let f = fixture(0.01);
-    let params = RenderParams { mode: RenderMode::Both, ..Default::default() };
+    let params = RenderParams {
+        mode: RenderMode::Both,
+        ..Default::default()
+    };
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| render(&input(&f, &params, camera(48, 32)), &NoProgress).unwrap())
     };
     let (a, b) = (run(1), run(2));
@@ -115,22 +180,43 @@ fn same_picture_for_one_and_two_threads() {
 #[test]
 fn shadows_are_bluish_and_sun_is_warm() {
     let f = fixture(0.01);
-    let params = RenderParams { mode: RenderMode::Polygon, ..Default::default() };
+    let params = RenderParams {
+        mode: RenderMode::Polygon,
+        ..Default::default()
+    };
     let out = render(&input(&f, &params, camera(96, 64)), &NoProgress).unwrap();
     // Brightest and darkest quarter of the snow-coloured (nearly neutral, bright) pixels.
-    let mut px: Vec<[f32; 3]> = out.image.rgb.iter().copied().filter(|c| c[2] > 0.15).collect();
+    let mut px: Vec<[f32; 3]> = out
+        .image
+        .rgb
+        .iter()
+        .copied()
+        .filter(|c| c[2] > 0.15)
+        .collect();
     px.sort_by(|a, b| (a[0] + a[1] + a[2]).total_cmp(&(b[0] + b[1] + b[2])));
     let q = px.len() / 4;
-    let avg = |s: &[[f32; 3]]| s.iter().fold([0.0f32; 3], |acc, c| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
+    let avg = |s: &[[f32; 3]]| {
+        s.iter().fold([0.0f32; 3], |acc, c| {
+            [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]
+        })
+    };
     let (dark, bright) = (avg(&px[..q]), avg(&px[px.len() - q..]));
-    assert!(dark[2] / dark[0] > bright[2] / bright[0], "shadow b/r {} vs sun b/r {}", dark[2] / dark[0], bright[2] / bright[0]);
+    assert!(
+        dark[2] / dark[0] > bright[2] / bright[0],
+        "shadow b/r {} vs sun b/r {}",
+        dark[2] / dark[0],
+        bright[2] / bright[0]
+    );
     assert!(dark[2] > dark[0], "shadows bluish: {dark:?}");
 }
 
 #[test]
 fn bad_input_is_an_error_not_a_panic() {
     let f = fixture(0.02);
-    let bad = RenderParams { gamma: f32::NAN, ..Default::default() };
+    let bad = RenderParams {
+        gamma: f32::NAN,
+        ..Default::default()
+    };
     assert!(render(&input(&f, &bad, camera(8, 8)), &NoProgress).is_err());
     let params = RenderParams::default();
     let mut cam = camera(8, 8);
@@ -140,7 +226,10 @@ fn bad_input_is_an_error_not_a_panic() {
     i.sun.direction = snowscape_core::Vec3::ZERO;
     assert!(render(&i, &NoProgress).is_err());
     let empty = snowscape_core::Grid3::new(f.spec.dims);
-    let i = RenderInput { snow: &empty, ..input(&f, &params, camera(8, 8)) };
+    let i = RenderInput {
+        snow: &empty,
+        ..input(&f, &params, camera(8, 8))
+    };
     let out = render(&i, &NoProgress).unwrap();
     assert_eq!(out.stats.triangles, 0);
 }
@@ -151,11 +240,23 @@ fn bad_input_is_an_error_not_a_panic() {
 #[ignore]
 fn look() {
     let f = fixture(0.005);
-    let params = RenderParams { mode: RenderMode::Both, ..Default::default() };
-    for (name, cam) in [("box", camera(480, 320)), ("slab", camera_on_slab(480, 320))] {
+    let params = RenderParams {
+        mode: RenderMode::Both,
+        ..Default::default()
+    };
+    for (name, cam) in [
+        ("box", camera(480, 320)),
+        ("slab", camera_on_slab(480, 320)),
+    ] {
         let out = render(&input(&f, &params, cam), &NoProgress).unwrap();
-        save_png(std::path::Path::new(&format!("/tmp/render_look_{name}_full.png")), &out.image);
-        save_png(std::path::Path::new(&format!("/tmp/render_look_{name}_polygon.png")), out.polygon_image.as_ref().unwrap());
+        save_png(
+            std::path::Path::new(&format!("/tmp/render_look_{name}_full.png")),
+            &out.image,
+        );
+        save_png(
+            std::path::Path::new(&format!("/tmp/render_look_{name}_polygon.png")),
+            out.polygon_image.as_ref().unwrap(),
+        );
         eprintln!("{name}: {:?}", out.stats);
     }
 }

@@ -8,18 +8,46 @@ use snowscape_render::RenderObject;
 
 /// An axis-aligned box as a closed mesh, counter-clockwise seen from outside.
 pub fn box_mesh(min: Vec3, max: Vec3) -> TriMesh {
-    let c = |i: usize| Vec3::new(if i & 1 == 0 { min.x } else { max.x }, if i & 2 == 0 { min.y } else { max.y }, if i & 4 == 0 { min.z } else { max.z });
-    let positions = (0..8).map(c).collect();
-    // Faces as quads (outward by the right-hand rule).
-    let quads = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
-    let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-    TriMesh { positions, normals: vec![], triangles }
+    let c = |i: usize| {
+        Vec3::new(
+            if i & 1 == 0 { min.x } else { max.x },
+            if i & 2 == 0 { min.y } else { max.y },
+            if i & 4 == 0 { min.z } else { max.z },
+        )
+    };
+    // Faces as quads (outward by the right-hand rule), each with its own corners so the
+    // computed vertex normals stay flat per face.
+    let quads = [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+    ];
+    let mut m = TriMesh::default();
+    for q in quads {
+        let b = m.positions.len() as u32;
+        m.positions.extend(q.iter().map(|&i| c(i)));
+        m.triangles.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
+    }
+    m.compute_normals();
+    m
 }
 
 /// A horizontal quad at height `y`, facing up.
 pub fn ground_quad(half: f32, y: f32) -> TriMesh {
-    let positions = vec![Vec3::new(-half, y, -half), Vec3::new(-half, y, half), Vec3::new(half, y, half), Vec3::new(half, y, -half)];
-    TriMesh { positions, normals: vec![Vec3::Y; 4], triangles: vec![[0, 1, 2], [0, 2, 3]] }
+    let positions = vec![
+        Vec3::new(-half, y, -half),
+        Vec3::new(-half, y, half),
+        Vec3::new(half, y, half),
+        Vec3::new(half, y, -half),
+    ];
+    TriMesh {
+        positions,
+        normals: vec![Vec3::Y; 4],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    }
 }
 
 /// The fixture: snow grid, its spec, and the obstacles.
@@ -61,24 +89,48 @@ pub fn fixture(h: f32) -> Fixture {
         }
     }
     let objects = vec![
-        RenderObject { mesh: ground_quad(0.6, 0.0), material: Material::preset("soil").unwrap() },
         RenderObject {
-            mesh: box_mesh(Vec3::new(-BOX_HALF, 0.0, -BOX_HALF), Vec3::new(BOX_HALF, BOX_TOP, BOX_HALF)),
+            mesh: ground_quad(0.6, 0.0),
+            material: Material::preset("soil").unwrap(),
+        },
+        RenderObject {
+            mesh: box_mesh(
+                Vec3::new(-BOX_HALF, 0.0, -BOX_HALF),
+                Vec3::new(BOX_HALF, BOX_TOP, BOX_HALF),
+            ),
             material: Material::preset("stone").unwrap(),
         },
     ];
     let _ = Dims::new(0, 0, 0);
-    Fixture { snow, spec, objects }
+    Fixture {
+        snow,
+        spec,
+        objects,
+    }
 }
 
 /// The fixture's camera, looking down at the box from the south-east.
 pub fn camera(width: u32, height: u32) -> Camera {
-    Camera { position: Vec3::new(0.42, 0.34, 0.52), look_at: Vec3::new(0.0, 0.1, 0.0), up: Vec3::Y, fov: 42.0, width, height }
+    Camera {
+        position: Vec3::new(0.42, 0.34, 0.52),
+        look_at: Vec3::new(0.0, 0.1, 0.0),
+        up: Vec3::Y,
+        fov: 42.0,
+        width,
+        height,
+    }
 }
 
 /// A camera that sees nothing but the snow slab (for the fine-structure test).
 pub fn camera_on_slab(width: u32, height: u32) -> Camera {
-    Camera { position: Vec3::new(0.18, 0.22, 0.2), look_at: Vec3::new(0.18, SLAB, 0.06), up: Vec3::Y, fov: 30.0, width, height }
+    Camera {
+        position: Vec3::new(0.18, 0.22, 0.2),
+        look_at: Vec3::new(0.18, SLAB, 0.06),
+        up: Vec3::Y,
+        fov: 30.0,
+        width,
+        height,
+    }
 }
 
 /// The fixture's sun: south-east, 35° up.
