@@ -93,7 +93,7 @@ impl Problems {
         for f in c.found {
             self.add(
                 f.path.clone(),
-                format!("{}: expected {}", f.path, f.expected),
+                format!("{}: expected {}", f.path, tidy_found(&f.expected)),
             );
         }
     }
@@ -305,6 +305,23 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
             part_paths,
         },
     })
+}
+
+/// Stages check `f32` values as `f64`, so "found 0.8999999761581421" means the `f32` 0.9:
+/// print the shortest text that reads back as the same `f32`.
+fn tidy_found(expected: &str) -> String {
+    let Some(i) = expected.rfind("found ") else {
+        return expected.to_string();
+    };
+    let (head, tail) = expected.split_at(i + 6);
+    let end = tail
+        .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | 'e' | '+')))
+        .unwrap_or(tail.len());
+    let (num, rest) = tail.split_at(end);
+    match num.parse::<f64>() {
+        Ok(x) if x.is_finite() && (x as f32) as f64 == x => format!("{head}{}{rest}", x as f32),
+        _ => expected.to_string(),
+    }
 }
 
 fn preset(name: &str) -> Material {
@@ -895,5 +912,26 @@ pub(crate) fn default_camera(domain: &GridSpec, size: Vec3) -> Camera {
         fov,
         width: 1280,
         height: 720,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn found_values_print_as_f32() {
+        assert_eq!(
+            super::tidy_found("a number in 0.3..=0.7, found 0.8999999761581421"),
+            "a number in 0.3..=0.7, found 0.9"
+        );
+        assert_eq!(
+            super::tidy_found("a positive number, found -0.10000000149011612"),
+            "a positive number, found -0.1"
+        );
+        assert_eq!(
+            super::tidy_found("a positive number, found 0.1"),
+            "a positive number, found 0.1"
+        );
+        assert_eq!(super::tidy_found("finite numbers"), "finite numbers");
+        assert_eq!(super::tidy_found("x, found NaN"), "x, found NaN");
     }
 }

@@ -15,6 +15,12 @@ use std::sync::Arc;
 /// A bad scene: file, line, column, message, and the pieces of a pretty report.
 #[derive(Clone, Debug)]
 pub struct SceneError {
+    // Boxed: a `Result<Scene, SceneError>` stays small.
+    inner: Box<Inner>,
+}
+
+#[derive(Clone, Debug)]
+struct Inner {
     file: String,
     line: usize,
     column: usize,
@@ -39,90 +45,108 @@ impl SceneError {
         let end = span.end.clamp(start, text.len());
         let (line, column) = line_column(text, start);
         Self {
-            file: file.to_string(),
-            line,
-            column,
-            message: message.into(),
-            label: label.into(),
-            help: None,
-            span: Some(start..end),
-            source: Some(NamedSource::new(file, text.clone()).with_language("toml")),
-            related: Vec::new(),
+            inner: Box::new(Inner {
+                file: file.to_string(),
+                line,
+                column,
+                message: message.into(),
+                label: label.into(),
+                help: None,
+                span: Some(start..end),
+                source: Some(NamedSource::new(file, text.clone()).with_language("toml")),
+                related: Vec::new(),
+            }),
         }
     }
 
     /// An error about the file as a whole (unreadable, unknown built-in name): no line.
     pub fn whole_file(file: &str, message: impl Into<String>) -> Self {
         Self {
-            file: file.to_string(),
-            line: 0,
-            column: 0,
-            message: message.into(),
-            label: String::new(),
-            help: None,
-            span: None,
-            source: None,
-            related: Vec::new(),
+            inner: Box::new(Inner {
+                file: file.to_string(),
+                line: 0,
+                column: 0,
+                message: message.into(),
+                label: String::new(),
+                help: None,
+                span: None,
+                source: None,
+                related: Vec::new(),
+            }),
         }
     }
 
     /// Adds a help line (what to do about it).
     pub fn with_help(mut self, help: impl Into<String>) -> Self {
-        self.help = Some(help.into());
+        self.inner.help = Some(help.into());
+        self
+    }
+
+    /// Prefixes the message with the key path it is about; for an unknown key, the path of
+    /// the table that holds it (`"object.0.cylinder: unknown key `radius2`, …"`).
+    pub fn with_key_prefix(mut self, path: &str) -> Self {
+        let path = if self.inner.message.starts_with("unknown key") {
+            path.rsplit_once('.').map_or("", |(table, _)| table)
+        } else {
+            path
+        };
+        if !path.is_empty() {
+            self.inner.message = format!("{path}: {}", self.inner.message);
+        }
         self
     }
 
     /// Attaches further problems found in the same pass.
     pub fn with_related(mut self, related: Vec<SceneError>) -> Self {
-        self.related = related;
+        self.inner.related = related;
         self
     }
 
     /// The scene file as named on the command line (or `builtin:NAME`).
     pub fn file(&self) -> &str {
-        &self.file
+        &self.inner.file
     }
 
     /// 1-based line of the offending text; 0 when the error has no place in the text.
     pub fn line(&self) -> usize {
-        self.line
+        self.inner.line
     }
 
     /// 1-based column (in characters) of the offending text; 0 when there is none.
     pub fn column(&self) -> usize {
-        self.column
+        self.inner.column
     }
 
     /// What is wrong and what was expected.
     pub fn message(&self) -> &str {
-        &self.message
+        &self.inner.message
     }
 
     /// The help line, if any.
     pub fn help_text(&self) -> Option<&str> {
-        self.help.as_deref()
+        self.inner.help.as_deref()
     }
 
     /// Byte range of the offending text, if any.
     pub fn span(&self) -> Option<Range<usize>> {
-        self.span.clone()
+        self.inner.span.clone()
     }
 
     /// Further problems found in the same pass (not including this one).
     pub fn related_errors(&self) -> &[SceneError] {
-        &self.related
+        &self.inner.related
     }
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.line == 0 {
-            write!(f, "{}: {}", self.file, self.message)
+        if self.inner.line == 0 {
+            write!(f, "{}: {}", self.inner.file, self.inner.message)
         } else {
             write!(
                 f,
                 "{}:{}:{}: {}",
-                self.file, self.line, self.column, self.message
+                self.inner.file, self.inner.line, self.inner.column, self.inner.message
             )
         }
     }
@@ -136,18 +160,19 @@ impl Diagnostic for SceneError {
     }
 
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        self.help
+        self.inner
+            .help
             .as_ref()
             .map(|h| Box::new(h) as Box<dyn fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn SourceCode> {
-        self.source.as_ref().map(|s| s as &dyn SourceCode)
+        self.inner.source.as_ref().map(|s| s as &dyn SourceCode)
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
-        let span = self.span.clone()?;
-        let label = (!self.label.is_empty()).then(|| self.label.clone());
+        let span = self.inner.span.clone()?;
+        let label = (!self.inner.label.is_empty()).then(|| self.inner.label.clone());
         let span = SourceSpan::from(span.start..span.end.max(span.start));
         Some(Box::new(std::iter::once(
             LabeledSpan::new_primary_with_span(label, span),
@@ -155,10 +180,12 @@ impl Diagnostic for SceneError {
     }
 
     fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn Diagnostic> + 'a>> {
-        if self.related.is_empty() {
+        if self.inner.related.is_empty() {
             None
         } else {
-            Some(Box::new(self.related.iter().map(|e| e as &dyn Diagnostic)))
+            Some(Box::new(
+                self.inner.related.iter().map(|e| e as &dyn Diagnostic),
+            ))
         }
     }
 }

@@ -84,8 +84,15 @@ fn parse_inner(
     let shared: Arc<str> = Arc::from(text);
     let root = DeTable::parse(text).map_err(|e| toml_error(file, &shared, &e))?;
     let spans = SpanIndex::build(&root);
-    let doc = SceneDoc::deserialize(toml::de::Deserializer::from(root))
-        .map_err(|e| toml_error(file, &shared, &e))?;
+    let doc = SceneDoc::deserialize(toml::de::Deserializer::from(root)).map_err(|e| {
+        // Name the key: toml reports type and unknown-key errors by span only.
+        let key = e.span().and_then(|s| spans.path_at(&s).map(str::to_string));
+        let err = toml_error(file, &shared, &e);
+        match key {
+            Some(k) => err.with_key_prefix(&k),
+            None => err,
+        }
+    })?;
     build(
         doc,
         Ctx {

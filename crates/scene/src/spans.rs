@@ -114,6 +114,16 @@ impl SpanIndex {
         }
     }
 
+    /// The deepest path whose key or value lies exactly at `span` (for naming the key of an
+    /// error that toml reports by span only).
+    pub fn path_at(&self, span: &Range<usize>) -> Option<&str> {
+        self.entries
+            .iter()
+            .filter(|(_, e)| e.value == *span || e.key.as_ref() == Some(span))
+            .map(|(p, _)| p.as_str())
+            .max_by(|a, b| a.len().cmp(&b.len()).then_with(|| b.cmp(a)))
+    }
+
     /// Number of recorded paths.
     pub fn len(&self) -> usize {
         self.entries.len()
