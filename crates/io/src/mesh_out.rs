@@ -24,7 +24,10 @@ use std::path::Path;
 
 /// Writes `mesh` in the format its extension names: `.ply`, `.obj` or `.glb` (any case).
 pub fn write_mesh(path: &Path, mesh: &TriMesh) -> io::Result<()> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
         Some("ply") => write_ply(path, mesh),
         Some("obj") => write_obj(path, mesh),
@@ -77,7 +80,12 @@ pub fn write_obj(path: &Path, mesh: &TriMesh) -> io::Result<()> {
     let normals = normals_of(mesh);
     write_atomic(path, |w| {
         writeln!(w, "# snowscape snow surface, world coordinates (m), +y up")?;
-        writeln!(w, "# {} vertices, {} triangles", mesh.positions.len(), mesh.triangles.len())?;
+        writeln!(
+            w,
+            "# {} vertices, {} triangles",
+            mesh.positions.len(),
+            mesh.triangles.len()
+        )?;
         for p in &mesh.positions {
             writeln!(w, "v {} {} {}", p.x, p.y, p.z)?;
         }
@@ -148,7 +156,9 @@ pub fn write_glb(path: &Path, mesh: &TriMesh) -> io::Result<()> {
     let has_bin = nv > 0 && nt > 0;
     let total = 12 + 8 + json.len() as u64 + if has_bin { 8 + bin_len } else { 0 };
     if total > u32::MAX as u64 {
-        return Err(invalid(format!("the mesh needs {total} bytes, more than a GLB file can hold (4 GiB)")));
+        return Err(invalid(format!(
+            "the mesh needs {total} bytes, more than a GLB file can hold (4 GiB)"
+        )));
     }
     write_atomic(path, |w| {
         for v in [GLB_MAGIC, 2, total as u32, json.len() as u32, CHUNK_JSON] {
@@ -196,8 +206,14 @@ fn invalid(msg: String) -> io::Error {
 /// Every index must name a vertex.
 fn check_indices(mesh: &TriMesh) -> io::Result<()> {
     let n = mesh.positions.len();
-    match mesh.triangles.iter().position(|t| t.iter().any(|&i| i as usize >= n)) {
-        Some(t) => Err(invalid(format!("triangle {t} of the mesh names a vertex beyond its {n} vertices"))),
+    match mesh
+        .triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= n))
+    {
+        Some(t) => Err(invalid(format!(
+            "triangle {t} of the mesh names a vertex beyond its {n} vertices"
+        ))),
         None => Ok(()),
     }
 }
@@ -205,13 +221,26 @@ fn check_indices(mesh: &TriMesh) -> io::Result<()> {
 /// Unit normals, one per vertex: the mesh's own, or computed from the faces.
 fn normals_of(mesh: &TriMesh) -> Cow<'_, [Vec3]> {
     if mesh.normals.len() == mesh.positions.len() && mesh.normals.iter().all(|n| n.is_finite()) {
-        if mesh.normals.iter().all(|n| (n.length_squared() - 1.0).abs() < 1e-3) {
+        if mesh
+            .normals
+            .iter()
+            .all(|n| (n.length_squared() - 1.0).abs() < 1e-3)
+        {
             Cow::Borrowed(&mesh.normals)
         } else {
-            Cow::Owned(mesh.normals.iter().map(|n| n.normalize_or(Vec3::Y)).collect())
+            Cow::Owned(
+                mesh.normals
+                    .iter()
+                    .map(|n| n.normalize_or(Vec3::Y))
+                    .collect(),
+            )
         }
     } else {
-        let mut m = TriMesh { positions: mesh.positions.clone(), normals: Vec::new(), triangles: mesh.triangles.clone() };
+        let mut m = TriMesh {
+            positions: mesh.positions.clone(),
+            normals: Vec::new(),
+            triangles: mesh.triangles.clone(),
+        };
         m.compute_normals();
         Cow::Owned(m.normals)
     }
@@ -226,7 +255,8 @@ mod tests {
     struct TempDir(PathBuf);
     impl TempDir {
         fn new(tag: &str) -> Self {
-            let p = std::env::temp_dir().join(format!("snowscape-mesh-out-{tag}-{}", std::process::id()));
+            let p = std::env::temp_dir()
+                .join(format!("snowscape-mesh-out-{tag}-{}", std::process::id()));
             let _ = std::fs::remove_dir_all(&p);
             std::fs::create_dir_all(&p).unwrap();
             Self(p)
@@ -240,14 +270,31 @@ mod tests {
 
     /// A unit cube, 8 vertices and 12 outward triangles, with normals.
     fn cube() -> TriMesh {
-        let positions: Vec<Vec3> =
-            (0..8).map(|c| Vec3::new((c & 1) as f32, (c >> 1 & 1) as f32, (c >> 2 & 1) as f32) + Vec3::new(1.0, -2.0, 0.5)).collect();
+        let positions: Vec<Vec3> = (0..8)
+            .map(|c| {
+                Vec3::new((c & 1) as f32, (c >> 1 & 1) as f32, (c >> 2 & 1) as f32)
+                    + Vec3::new(1.0, -2.0, 0.5)
+            })
+            .collect();
         let triangles = vec![
-            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], // z faces
-            [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], // y faces
-            [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5], // x faces
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6], // z faces
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7], // y faces
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5], // x faces
         ];
-        let mut m = TriMesh { positions, normals: vec![], triangles };
+        let mut m = TriMesh {
+            positions,
+            normals: vec![],
+            triangles,
+        };
         m.compute_normals();
         m
     }
@@ -261,18 +308,38 @@ mod tests {
 
     /// A tiny reader for the PLY we write: header lines, then the binary body.
     fn read_ply(bytes: &[u8]) -> TriMesh {
-        let end = bytes.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+        let end = bytes
+            .windows(11)
+            .position(|w| w == b"end_header\n")
+            .unwrap()
+            + 11;
         let header = std::str::from_utf8(&bytes[..end]).unwrap();
         let lines: Vec<&str> = header.lines().collect();
         assert_eq!(lines[0], "ply");
         assert_eq!(lines[1], "format binary_little_endian 1.0");
         let count = |el: &str| -> usize {
-            lines.iter().find_map(|l| l.strip_prefix(&format!("element {el} "))).unwrap().parse().unwrap()
+            lines
+                .iter()
+                .find_map(|l| l.strip_prefix(&format!("element {el} ")))
+                .unwrap()
+                .parse()
+                .unwrap()
         };
-        let props: Vec<&str> = lines.iter().filter_map(|l| l.strip_prefix("property ")).collect();
+        let props: Vec<&str> = lines
+            .iter()
+            .filter_map(|l| l.strip_prefix("property "))
+            .collect();
         assert_eq!(
             props,
-            ["float x", "float y", "float z", "float nx", "float ny", "float nz", "list uchar int vertex_indices"]
+            [
+                "float x",
+                "float y",
+                "float z",
+                "float nx",
+                "float ny",
+                "float nz",
+                "list uchar int vertex_indices"
+            ]
         );
         let (nv, nf) = (count("vertex"), count("face"));
         let mut m = TriMesh::default();
@@ -285,7 +352,8 @@ mod tests {
         }
         for _ in 0..nf {
             assert_eq!(bytes[at], 3);
-            m.triangles.push([0, 1, 2].map(|i| u32_at(bytes, at + 1 + 4 * i)));
+            m.triangles
+                .push([0, 1, 2].map(|i| u32_at(bytes, at + 1 + 4 * i)));
             at += 13;
         }
         assert_eq!(at, bytes.len(), "no trailing bytes");
@@ -338,7 +406,14 @@ mod tests {
         write_mesh(&p, &m).unwrap();
         assert_eq!(read_obj(&std::fs::read_to_string(&p).unwrap()), m);
         // tobj reads it too, with the same triangles.
-        let (models, _) = tobj::load_obj(&p, &tobj::LoadOptions { single_index: true, ..Default::default() }).unwrap();
+        let (models, _) = tobj::load_obj(
+            &p,
+            &tobj::LoadOptions {
+                single_index: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(models[0].mesh.indices.len(), 36);
     }
 
@@ -382,11 +457,18 @@ mod tests {
         assert_eq!(end, blen);
         // Binary: positions and indices read back.
         for (i, p) in m.positions.iter().enumerate() {
-            assert_eq!(Vec3::new(f32_at(bin, 12 * i), f32_at(bin, 12 * i + 4), f32_at(bin, 12 * i + 8)), *p);
+            assert_eq!(
+                Vec3::new(
+                    f32_at(bin, 12 * i),
+                    f32_at(bin, 12 * i + 4),
+                    f32_at(bin, 12 * i + 8)
+                ),
+                *p
+            );
         }
         for (t, tri) in m.triangles.iter().enumerate() {
-            for c in 0..3 {
-                assert_eq!(u32_at(bin, 192 + 12 * t + 4 * c), tri[c]);
+            for (c, &i) in tri.iter().enumerate() {
+                assert_eq!(u32_at(bin, 192 + 12 * t + 4 * c), i);
             }
         }
         // And the gltf crate accepts it (it validates the document).
@@ -406,7 +488,11 @@ mod tests {
         let b = std::fs::read(dir.0.join("e.glb")).unwrap();
         assert_eq!(u32_at(&b, 8) as usize, b.len());
         gltf::Gltf::from_slice(&b).unwrap();
-        assert!(read_ply(&std::fs::read(dir.0.join("e.ply")).unwrap()).positions.is_empty());
+        assert!(
+            read_ply(&std::fs::read(dir.0.join("e.ply")).unwrap())
+                .positions
+                .is_empty()
+        );
     }
 
     #[test]

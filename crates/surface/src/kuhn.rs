@@ -172,9 +172,9 @@ pub(crate) const NEIGHBOURS: [IVec3; 14] = [
 /// Edges of the link of a lattice point (pairs of neighbours joined by a triangulation edge).
 pub(crate) fn link_edges() -> Vec<(usize, usize)> {
     let mut e = Vec::new();
-    for a in 0..14 {
-        for b in a + 1..14 {
-            let d = NEIGHBOURS[b] - NEIGHBOURS[a];
+    for (a, na) in NEIGHBOURS.iter().enumerate() {
+        for (b, nb) in NEIGHBOURS.iter().enumerate().skip(a + 1) {
+            let d = *nb - *na;
             if DIRS.iter().any(|x| *x == d || *x == -d) {
                 e.push((a, b));
             }

@@ -87,7 +87,7 @@ pub fn marching_tetrahedra_with(
     if !threshold.is_finite() {
         return Err(SurfaceError::Threshold(threshold));
     }
-    if !(spec.voxel.is_finite() && spec.voxel > 0.0) || !spec.origin.is_finite() {
+    if !(spec.voxel.is_finite() && spec.voxel > 0.0 && spec.origin.is_finite()) {
         return Err(SurfaceError::Voxel(spec.voxel));
     }
     let snap = match opts.snap {
