@@ -98,3 +98,19 @@ pub fn estimate_memory(dims: Dims, blur_passes: u32, threads: usize) -> MemoryEs
         "a larger domain.voxel",
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_estimate_counts_field_scratch_and_mesh() {
+        let e = estimate_memory(Dims::new(256, 256, 256), 3, 2);
+        // Field + scratch alone are 128 MiB; the 256³ benchmark mesh (2.09 M triangles,
+        // 1.04 M vertices) is about 50 MB and the estimate must cover it.
+        let mesh_256 = 2_088_584u64 * 12 + 1_044_296 * 24;
+        assert!(e.bytes >= (64 << 20) + mesh_256, "{e:?}");
+        let e = estimate_memory(Dims::new(512, 512, 512), 3, 16);
+        assert!(e.bytes < 3 << 30, "a 512³ surface must leave room under 4 GiB: {e:?}");
+    }
+}
