@@ -25,7 +25,8 @@ fn corpus() -> Vec<(PathBuf, usize, String)> {
                     .to_string()
             };
             let line = header("# expect-line:").parse().expect("a line number");
-            (p, line, header("# expect:"))
+            let expect = header("# expect:");
+            (p, line, expect)
         })
         .collect()
 }

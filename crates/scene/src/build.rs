@@ -45,6 +45,8 @@ struct Problem {
     help: Option<String>,
     /// Point at the key rather than its value.
     at_key: bool,
+    /// Text under the underline; the key path when absent.
+    label: Option<String>,
 }
 
 #[derive(Default)]
@@ -57,6 +59,7 @@ impl Problems {
             message: message.into(),
             help: None,
             at_key: false,
+            label: None,
         });
     }
 
@@ -71,6 +74,7 @@ impl Problems {
             message: message.into(),
             help: Some(help.into()),
             at_key: false,
+            label: None,
         });
     }
 
@@ -85,16 +89,21 @@ impl Problems {
             message: message.into(),
             help: Some(help.into()),
             at_key: true,
+            label: None,
         });
     }
 
     /// Moves a checker's findings in, as "`path`: expected …".
     fn take(&mut self, c: Checker) {
         for f in c.found {
-            self.add(
-                f.path.clone(),
-                format!("{}: expected {}", f.path, tidy_found(&f.expected)),
-            );
+            let expected = tidy_found(&f.expected);
+            self.0.push(Problem {
+                message: format!("{}: expected {expected}", f.path),
+                path: f.path,
+                help: None,
+                at_key: false,
+                label: Some(format!("expected {expected}")),
+            });
         }
     }
 
@@ -122,10 +131,14 @@ impl Problems {
                     found.entry.value.clone()
                 };
                 let start = span.start;
-                let label = if found.path == p.path || found.path.is_empty() {
+                let label = if found.path != p.path && !found.path.is_empty() {
+                    format!("{} is missing here", &p.path[found.path.len() + 1..])
+                } else if let Some(l) = p.label {
+                    l
+                } else if found.path == p.path {
                     p.path.clone()
                 } else {
-                    format!("{} is missing here", &p.path[found.path.len() + 1..])
+                    format!("{} is not written in the file", p.path)
                 };
                 let mut e = SceneError::at(ctx.file, &ctx.text, span, p.message, label);
                 if let Some(h) = p.help {

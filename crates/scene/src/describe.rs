@@ -171,7 +171,6 @@ pub(crate) fn describe(s: &Scene) -> String {
     if s.snowfall.is_none() {
         let _ = write!(o, " (no [snowfall] table: nothing accumulates)");
     }
-    o.push('\n');
     o
 }
 

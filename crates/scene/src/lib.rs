@@ -182,7 +182,7 @@ impl Scene {
     }
 
     /// A human summary for `snowscape check`: grid, memory, ground, objects, sun, camera,
-    /// the stages that would run.
+    /// the stages that would run (several lines, no trailing newline).
     pub fn describe(&self) -> String {
         describe::describe(self)
     }
