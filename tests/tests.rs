@@ -1,6 +1,6 @@
 //! End-to-end tests that drive the real `snowscape` binary (ripgrep style: one integration
 //! test target, one module per concern).
 
-// mod bad_scenes; (written by the scene work, enabled when it lands)
+mod bad_scenes;
 mod cli;
 mod util;
