@@ -10,11 +10,11 @@
 //!
 //! Work order of the inverse (all passes are over contiguous rows, so each 1-D FFT reads and
 //! writes cache lines in full; rustfft picks AVX kernels at run time):
-//! 1. per `k_z` plane, in parallel: `fill` writes the plane as `[k_x][k_y]`; FFT the rows
-//!    (along `k_y`), transpose to `[y][k_x]`, FFT the rows again (along `k_x`) → `[k_z][y][x]`;
+//! 1. per `k_z` plane, in parallel: `fill` writes the plane as `[k_y][k_x]`; FFT the rows
+//!    (along `k_x`), transpose to `[x][k_y]`, FFT the rows again (along `k_y`) → `[k_z][x][y]`;
 //! 2. per block of 8 consecutive `x`, in parallel: gather the `k_z` column of each `(x, y)`
-//!    (8 neighbouring `x` share cache lines), complex-to-real FFT along `z` into the output
-//!    rows `[x][y][·]`, which the block owns.
+//!    (the block's part of each plane is contiguous), complex-to-real FFT along `z` into the
+//!    output rows `[x][y][·]`, which the block owns; track min and max on the way.
 //!
 //! Every output value is computed by the same operations in the same order whatever the
 //! thread count, so the result is bit-identical for any number of threads.
@@ -30,13 +30,14 @@ pub(crate) fn half_len(n: usize) -> usize {
     n / 2 + 1
 }
 
-/// Inverse 3-D DFT of a Hermitian half-spectrum to a real `n³` field, C order (z fastest).
+/// Inverse 3-D DFT of a Hermitian half-spectrum to a real `n³` field, C order (z fastest),
+/// with the field's smallest and largest value.
 ///
 /// `fill(k_z, plane)` must write plane `k_z` (`0..n/2+1`) of the spectrum, `n × n` values in
-/// layout `[k_x][k_y]` (k_y fastest). Planes `k_z = 0` and (for even `n`) `k_z = n/2` must be
+/// layout `[k_y][k_x]` (k_x fastest). Planes `k_z = 0` and (for even `n`) `k_z = n/2` must be
 /// Hermitian within themselves (`F(−k_x, −k_y) = F(k_x, k_y)*`); the imaginary part that
 /// rounding leaves in those two planes is dropped before the last pass.
-pub(crate) fn inverse_real_3d<F>(n: usize, fill: F) -> Vec<f32>
+pub(crate) fn inverse_real_3d<F>(n: usize, fill: F) -> (Vec<f32>, f32, f32)
 where
     F: Fn(usize, &mut [Complex32]) + Sync,
 {
@@ -45,50 +46,104 @@ where
     let fft = FftPlanner::<f32>::new().plan_fft_inverse(n);
     let c2r = RealFftPlanner::<f32>::new().plan_fft_inverse(n);
 
-    // Pass 1: fill and 2-D inverse of each k_z plane → spec[k_z][y][x].
-    let mut spec = vec![Complex32::default(); m * nn];
-    spec.par_chunks_mut(nn).enumerate().for_each_init(
-        || (vec![Complex32::default(); nn], vec![Complex32::default(); fft.get_inplace_scratch_len()]),
-        |(tmp, scratch), (kz, plane)| {
-            fill(kz, tmp);
-            fft.process_with_scratch(tmp, scratch); // along k_y: [k_x][y]
-            transpose::transpose(tmp, plane, n, n); // [y][k_x]
-            fft.process_with_scratch(plane, scratch); // along k_x: [y][x]
-        },
-    );
+    // Pass 1: fill and 2-D inverse of each k_z plane → planes[k_z][x][y]. Each plane is its
+    // own allocation, made inside the parallel task, so first-touch page faults run in parallel.
+    let planes: Vec<Vec<Complex32>> = (0..m)
+        .into_par_iter()
+        .map_init(
+            || {
+                (
+                    vec![Complex32::default(); nn],
+                    vec![Complex32::default(); fft.get_inplace_scratch_len()],
+                )
+            },
+            |(tmp, scratch), kz| {
+                let mut plane = vec![Complex32::default(); nn];
+                fill(kz, tmp); // [k_y][k_x]
+                fft.process_with_scratch(tmp, scratch); // along k_x: [k_y][x]
+                transpose::transpose(tmp, &mut plane, n, n); // [x][k_y]
+                fft.process_with_scratch(&mut plane, scratch); // along k_y: [x][y]
+                plane
+            },
+        )
+        .collect();
 
-    // Pass 2: complex-to-real along z, for blocks of B consecutive x.
+    // Pass 2: complex-to-real along z, for blocks of B consecutive x. The block's part of
+    // each k_z plane is contiguous (B·n values); the gathered rows [(x, y)][k_z] stay in L2.
     const B: usize = 8;
     let mut out = vec![0f32; n * nn];
-    let spec = &spec;
-    out.par_chunks_mut(B * nn).enumerate().for_each_init(
-        || (vec![Complex32::default(); B * m], vec![Complex32::default(); c2r.get_scratch_len()]),
-        |(rows, scratch), (xb, chunk)| {
-            let x0 = xb * B;
-            let bx = chunk.len() / nn;
-            for y in 0..n {
-                // Gather the k_z columns of (x0..x0+bx, y).
-                for kz in 0..m {
-                    let src = &spec[kz * nn + y * n + x0..][..bx];
-                    for (b, v) in src.iter().enumerate() {
-                        rows[b * m + kz] = *v;
+    let planes = &planes;
+    let (lo, hi) = out
+        .par_chunks_mut(B * nn)
+        .enumerate()
+        .map_init(
+            || {
+                (
+                    vec![Complex32::default(); B * n * m],
+                    vec![Complex32::default(); c2r.get_scratch_len()],
+                )
+            },
+            |(rows, scratch), (xb, chunk)| {
+                let x0 = xb * B;
+                let nr = (chunk.len() / nn) * n; // rows (x, y) in this block
+                // In tiles of R rows, so the rows being written stay in L1.
+                const R: usize = 32;
+                for r0 in (0..nr).step_by(R) {
+                    let len = R.min(nr - r0);
+                    for (kz, plane) in planes.iter().enumerate() {
+                        for (i, v) in plane[x0 * n + r0..][..len].iter().enumerate() {
+                            rows[(r0 + i) * m + kz] = *v;
+                        }
                     }
                 }
-                for b in 0..bx {
-                    let row = &mut rows[b * m..(b + 1) * m];
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for (row, dst) in rows.chunks_exact_mut(m).zip(chunk.chunks_exact_mut(n)) {
                     // DC and Nyquist of a real signal are real (Hermitian planes).
                     row[0].im = 0.0;
-                    if n % 2 == 0 {
+                    if n.is_multiple_of(2) {
                         row[m - 1].im = 0.0;
                     }
-                    let dst = &mut chunk[b * nn + y * n..][..n];
                     let res = c2r.process_with_scratch(row, dst, scratch);
-                    debug_assert!(res.is_ok(), "c2r lengths and DC/Nyquist are set by construction");
+                    debug_assert!(
+                        res.is_ok(),
+                        "c2r lengths and DC/Nyquist are set by construction"
+                    );
+                    let (a, b) = min_max(dst);
+                    lo = lo.min(a);
+                    hi = hi.max(b);
                 }
-            }
-        },
-    );
-    out
+                (lo, hi)
+            },
+        )
+        .reduce(
+            || (f32::INFINITY, f32::NEG_INFINITY),
+            |(a, b), (c, d)| (a.min(c), b.max(d)),
+        );
+    (out, lo, hi)
+}
+
+/// Smallest and largest of `xs` (finite values), in 8 independent lanes so it vectorises.
+#[inline]
+pub(crate) fn min_max(xs: &[f32]) -> (f32, f32) {
+    let mut lo = [f32::INFINITY; 8];
+    let mut hi = [f32::NEG_INFINITY; 8];
+    let mut chunks = xs.chunks_exact(8);
+    for c in &mut chunks {
+        for i in 0..8 {
+            lo[i] = if c[i] < lo[i] { c[i] } else { lo[i] };
+            hi[i] = if c[i] > hi[i] { c[i] } else { hi[i] };
+        }
+    }
+    let (mut a, mut b) = (f32::INFINITY, f32::NEG_INFINITY);
+    for i in 0..8 {
+        a = a.min(lo[i]);
+        b = b.max(hi[i]);
+    }
+    for &v in chunks.remainder() {
+        a = a.min(v);
+        b = b.max(v);
+    }
+    (a, b)
 }
 
 /// Forward 3-D DFT `F(k) = Σ_x f(x) exp(−2πi k·x/n)` of a real `n³` field (C order), in
@@ -96,7 +151,10 @@ where
 pub(crate) fn forward_3d(n: usize, data: &[f32]) -> Vec<Complex64> {
     let nn = n * n;
     let fft = FftPlanner::<f64>::new().plan_fft_forward(n);
-    let mut buf: Vec<Complex64> = data.iter().map(|&v| Complex64::new(v as f64, 0.0)).collect();
+    let mut buf: Vec<Complex64> = data
+        .iter()
+        .map(|&v| Complex64::new(v as f64, 0.0))
+        .collect();
     // Along z: contiguous rows.
     buf.par_chunks_mut(n).for_each(|row| fft.process(row));
     // Along y, then x: gather each line, transform, scatter back. Per x-plane (for y) is
@@ -139,7 +197,9 @@ mod tests {
         for kx in 0..n {
             for ky in 0..n {
                 for kz in 0..n {
-                    let ph = 2.0 * std::f64::consts::PI * ((kx * x[0] + ky * x[1] + kz * x[2]) as f64) / n as f64;
+                    let ph =
+                        2.0 * std::f64::consts::PI * ((kx * x[0] + ky * x[1] + kz * x[2]) as f64)
+                            / n as f64;
                     s += full[(kx * n + ky) * n + kz] * Complex64::from_polar(1.0, ph);
                 }
             }
@@ -154,20 +214,27 @@ mod tests {
         for n in [4usize, 5, 6] {
             // A Hermitian full spectrum from a real random field.
             let mut rng = snowscape_core::rng::stream(1, "test", n as u64);
-            let field: Vec<f32> = (0..n * n * n).map(|_| rand::RngExt::random::<f32>(&mut rng) - 0.5).collect();
+            let field: Vec<f32> = (0..n * n * n)
+                .map(|_| rand::RngExt::random::<f32>(&mut rng) - 0.5)
+                .collect();
             let full = forward_3d(n, &field);
-            let out = inverse_real_3d(n, |kz, plane| {
+            let (out, lo, hi) = inverse_real_3d(n, |kz, plane| {
                 for kx in 0..n {
                     for ky in 0..n {
                         let v = full[(kx * n + ky) * n + kz];
-                        plane[kx * n + ky] = Complex32::new(v.re as f32, v.im as f32);
+                        plane[ky * n + kx] = Complex32::new(v.re as f32, v.im as f32);
                     }
                 }
             });
+            assert_eq!(lo, out.iter().copied().fold(f32::INFINITY, f32::min));
+            assert_eq!(hi, out.iter().copied().fold(f32::NEG_INFINITY, f32::max));
             let n3 = (n * n * n) as f64;
             for (idx, &v) in out.iter().enumerate() {
                 let want = field[idx] as f64 * n3;
-                assert!((v as f64 - want).abs() < 1e-3 * n3, "n={n} idx={idx}: {v} vs {want}");
+                assert!(
+                    (v as f64 - want).abs() < 1e-3 * n3,
+                    "n={n} idx={idx}: {v} vs {want}"
+                );
             }
             let x = [1, 2, 3.min(n - 1)];
             let d = direct_inverse(n, &full, x);

@@ -79,14 +79,22 @@ impl GrainParams {
             SnowType::Compacted => (1.0, 0.10),
             SnowType::Granular => (2.0, 0.20),
         };
-        GrainParams { grain_size_mm, density, snow_type }
+        GrainParams {
+            grain_size_mm,
+            density,
+            snow_type,
+        }
     }
 
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), TextureError> {
         let (min, max) = GRAIN_SIZE_MM;
         if !(self.grain_size_mm.is_finite() && (min..=max).contains(&self.grain_size_mm)) {
-            return Err(TextureError::BadGrainSize { found: self.grain_size_mm, min, max });
+            return Err(TextureError::BadGrainSize {
+                found: self.grain_size_mm,
+                min,
+                max,
+            });
         }
         if !(self.density.is_finite() && (0.0..=1.0).contains(&self.density)) {
             return Err(TextureError::BadDensity(self.density));
@@ -160,14 +168,31 @@ impl GrainTexture {
     pub fn new(params: GrainParams, seed: u64) -> GrainTexture {
         let def = GrainParams::for_type(params.snow_type);
         let (min, max) = GRAIN_SIZE_MM;
-        let size = if params.grain_size_mm.is_nan() { def.grain_size_mm } else { params.grain_size_mm.clamp(min, max) };
-        let density = if params.density.is_nan() { def.density } else { params.density.clamp(0.0, 1.0) };
-        let params = GrainParams { grain_size_mm: size, density, snow_type: params.snow_type };
+        let size = if params.grain_size_mm.is_nan() {
+            def.grain_size_mm
+        } else {
+            params.grain_size_mm.clamp(min, max)
+        };
+        let density = if params.density.is_nan() {
+            def.density
+        } else {
+            params.density.clamp(0.0, 1.0)
+        };
+        let params = GrainParams {
+            grain_size_mm: size,
+            density,
+            snow_type: params.snow_type,
+        };
         let d_m = size as f64 * 1e-3;
         let cell_m = d_m / (1.5 * INTERCEPT_PER_CELL);
         let spot = params.snow_type.spot_fraction() as f64 * 0.5 * d_m / cell_m;
         let key = mix64(seed ^ mix64(stage_key("grain")));
-        GrainTexture { params, cell_m, spot, key }
+        GrainTexture {
+            params,
+            cell_m,
+            spot,
+            key,
+        }
     }
 
     /// Like [`GrainTexture::new`], but an out-of-range parameter is an error.
@@ -204,7 +229,14 @@ impl GrainTexture {
         } else {
             base
         };
-        Grain { k_s, facet, edge, sparkles, centre: (near.site * self.cell_m).as_vec3(), id: near.hash }
+        Grain {
+            k_s,
+            facet,
+            edge,
+            sparkles,
+            centre: (near.site * self.cell_m).as_vec3(),
+            id: near.hash,
+        }
     }
 
     /// Specular coefficient `K_s` (0..1) at surface point `p_world`. `_n` (the surface

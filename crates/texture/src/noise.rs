@@ -38,14 +38,20 @@ pub struct NoiseTexture {
 
 impl std::fmt::Debug for NoiseTexture {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("NoiseTexture").field("n", &self.n).finish_non_exhaustive()
+        f.debug_struct("NoiseTexture")
+            .field("n", &self.n)
+            .finish_non_exhaustive()
     }
 }
 
 /// Checks `n` and `β` of a noise request.
 fn check_request(n: usize, beta: f32) -> Result<(), TextureError> {
     if !(MIN_SIZE..=MAX_SIZE).contains(&n) {
-        return Err(TextureError::BadSize { found: n, min: MIN_SIZE, max: MAX_SIZE });
+        return Err(TextureError::BadSize {
+            found: n,
+            min: MIN_SIZE,
+            max: MAX_SIZE,
+        });
     }
     if !(beta.is_finite() && (0.0..=MAX_BETA).contains(&beta)) {
         return Err(TextureError::BadBeta(beta));
@@ -69,40 +75,58 @@ impl NoiseTexture {
     /// `4..=512` (powers of two are fastest); `β` in `0..=4` (the seed's 1/f is β = 1,
     /// larger is smoother). Texels span exactly 0..1.
     pub fn generate(n: usize, beta: f32, seed: u64) -> Result<NoiseTexture, TextureError> {
-        let mut data = Self::generate_raw(n, beta, seed)?;
-        normalise_01(&mut data)?;
-        Ok(NoiseTexture { n, data, grad: OnceLock::new() })
+        let (mut data, lo, hi) = raw(n, beta, seed)?;
+        normalise_01(&mut data, lo, hi)?;
+        Ok(NoiseTexture {
+            n,
+            data,
+            grad: OnceLock::new(),
+        })
     }
 
     /// The field before normalisation: the unscaled inverse DFT (zero mean) of the 1/f^β
     /// spectrum, C order. [`NoiseTexture::generate`] is this mapped affinely onto 0..1.
     pub fn generate_raw(n: usize, beta: f32, seed: u64) -> Result<Vec<f32>, TextureError> {
-        check_request(n, beta)?;
-        let g = spectrum::OneOverF::new(n, beta, seed);
-        Ok(fft3::inverse_real_3d(n, |kz, plane| g.fill_plane(kz, plane)))
+        Ok(raw(n, beta, seed)?.0)
     }
 
     /// A texture from given texels (`n³` values, C order, z fastest; any finite values, not
     /// normalised), e.g. one read back from a `.npy` file, or a test field.
     pub fn from_data(n: usize, data: Vec<f32>) -> Result<NoiseTexture, TextureError> {
         if n == 0 || n > MAX_SIZE {
-            return Err(TextureError::BadSize { found: n, min: 1, max: MAX_SIZE });
+            return Err(TextureError::BadSize {
+                found: n,
+                min: 1,
+                max: MAX_SIZE,
+            });
         }
         let expected = n * n * n;
         if data.len() != expected {
-            return Err(TextureError::BadLength { n, expected, found: data.len() });
+            return Err(TextureError::BadLength {
+                n,
+                expected,
+                found: data.len(),
+            });
         }
         if let Some((index, &value)) = data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(TextureError::NotFinite { index, value });
         }
-        Ok(NoiseTexture { n, data, grad: OnceLock::new() })
+        Ok(NoiseTexture {
+            n,
+            data,
+            grad: OnceLock::new(),
+        })
     }
 
     /// A texture from a cubic grid (as read from a `.npy` file).
     pub fn from_grid(grid: Grid3<f32>) -> Result<NoiseTexture, TextureError> {
         let d = grid.dims();
         if d.nx != d.ny || d.ny != d.nz {
-            return Err(TextureError::BadLength { n: d.nx, expected: d.nx.pow(3), found: d.len() });
+            return Err(TextureError::BadLength {
+                n: d.nx,
+                expected: d.nx.pow(3),
+                found: d.len(),
+            });
         }
         Self::from_data(d.nx, grid.into_vec())
     }
@@ -113,7 +137,11 @@ impl NoiseTexture {
         let n3 = (n as u64).pow(3);
         let generate = (n as u64 / 2 + 1) * (n as u64).pow(2) * 8 + n3 * 4;
         let gradient = n3 * (4 + 8 + 12);
-        MemoryEstimate::new("noise texture", generate.max(gradient), "a smaller render.noise_size")
+        MemoryEstimate::new(
+            "noise texture",
+            generate.max(gradient),
+            "a smaller render.noise_size",
+        )
     }
 
     /// Texels per edge.
@@ -131,7 +159,8 @@ impl NoiseTexture {
     /// The texels as an `(n, n, n)` grid, for writing `.npy`.
     pub fn into_grid(self) -> Grid3<f32> {
         let n = self.n;
-        Grid3::from_vec(Dims::new(n, n, n), self.data).expect("a NoiseTexture always holds n³ texels")
+        Grid3::from_vec(Dims::new(n, n, n), self.data)
+            .expect("a NoiseTexture always holds n³ texels")
     }
 
     /// Texel `(i, j, k)`, indices taken modulo `n`.
@@ -163,7 +192,8 @@ impl NoiseTexture {
 
     /// The Sobel gradient table, value per texel, C order (built on first call).
     pub fn gradient_table(&self) -> &[Vec3] {
-        self.grad.get_or_init(|| sobel::sobel_gradient(self.n, &self.data))
+        self.grad
+            .get_or_init(|| sobel::sobel_gradient(self.n, &self.data))
     }
 
     /// 3-D Sobel gradient at continuous texel coordinates `p`, periodic, trilinearly
@@ -192,18 +222,25 @@ impl NoiseTexture {
     }
 }
 
-/// Maps `data` affinely onto 0..1 in place: min → exactly 0, max → exactly 1.
-fn normalise_01(data: &mut [f32]) -> Result<(), TextureError> {
+/// The unnormalised field with its min and max (seed 6.2, steps 1–3).
+fn raw(n: usize, beta: f32, seed: u64) -> Result<(Vec<f32>, f32, f32), TextureError> {
+    check_request(n, beta)?;
+    let g = spectrum::OneOverF::new(n, beta, seed);
+    Ok(fft3::inverse_real_3d(n, |kz, plane| {
+        g.fill_plane(kz, plane)
+    }))
+}
+
+/// Maps `data` (whose min and max are `lo`, `hi`) affinely onto 0..1 in place: min →
+/// exactly 0, max → exactly 1 (seed 6.2, step 4).
+fn normalise_01(data: &mut [f32], lo: f32, hi: f32) -> Result<(), TextureError> {
     const CHUNK: usize = 1 << 16;
-    let (lo, hi) = data
-        .par_chunks(CHUNK)
-        .map(|c| c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v))))
-        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |(a, b), (c, d)| (a.min(c), b.max(d)));
     let range = hi - lo;
     if !(range.is_finite() && range > 0.0) {
         return Err(TextureError::Degenerate);
     }
     // Division (not a reciprocal multiply) so that (hi − lo)/range is exactly 1.
-    data.par_chunks_mut(CHUNK).for_each(|c| c.iter_mut().for_each(|v| *v = (*v - lo) / range));
+    data.par_chunks_mut(CHUNK)
+        .for_each(|c| c.iter_mut().for_each(|v| *v = (*v - lo) / range));
     Ok(())
 }

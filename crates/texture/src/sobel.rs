@@ -16,14 +16,17 @@ pub(crate) fn sobel_gradient(n: usize, data: &[f32]) -> Vec<Vec3> {
     // Along z, per row: s = [1,2,1] smoothing, d = [−1,0,1] difference (wrapped).
     let mut s_z = vec![0f32; n * nn];
     let mut d_z = vec![0f32; n * nn];
-    s_z.par_chunks_mut(n).zip(d_z.par_chunks_mut(n)).zip(data.par_chunks(n)).for_each(|((s, d), f)| {
-        for k in 0..n {
-            let km = if k == 0 { n - 1 } else { k - 1 };
-            let kp = if k + 1 == n { 0 } else { k + 1 };
-            s[k] = f[km] + 2.0 * f[k] + f[kp];
-            d[k] = f[kp] - f[km];
-        }
-    });
+    s_z.par_chunks_mut(n)
+        .zip(d_z.par_chunks_mut(n))
+        .zip(data.par_chunks(n))
+        .for_each(|((s, d), f)| {
+            for k in 0..n {
+                let km = if k == 0 { n - 1 } else { k - 1 };
+                let kp = if k + 1 == n { 0 } else { k + 1 };
+                s[k] = f[km] + 2.0 * f[k] + f[kp];
+                d[k] = f[kp] - f[km];
+            }
+        });
     let wrap = |i: usize, di: isize| ((i as isize + di).rem_euclid(n as isize)) as usize;
     let mut grad = vec![Vec3::ZERO; n * nn];
     grad.par_chunks_mut(nn).enumerate().for_each(|(i, plane)| {
@@ -35,13 +38,24 @@ pub(crate) fn sobel_gradient(n: usize, data: &[f32]) -> Vec<Vec3> {
             }
             let row = |buf, a: usize, b: usize| slice(buf, ii[a] * n + jj[b], n);
             // s rows at (x±1, y−1..y+1) and (x−1..x+1, y±1); d rows at all 9 (x, y).
-            let (sxm, sxp) = ([row(&s_z, 0, 0), row(&s_z, 0, 1), row(&s_z, 0, 2)], [row(&s_z, 2, 0), row(&s_z, 2, 1), row(&s_z, 2, 2)]);
-            let (sym, syp) = ([row(&s_z, 0, 0), row(&s_z, 1, 0), row(&s_z, 2, 0)], [row(&s_z, 0, 2), row(&s_z, 1, 2), row(&s_z, 2, 2)]);
-            let d: [[&[f32]; 3]; 3] = std::array::from_fn(|a| std::array::from_fn(|b| row(&d_z, a, b)));
+            let (sxm, sxp) = (
+                [row(&s_z, 0, 0), row(&s_z, 0, 1), row(&s_z, 0, 2)],
+                [row(&s_z, 2, 0), row(&s_z, 2, 1), row(&s_z, 2, 2)],
+            );
+            let (sym, syp) = (
+                [row(&s_z, 0, 0), row(&s_z, 1, 0), row(&s_z, 2, 0)],
+                [row(&s_z, 0, 2), row(&s_z, 1, 2), row(&s_z, 2, 2)],
+            );
+            let d: [[&[f32]; 3]; 3] =
+                std::array::from_fn(|a| std::array::from_fn(|b| row(&d_z, a, b)));
             let out = &mut plane[j * n..(j + 1) * n];
             for k in 0..n {
-                let gx = (sxp[0][k] - sxm[0][k]) + 2.0 * (sxp[1][k] - sxm[1][k]) + (sxp[2][k] - sxm[2][k]);
-                let gy = (syp[0][k] - sym[0][k]) + 2.0 * (syp[1][k] - sym[1][k]) + (syp[2][k] - sym[2][k]);
+                let gx = (sxp[0][k] - sxm[0][k])
+                    + 2.0 * (sxp[1][k] - sxm[1][k])
+                    + (sxp[2][k] - sxm[2][k]);
+                let gy = (syp[0][k] - sym[0][k])
+                    + 2.0 * (syp[1][k] - sym[1][k])
+                    + (syp[2][k] - sym[2][k]);
                 let dz = |a: usize| d[a][0][k] + 2.0 * d[a][1][k] + d[a][2][k];
                 let gz = dz(0) + 2.0 * dz(1) + dz(2);
                 out[k] = Vec3::new(gx, gy, gz) * (1.0 / 32.0);
@@ -70,13 +84,16 @@ mod tests {
                 })
                 .collect();
             let g = sobel_gradient(n, &data);
-            for idx in 0..n * n * n {
+            for (idx, gi) in g.iter().enumerate() {
                 let c = [idx / (n * n), (idx / n) % n, idx % n];
                 let want = w.sin() * (w * c[axis] as f32).cos();
-                let got = g[idx].to_array();
+                let got = gi.to_array();
                 for (a, &v) in got.iter().enumerate() {
                     let e = if a == axis { want } else { 0.0 };
-                    assert!((v - e).abs() < 1e-5, "axis {axis} comp {a} at {c:?}: {v} vs {e}");
+                    assert!(
+                        (v - e).abs() < 1e-5,
+                        "axis {axis} comp {a} at {c:?}: {v} vs {e}"
+                    );
                 }
             }
         }

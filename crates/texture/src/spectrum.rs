@@ -8,8 +8,9 @@
 //! `k_z = 0` and `k_z = n/2` the symmetry is enforced explicitly (points that are their own
 //! mirror, such as `(n/2, 0, 0)`, get a real coefficient of the same magnitude, sign random).
 //!
-//! Randomness: the phases of row `(k_z, k_x)` come from
-//! `rng::stream(seed, "noise", k_z · n + k_x)`, so they do not depend on threads.
+//! Randomness: the phases of row `(k_z, k_y)` come from
+//! `rng::stream(seed, "noise", k_z · n + k_y)`, so they do not depend on threads. Phases are
+//! uniform over 4096 equally spaced angles (a table instead of trigonometry).
 //!
 //! Measurement: [`radial_power_spectrum`] averages `|F(k)|²` over shells of `|k|` rounded to
 //! the nearest integer, and [`spectral_slope`] fits the log-log slope.
@@ -26,21 +27,23 @@ fn freq2(k: usize, n: usize) -> usize {
     ks * ks
 }
 
-/// A uniformly distributed unit complex number, by rejection from the unit disc (no
-/// trigonometry: about 1.27 draws of one `u64` each).
-#[inline]
-fn unit_phase(rng: &mut rng::Rng) -> Complex32 {
-    const S: f32 = 1.0 / 2_147_483_648.0; // 2^-31
-    loop {
-        let r = rng.next_u64();
-        let x = (r as u32 as i32) as f32 * S;
-        let y = ((r >> 32) as u32 as i32) as f32 * S;
-        let r2 = x * x + y * y;
-        if r2 <= 1.0 && r2 > 1e-12 {
-            let s = 1.0 / r2.sqrt();
-            return Complex32::new(x * s, y * s);
-        }
-    }
+/// Bits of one random phase: phases are uniform over 2^12 equally spaced angles (steps of
+/// 0.09°, far below anything the field's statistics can show), read from a table, so filling
+/// the spectrum needs no trigonometry and one `u64` gives five phases.
+const PHASE_BITS: u32 = 12;
+
+/// `e^{iφ}` for the 2^12 phases `φ = 2π j / 2^12`.
+fn phase_table() -> &'static [Complex32] {
+    static TABLE: std::sync::OnceLock<Vec<Complex32>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let len = 1usize << PHASE_BITS;
+        (0..len)
+            .map(|j| {
+                let (s, c) = (std::f64::consts::TAU * j as f64 / len as f64).sin_cos();
+                Complex32::new(c as f32, s as f32)
+            })
+            .collect()
+    })
 }
 
 /// The 1/f^β half-spectrum generator for an `n³` texture.
@@ -49,6 +52,8 @@ pub(crate) struct OneOverF {
     seed: u64,
     /// `|k|^(−β/2)` indexed by the integer `|k|²` (0 for the mean term).
     amp: Vec<f32>,
+    /// Squared signed frequency of each bin, `k²` for `k` in `0..n`.
+    k2: Vec<usize>,
 }
 
 impl OneOverF {
@@ -57,23 +62,39 @@ impl OneOverF {
         let h = n / 2;
         let max_k2 = 3 * h * h;
         let e = -(beta as f64) / 4.0; // |k|^(−β/2) = (|k|²)^(−β/4)
-        let amp = (0..=max_k2).map(|k2| if k2 == 0 { 0.0 } else { (k2 as f64).powf(e) as f32 }).collect();
-        Self { n, seed, amp }
+        let amp = (0..=max_k2)
+            .map(|k2| {
+                if k2 == 0 {
+                    0.0
+                } else {
+                    (k2 as f64).powf(e) as f32
+                }
+            })
+            .collect();
+        let k2 = (0..n).map(|k| freq2(k, n)).collect();
+        Self { n, seed, amp, k2 }
     }
 
-    /// Writes plane `k_z` of the half-spectrum, layout `[k_x][k_y]`.
+    /// Writes plane `k_z` of the half-spectrum, layout `[k_y][k_x]` (k_x fastest).
     pub(crate) fn fill_plane(&self, kz: usize, plane: &mut [Complex32]) {
         let n = self.n;
+        const MASK: u64 = (1 << PHASE_BITS) - 1;
+        const PER_DRAW: usize = (64 / PHASE_BITS) as usize;
+        let table = phase_table();
         let kz2 = kz * kz;
-        for (kx, row) in plane.chunks_exact_mut(n).enumerate() {
-            let mut rng = rng::stream(self.seed, "noise", (kz * n + kx) as u64);
-            let kxz2 = freq2(kx, n) + kz2;
-            for (ky, f) in row.iter_mut().enumerate() {
-                let a = self.amp[kxz2 + freq2(ky, n)];
-                *f = unit_phase(&mut rng) * a;
+        for (ky, row) in plane.chunks_exact_mut(n).enumerate() {
+            let mut rng = rng::stream(self.seed, "noise", (kz * n + ky) as u64);
+            let amp = &self.amp[freq2(ky, n) + kz2..];
+            // One u64 gives PER_DRAW phases of PHASE_BITS bits each.
+            for (fs, k2s) in row.chunks_mut(PER_DRAW).zip(self.k2.chunks(PER_DRAW)) {
+                let mut bits = rng.next_u64();
+                for (f, &k2) in fs.iter_mut().zip(k2s) {
+                    *f = table[(bits & MASK) as usize] * amp[k2];
+                    bits >>= PHASE_BITS;
+                }
             }
         }
-        if kz == 0 || (n % 2 == 0 && kz == n / 2) {
+        if kz == 0 || (n.is_multiple_of(2) && kz == n / 2) {
             hermitian_plane(plane, n);
         }
     }
@@ -83,11 +104,12 @@ impl OneOverF {
 /// one with the smaller linear index is kept and the other set to its conjugate; a point that
 /// is its own mirror becomes real with its magnitude kept and the sign of its real part.
 fn hermitian_plane(plane: &mut [Complex32], n: usize) {
-    for kx in 0..n {
-        let mx = (n - kx) % n;
-        for ky in 0..n {
-            let my = (n - ky) % n;
-            let (i, j) = (kx * n + ky, mx * n + my);
+    // The mirror negates both indices, so this holds for either index order of the plane.
+    for a in 0..n {
+        let ma = (n - a) % n;
+        for b in 0..n {
+            let mb = (n - b) % n;
+            let (i, j) = (a * n + b, ma * n + mb);
             if i > j {
                 plane[i] = plane[j].conj();
             } else if i == j {
@@ -124,7 +146,10 @@ pub fn radial_power_spectrum(data: &[f32], n: usize) -> Vec<f64> {
             }
         }
     }
-    sum.iter().zip(&count).map(|(&s, &c)| if c > 0 { s / c as f64 } else { 0.0 }).collect()
+    sum.iter()
+        .zip(&count)
+        .map(|(&s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
+        .collect()
 }
 
 /// Least-squares slope of `ln P(k)` against `ln k` over shells `k_lo..=k_hi` of a radial
@@ -138,8 +163,12 @@ pub fn spectral_slope(power: &[f64], k_lo: usize, k_hi: usize) -> f64 {
         return f64::NAN;
     }
     let np = pts.len() as f64;
-    let (mx, my) = pts.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / np, b + y / np));
-    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + (x - mx) * (y - my), b + (x - mx) * (x - mx)));
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / np, b + y / np));
+    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |(a, b), &(x, y)| {
+        (a + (x - mx) * (y - my), b + (x - mx) * (x - mx))
+    });
     sxy / sxx
 }
 
@@ -159,11 +188,11 @@ mod tests {
             for kx in 0..n {
                 for ky in 0..n {
                     let k2 = (freq2(kx, n) + freq2(ky, n) + kz * kz) as f32;
-                    let f = plane[kx * n + ky];
+                    let f = plane[ky * n + kx];
                     let want = if k2 == 0.0 { 0.0 } else { 1.0 / k2.sqrt() };
                     assert!((f.norm_sqr() - want).abs() < 1e-5, "|F|² at {kx},{ky},{kz}");
                     if kz == 0 || kz == n / 2 {
-                        let g = plane[((n - kx) % n) * n + (n - ky) % n];
+                        let g = plane[((n - ky) % n) * n + (n - kx) % n];
                         assert!((f - g.conj()).norm() < 1e-7, "Hermitian at {kx},{ky},{kz}");
                     }
                 }
@@ -174,7 +203,9 @@ mod tests {
     /// The slope fit recovers an exact power law, and is NaN without data.
     #[test]
     fn slope_of_exact_power_law() {
-        let p: Vec<f64> = (0..40).map(|k| if k == 0 { 0.0 } else { (k as f64).powf(-1.7) }).collect();
+        let p: Vec<f64> = (0..40)
+            .map(|k| if k == 0 { 0.0 } else { (k as f64).powf(-1.7) })
+            .collect();
         assert!((spectral_slope(&p, 2, 30) + 1.7).abs() < 1e-12);
         assert!(spectral_slope(&p, 5, 5).is_nan());
     }

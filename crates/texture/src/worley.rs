@@ -28,7 +28,11 @@ pub(crate) fn cell_hash(key: u64, c: [i64; 3]) -> u64 {
 pub(crate) fn site(key: u64, c: [i64; 3], jitter: f64) -> (DVec3, u64) {
     const S: f64 = 1.0 / (1u64 << 21) as f64;
     let h = cell_hash(key, c);
-    let u = DVec3::new((h & 0x1F_FFFF) as f64, ((h >> 21) & 0x1F_FFFF) as f64, ((h >> 42) & 0x1F_FFFF) as f64) * S;
+    let u = DVec3::new(
+        (h & 0x1F_FFFF) as f64,
+        ((h >> 21) & 0x1F_FFFF) as f64,
+        ((h >> 42) & 0x1F_FFFF) as f64,
+    ) * S;
     let base = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
     (base + 0.5 + jitter * (u - 0.5), h)
 }
@@ -51,7 +55,12 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
     let c0 = q.floor();
     let ci = [c0.x as i64, c0.y as i64, c0.z as i64];
     let margin = 0.5 * (1.0 - jitter);
-    let mut best = Nearest { site: q, hash: 0, f1: f64::INFINITY, d_edge: 0.0 };
+    let mut best = Nearest {
+        site: q,
+        hash: 0,
+        f1: f64::INFINITY,
+        d_edge: 0.0,
+    };
     let mut sites: Vec<(DVec3, u64, f64)> = Vec::new();
     let mut small = [(DVec3::ZERO, 0u64, 0f64); 27];
     for r in 1i64..=3 {
@@ -61,7 +70,15 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
-                        let (s, h) = site(key, [ci[0].wrapping_add(dx), ci[1].wrapping_add(dy), ci[2].wrapping_add(dz)], jitter);
+                        let (s, h) = site(
+                            key,
+                            [
+                                ci[0].wrapping_add(dx),
+                                ci[1].wrapping_add(dy),
+                                ci[2].wrapping_add(dz),
+                            ],
+                            jitter,
+                        );
                         small[i] = (s, h, s.distance_squared(q));
                         i += 1;
                     }
@@ -73,7 +90,15 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
             for dx in -r..=r {
                 for dy in -r..=r {
                     for dz in -r..=r {
-                        let (s, h) = site(key, [ci[0].wrapping_add(dx), ci[1].wrapping_add(dy), ci[2].wrapping_add(dz)], jitter);
+                        let (s, h) = site(
+                            key,
+                            [
+                                ci[0].wrapping_add(dx),
+                                ci[1].wrapping_add(dy),
+                                ci[2].wrapping_add(dz),
+                            ],
+                            jitter,
+                        );
                         sites.push((s, h, s.distance_squared(q)));
                     }
                 }
@@ -105,7 +130,12 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
                 d_edge = d_edge.min((d2_j - d2_1) / (2.0 * sep));
             }
         }
-        best = Nearest { site: s1, hash: h1, f1, d_edge: d_edge.max(0.0) };
+        best = Nearest {
+            site: s1,
+            hash: h1,
+            f1,
+            d_edge: d_edge.max(0.0),
+        };
         // Is the answer certain? Distance from q to the faces of the searched block.
         let rf = r as f64;
         let to_face = (0..3)
@@ -148,7 +178,11 @@ mod tests {
                 for dx in -4..=4i64 {
                     for dy in -4..=4i64 {
                         for dz in -4..=4i64 {
-                            all.push(site(key, [c.x as i64 + dx, c.y as i64 + dy, c.z as i64 + dz], jitter));
+                            all.push(site(
+                                key,
+                                [c.x as i64 + dx, c.y as i64 + dy, c.z as i64 + dz],
+                                jitter,
+                            ));
                         }
                     }
                 }
@@ -164,7 +198,11 @@ mod tests {
                     .map(|s| (s.0.distance_squared(q) - f1 * f1) / (2.0 * s.0.distance(s1)))
                     .fold(f64::INFINITY, f64::min);
                 assert!((got.f1 - f1).abs() < 1e-12);
-                assert!((got.d_edge - d_edge).abs() < 1e-9, "d_edge {} vs {d_edge}", got.d_edge);
+                assert!(
+                    (got.d_edge - d_edge).abs() < 1e-9,
+                    "d_edge {} vs {d_edge}",
+                    got.d_edge
+                );
             }
         }
     }

@@ -35,7 +35,11 @@ fn sparkling_fraction_matches_density() {
         GrainParams::for_type(SnowType::New),
         GrainParams::for_type(SnowType::Compacted),
         GrainParams::for_type(SnowType::Granular),
-        GrainParams { grain_size_mm: 1.0, density: 0.5, snow_type: SnowType::Granular },
+        GrainParams {
+            grain_size_mm: 1.0,
+            density: 0.5,
+            snow_type: SnowType::Granular,
+        },
     ];
     for (ci, p) in cases.iter().enumerate() {
         let tex = GrainTexture::new(*p, 1);
@@ -43,7 +47,8 @@ fn sparkling_fraction_matches_density() {
         let mut grains: HashMap<u64, bool> = HashMap::new();
         let mut r = rng(ci as u64);
         for plane in 0..4 {
-            let o = Vec3::new(uniform(&mut r), uniform(&mut r), uniform(&mut r)) + Vec3::splat(plane as f32);
+            let o = Vec3::new(uniform(&mut r), uniform(&mut r), uniform(&mut r))
+                + Vec3::splat(plane as f32);
             for q in plane_patch(o, direction(&mut r), 180, d * 0.4) {
                 let g = tex.grain_at(q);
                 grains.insert(g.id, g.sparkles);
@@ -54,7 +59,10 @@ fn sparkling_fraction_matches_density() {
         let rho = p.density as f64;
         let sigma = (rho * (1.0 - rho) / n).sqrt();
         assert!(n > 5000.0, "enough grains: {n}");
-        assert!((frac - rho).abs() < 4.0 * sigma, "{p:?}: fraction {frac} of {n} grains vs {rho}");
+        assert!(
+            (frac - rho).abs() < 4.0 * sigma,
+            "{p:?}: fraction {frac} of {n} grains vs {rho}"
+        );
     }
 }
 
@@ -85,10 +93,20 @@ fn mean_intercept(tex: &GrainTexture, d: f32, lines: usize) -> f32 {
 #[test]
 fn grain_size_matches_mean_intercept() {
     for size_mm in [0.5f32, 2.0] {
-        let tex = GrainTexture::new(GrainParams { grain_size_mm: size_mm, ..Default::default() }, 3);
+        let tex = GrainTexture::new(
+            GrainParams {
+                grain_size_mm: size_mm,
+                ..Default::default()
+            },
+            3,
+        );
         let d = size_mm * 1e-3;
         let measured = 1.5 * mean_intercept(&tex, d, 150);
-        assert!((measured / d - 1.0).abs() < 0.05, "size {size_mm} mm: measured {} mm", measured * 1e3);
+        assert!(
+            (measured / d - 1.0).abs() < 0.05,
+            "size {size_mm} mm: measured {} mm",
+            measured * 1e3
+        );
     }
 }
 
@@ -114,7 +132,11 @@ fn bright_stats(p: GrainParams) -> (f64, f64) {
         }
     }
     let frac = bright as f64 / total as f64;
-    let chord_mm = if runs > 0 { bright as f64 * step as f64 * 1e3 / runs as f64 } else { 0.0 };
+    let chord_mm = if runs > 0 {
+        bright as f64 * step as f64 * 1e3 / runs as f64
+    } else {
+        0.0
+    };
     (frac, chord_mm)
 }
 
@@ -128,12 +150,21 @@ fn new_snow_sparkles_fewer_and_finer_than_granular() {
         .collect();
     for (t, &(frac, chord)) in s.iter().enumerate() {
         let p = GrainParams::for_type([SnowType::New, SnowType::Compacted, SnowType::Granular][t]);
-        assert!(frac > 0.0 && frac < p.density as f64, "type {t}: bright fraction {frac}");
-        assert!(chord > 0.0 && chord < p.grain_size_mm as f64, "type {t}: spot chord {chord} mm");
+        assert!(
+            frac > 0.0 && frac < p.density as f64,
+            "type {t}: bright fraction {frac}"
+        );
+        assert!(
+            chord > 0.0 && chord < p.grain_size_mm as f64,
+            "type {t}: spot chord {chord} mm"
+        );
     }
     assert!(s[0].0 < s[1].0 && s[1].0 < s[2].0, "bright fractions {s:?}");
     assert!(s[0].1 < s[1].1 && s[1].1 < s[2].1, "spot sizes {s:?}");
-    assert!(s[2].0 > 5.0 * s[0].0, "granular is much more sparkly: {s:?}");
+    assert!(
+        s[2].0 > 5.0 * s[0].0,
+        "granular is much more sparkly: {s:?}"
+    );
 }
 
 /// Seam-free: K_s is a function of world position only (the same on any polygon through
@@ -158,7 +189,12 @@ fn seam_free_function_of_position() {
             let g = tex.grain_at(o + dir * (i as f32 * step));
             let jump = (g.k_s - prev.k_s).abs();
             let limit = if g.id == prev.id { 0.03 } else { 0.041 };
-            assert!(jump <= limit, "jump {jump} (same grain {}) at {:?}", g.id == prev.id, o + dir * (i as f32 * step));
+            assert!(
+                jump <= limit,
+                "jump {jump} (same grain {}) at {:?}",
+                g.id == prev.id,
+                o + dir * (i as f32 * step)
+            );
             assert!((0.0..=1.0).contains(&g.k_s) && (0.0..=1.0).contains(&g.edge));
             prev = g;
         }
@@ -169,7 +205,11 @@ fn seam_free_function_of_position() {
 #[test]
 fn deterministic_per_seed() {
     let p = GrainParams::for_type(SnowType::Compacted);
-    let (a, b, c) = (GrainTexture::new(p, 1), GrainTexture::new(p, 1), GrainTexture::new(p, 2));
+    let (a, b, c) = (
+        GrainTexture::new(p, 1),
+        GrainTexture::new(p, 1),
+        GrainTexture::new(p, 2),
+    );
     let mut differ = 0;
     for i in 0..500 {
         let q = Vec3::new(i as f32 * 0.37e-3, 0.1, -(i as f32) * 0.11e-3);
@@ -214,11 +254,30 @@ fn facets_and_edges() {
 /// without panicking.
 #[test]
 fn bad_parameters() {
-    let bad = GrainParams { grain_size_mm: 0.0, ..Default::default() };
-    assert!(matches!(GrainTexture::try_new(bad, 0), Err(TextureError::BadGrainSize { .. })));
-    let bad = GrainParams { density: 1.5, ..Default::default() };
-    assert!(matches!(GrainTexture::try_new(bad, 0), Err(TextureError::BadDensity(_))));
-    let t = GrainTexture::new(GrainParams { grain_size_mm: f32::NAN, density: f32::INFINITY, snow_type: SnowType::New }, 0);
+    let bad = GrainParams {
+        grain_size_mm: 0.0,
+        ..Default::default()
+    };
+    assert!(matches!(
+        GrainTexture::try_new(bad, 0),
+        Err(TextureError::BadGrainSize { .. })
+    ));
+    let bad = GrainParams {
+        density: 1.5,
+        ..Default::default()
+    };
+    assert!(matches!(
+        GrainTexture::try_new(bad, 0),
+        Err(TextureError::BadDensity(_))
+    ));
+    let t = GrainTexture::new(
+        GrainParams {
+            grain_size_mm: f32::NAN,
+            density: f32::INFINITY,
+            snow_type: SnowType::New,
+        },
+        0,
+    );
     assert_eq!(t.params().grain_size_mm, 0.5);
     assert_eq!(t.params().density, 1.0);
     let g = t.grain_at(Vec3::new(f32::NAN, 0.0, 1e30));

@@ -26,7 +26,10 @@ fn power_spectrum_slope_is_minus_beta() {
         let raw = NoiseTexture::generate_raw(n, beta, 11).unwrap();
         let mean = raw.iter().map(|&v| v as f64).sum::<f64>() / raw.len() as f64;
         let rms = (raw.iter().map(|&v| (v as f64).powi(2)).sum::<f64>() / raw.len() as f64).sqrt();
-        assert!(mean.abs() < 1e-4 * rms, "zero mean term: mean {mean}, rms {rms}");
+        assert!(
+            mean.abs() < 1e-4 * rms,
+            "zero mean term: mean {mean}, rms {rms}"
+        );
         let p = snowscape_texture::radial_power_spectrum(&raw, n);
         let s = spectral_slope(&p, 4, 16);
         assert!((s + beta as f64).abs() < 0.1, "β={beta}: raw slope {s}");
@@ -72,7 +75,10 @@ fn tiles_seamlessly() {
     let t = NoiseTexture::generate(32, 1.0, 5).unwrap();
     for axis in 0..3 {
         let (wrap, inner) = wrap_and_interior_step(&t, axis);
-        assert!(wrap <= inner * 1.05, "axis {axis}: wrap {wrap} vs interior {inner}");
+        assert!(
+            wrap <= inner * 1.05,
+            "axis {axis}: wrap {wrap} vs interior {inner}"
+        );
     }
     // The test can fail: the first 32³ corner of a 64³ block is not periodic.
     let big = NoiseTexture::generate(64, 4.0, 5).unwrap();
@@ -80,8 +86,14 @@ fn tiles_seamlessly() {
         .map(|idx| big.texel(idx / 1024, (idx / 32) % 32, idx % 32))
         .collect();
     let c = NoiseTexture::from_data(32, crop).unwrap();
-    let worst = (0..3).map(|a| wrap_and_interior_step(&c, a)).map(|(w, i)| w / i).fold(0.0, f64::max);
-    assert!(worst > 1.5, "a cropped block must show its seam (ratio {worst})");
+    let worst = (0..3)
+        .map(|a| wrap_and_interior_step(&c, a))
+        .map(|(w, i)| w / i)
+        .fold(0.0, f64::max);
+    assert!(
+        worst > 1.5,
+        "a cropped block must show its seam (ratio {worst})"
+    );
 }
 
 /// The same (n, β, seed) gives bit-identical texels on 1 and 3 threads; another seed differs.
@@ -92,7 +104,12 @@ fn deterministic_for_any_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| NoiseTexture::generate(24, 1.0, seed).unwrap().data().to_vec())
+            .install(|| {
+                NoiseTexture::generate(24, 1.0, seed)
+                    .unwrap()
+                    .data()
+                    .to_vec()
+            })
     };
     let a = run(1, 9);
     assert_eq!(a, run(3, 9));
@@ -102,14 +119,35 @@ fn deterministic_for_any_thread_count() {
 /// Bad requests are errors, not panics.
 #[test]
 fn bad_parameters_are_errors() {
-    assert!(matches!(NoiseTexture::generate(3, 1.0, 0), Err(TextureError::BadSize { .. })));
-    assert!(matches!(NoiseTexture::generate(100_000, 1.0, 0), Err(TextureError::BadSize { .. })));
-    assert!(matches!(NoiseTexture::generate(8, f32::NAN, 0), Err(TextureError::BadBeta(_))));
-    assert!(matches!(NoiseTexture::generate(8, -1.0, 0), Err(TextureError::BadBeta(_))));
-    assert!(matches!(NoiseTexture::from_data(4, vec![0.0; 63]), Err(TextureError::BadLength { .. })));
+    assert!(matches!(
+        NoiseTexture::generate(3, 1.0, 0),
+        Err(TextureError::BadSize { .. })
+    ));
+    assert!(matches!(
+        NoiseTexture::generate(100_000, 1.0, 0),
+        Err(TextureError::BadSize { .. })
+    ));
+    assert!(matches!(
+        NoiseTexture::generate(8, f32::NAN, 0),
+        Err(TextureError::BadBeta(_))
+    ));
+    assert!(matches!(
+        NoiseTexture::generate(8, -1.0, 0),
+        Err(TextureError::BadBeta(_))
+    ));
+    assert!(matches!(
+        NoiseTexture::from_data(4, vec![0.0; 63]),
+        Err(TextureError::BadLength { .. })
+    ));
     let mut d = vec![0.0; 64];
     d[5] = f32::INFINITY;
-    assert_eq!(NoiseTexture::from_data(4, d).unwrap_err(), TextureError::NotFinite { index: 5, value: f32::INFINITY });
+    assert_eq!(
+        NoiseTexture::from_data(4, d).unwrap_err(),
+        TextureError::NotFinite {
+            index: 5,
+            value: f32::INFINITY
+        }
+    );
     let t = NoiseTexture::generate(8, 1.0, 0).unwrap();
     assert!(TiledNoise::new(t.clone(), 0.0).is_err());
     assert!(TiledNoise::new(t, f32::NAN).is_err());
@@ -140,7 +178,11 @@ fn trilinear_is_exact_on_linear_fields() {
             rand::RngExt::random::<f32>(&mut rng),
         ) * 14.99;
         let want = g.dot(p) + 3.0;
-        assert!((t.sample(p) - want).abs() < 1e-5, "at {p}: {} vs {want}", t.sample(p));
+        assert!(
+            (t.sample(p) - want).abs() < 1e-5,
+            "at {p}: {} vs {want}",
+            t.sample(p)
+        );
     }
     assert_eq!(t.sample(Vec3::new(2.0, 3.0, 4.0)), t.texel(2, 3, 4));
 }
@@ -155,7 +197,10 @@ fn sobel_gradient_of_ramp_is_exact() {
         for j in 1..15 {
             for k in 1..15 {
                 let got = t.gradient(Vec3::new(i as f32, j as f32, k as f32));
-                assert!((got - g).abs().max_element() < 1e-5, "texel {i},{j},{k}: {got}");
+                assert!(
+                    (got - g).abs().max_element() < 1e-5,
+                    "texel {i},{j},{k}: {got}"
+                );
             }
         }
     }
@@ -169,7 +214,11 @@ fn sobel_gradient_of_ramp_is_exact() {
 fn sampling_wraps_around() {
     let t = NoiseTexture::generate(16, 1.0, 2).unwrap();
     let p = Vec3::new(3.3, 15.7, 0.2);
-    for s in [Vec3::new(16.0, 0.0, 0.0), Vec3::new(0.0, -32.0, 16.0), Vec3::splat(-160.0)] {
+    for s in [
+        Vec3::new(16.0, 0.0, 0.0),
+        Vec3::new(0.0, -32.0, 16.0),
+        Vec3::splat(-160.0),
+    ] {
         assert!((t.sample(p + s) - t.sample(p)).abs() < 1e-5);
         assert!((t.gradient(p + s) - t.gradient(p)).length() < 1e-4);
     }
@@ -188,16 +237,26 @@ fn tiled_noise_maps_metres_to_texels() {
     let tile = TiledNoise::new(t, 0.2).unwrap();
     let p = Vec3::new(0.0123, 0.4567, -0.089);
     assert!((tile.density(p) - tile.density(p + Vec3::new(0.2, -0.4, 1.0))).abs() < 1e-4);
-    assert_eq!(tile.texture.sample(Vec3::new(8.0, 16.0, 0.0)), tile.density(Vec3::new(0.05, 0.1, 0.0)));
+    assert_eq!(
+        tile.texture.sample(Vec3::new(8.0, 16.0, 0.0)),
+        tile.density(Vec3::new(0.05, 0.1, 0.0))
+    );
     assert!((tile.texel_m() - 0.2 / 32.0).abs() < 1e-9);
 
     let g = Vec3::new(0.5, -1.0, 0.25);
     let ramp = TiledNoise::new(linear(16, g, 0.0), 0.5).unwrap();
     let q = Vec3::new(0.2, 0.31, 0.123) + Vec3::splat(1.5); // interior of the fourth tile
     let want = g.dot((q - Vec3::splat(1.5)) / 0.5 * 16.0);
-    assert!((ramp.density(q) - want).abs() < 1e-4, "{} vs {want}", ramp.density(q));
+    assert!(
+        (ramp.density(q) - want).abs() < 1e-4,
+        "{} vs {want}",
+        ramp.density(q)
+    );
     let gw = ramp.gradient_world(q);
-    assert!((gw - g * 32.0).abs().max_element() < 1e-4, "per metre: {gw}");
+    assert!(
+        (gw - g * 32.0).abs().max_element() < 1e-4,
+        "per metre: {gw}"
+    );
 }
 
 /// The grid handed to the `.npy` writer has shape (n, n, n) and the same C-order texels.
