@@ -1,9 +1,11 @@
 //! Benchmark of the 1/f-noise texture: `generate(128, β = 1)` end to end (spectrum fill,
-//! inverse 3-D DFT, normalisation), plus the Sobel gradient table on its own.
+//! inverse 3-D DFT, normalisation), plus the Sobel gradient table on its own, and the
+//! per-pixel cost of the ice-grain texture (`grain_at`, 10 000 points of a plane).
 //! Peer: `scripts/peers/texture.py` (numpy `irfftn` of the same construction).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use snowscape_texture::NoiseTexture;
+use glam::Vec3;
+use snowscape_texture::{GrainParams, GrainTexture, NoiseTexture, SnowType};
 use std::hint::black_box;
 
 fn bench_noise(c: &mut Criterion) {
@@ -25,5 +27,19 @@ fn bench_noise(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_noise);
+fn bench_grain(c: &mut Criterion) {
+    let tex = GrainTexture::new(GrainParams::for_type(SnowType::Compacted), 7);
+    let pts: Vec<Vec3> = (0..10_000)
+        .map(|i| Vec3::new((i % 100) as f32 * 0.37e-3, 0.05, (i / 100) as f32 * 0.41e-3))
+        .collect();
+    c.bench_function("grain/grain_at_10k", |b| {
+        b.iter(|| {
+            pts.iter()
+                .map(|&p| tex.grain_at(black_box(p)).k_s)
+                .sum::<f32>()
+        })
+    });
+}
+
+criterion_group!(benches, bench_noise, bench_grain);
 criterion_main!(benches);

@@ -4,7 +4,7 @@
 //! Sites: lattice cell `c ∈ ℤ³` (unit cells) holds one site at `c + ½ + a·(u − ½)`, with
 //! `u ∈ [0, 1)³` from a hash of `(key, c)` and jitter `a ∈ [0, 1]` (0 = a regular lattice,
 //! 1 = anywhere in the cell). Everything is a pure function of position and key: no tables,
-//! no state, so the field has no seams anywhere in space.
+//! no state, so the field has no seams anywhere in space (it repeats every 2^21 cells).
 //!
 //! Exactness: the search starts with the 3³ cells around the query and widens (5³, 7³) only
 //! when a site outside the searched block could still be nearer, or could bound the cell more
@@ -17,10 +17,17 @@
 use glam::DVec3;
 use snowscape_core::rng::mix64;
 
-/// Hash of lattice cell `c` under `key`.
+/// Lattice cells per period of the field along each axis (2^21): cell coordinates are packed
+/// into 21 bits each and hashed once, so the field repeats every 2^21 cells (about 1 km for
+/// 0.5 mm grains, 100 m for the finest 0.05 mm), far beyond any scene.
+pub(crate) const PERIOD_CELLS: i64 = 1 << 21;
+
+/// Hash of lattice cell `c` under `key` (one mix of the packed coordinates).
 #[inline(always)]
 pub(crate) fn cell_hash(key: u64, c: [i64; 3]) -> u64 {
-    mix64(mix64(mix64(key ^ c[0] as u64) ^ c[1] as u64) ^ c[2] as u64)
+    const M: u64 = (PERIOD_CELLS - 1) as u64;
+    let packed = (c[0] as u64 & M) | ((c[1] as u64 & M) << 21) | ((c[2] as u64 & M) << 42);
+    mix64(key ^ packed)
 }
 
 /// Site of lattice cell `c`, in lattice units.
@@ -105,30 +112,37 @@ pub(crate) fn nearest(key: u64, q: DVec3, jitter: f64) -> Nearest {
             }
             &mut sites
         };
-        // F1. Ties (measure zero) go to the lowest hash so the choice is order-free.
-        let mut i1 = 0;
-        for (i, e) in list.iter().enumerate() {
+        // F1 and F2. Ties (measure zero) go to the lowest hash so the choice is order-free.
+        let (mut i1, mut i2) = (0, usize::MAX);
+        for (i, e) in list.iter().enumerate().skip(1) {
             let b = &list[i1];
             if e.2 < b.2 || (e.2 == b.2 && e.1 < b.1) {
+                i2 = i1;
                 i1 = i;
+            } else if i2 == usize::MAX || e.2 < list[i2].2 {
+                i2 = i;
             }
         }
         let (s1, h1, d2_1) = list[i1];
         let f1 = d2_1.sqrt();
         // Distance to the boundary: nearest bisector plane, (d_j² − F1²) / (2 |s_j − s_1|).
-        let mut d_edge = f64::INFINITY;
-        for (i, &(sj, _, d2_j)) in list.iter().enumerate() {
-            if i == i1 {
-                continue;
-            }
-            let lb = f1 + 2.0 * d_edge; // skip sites whose bisector is surely farther
-            if d_edge.is_finite() && d2_j >= lb * lb {
-                continue;
-            }
+        // Start from the second-nearest site's bisector (usually the nearest one); after
+        // that only sites with d_j < F1 + 2 d_edge can have a nearer bisector.
+        let bisector = |sj: DVec3, d2_j: f64| {
             let sep = sj.distance(s1);
             if sep > 0.0 {
-                d_edge = d_edge.min((d2_j - d2_1) / (2.0 * sep));
+                (d2_j - d2_1) / (2.0 * sep)
+            } else {
+                f64::INFINITY
             }
+        };
+        let mut d_edge = bisector(list[i2].0, list[i2].2);
+        for (i, &(sj, _, d2_j)) in list.iter().enumerate() {
+            let lb = f1 + 2.0 * d_edge;
+            if i == i1 || i == i2 || d2_j >= lb * lb {
+                continue;
+            }
+            d_edge = d_edge.min(bisector(sj, d2_j));
         }
         best = Nearest {
             site: s1,

@@ -168,37 +168,57 @@ fn new_snow_sparkles_fewer_and_finer_than_granular() {
 }
 
 /// Seam-free: K_s is a function of world position only (the same on any polygon through
-/// the point, whatever its normal), and along any line it changes smoothly inside grains:
-/// between samples 1/400 of a grain apart it never jumps by more than the base-K_s step
-/// between two dull grains (≤ 0.04) plus the smooth change — no lattice seams, no clipped
-/// sparkles.
+/// the point, whatever its normal), continuous inside each grain (a jump between samples
+/// shrinks with the sample spacing), and across a grain boundary it steps by no more than
+/// the base-K_s difference of two dull grains (≤ 0.04): sparkles fade out before the
+/// boundary, and there are no lattice-aligned seams.
 #[test]
 fn seam_free_function_of_position() {
     let p = GrainParams::for_type(SnowType::Granular);
     let tex = GrainTexture::new(GrainParams { density: 0.6, ..p }, 5);
     let d = p.grain_size_mm * 1e-3;
     let mut r = rng(3);
-    for _ in 0..40 {
+    let (mut boundaries, mut refined) = (0, 0);
+    for _ in 0..100 {
         let o = Vec3::new(uniform(&mut r), uniform(&mut r), uniform(&mut r)) * 2.0 - 1.0;
         let (n1, n2) = (direction(&mut r), direction(&mut r));
         assert_eq!(tex.k_s(o, n1), tex.k_s(o, n2));
         let dir = direction(&mut r);
-        let step = d / 400.0;
-        let mut prev = tex.grain_at(o);
-        for i in 1..2000 {
-            let g = tex.grain_at(o + dir * (i as f32 * step));
-            let jump = (g.k_s - prev.k_s).abs();
-            let limit = if g.id == prev.id { 0.03 } else { 0.041 };
-            assert!(
-                jump <= limit,
-                "jump {jump} (same grain {}) at {:?}",
-                g.id == prev.id,
-                o + dir * (i as f32 * step)
-            );
-            assert!((0.0..=1.0).contains(&g.k_s) && (0.0..=1.0).contains(&g.edge));
-            prev = g;
+        let h = d / 200.0;
+        for i in 0..2000 {
+            let (a, b) = (o + dir * (i as f32 * h), o + dir * ((i + 1) as f32 * h));
+            let (ga, gb) = (tex.grain_at(a), tex.grain_at(b));
+            assert!((0.0..=1.0).contains(&ga.k_s) && (0.0..=1.0).contains(&ga.edge));
+            let jump = (gb.k_s - ga.k_s).abs();
+            if ga.id == gb.id {
+                if jump > 0.02 {
+                    // Steep but continuous: 1/64 of the spacing gives well under 1/8 the jump.
+                    let fine = (tex.grain_at(a + dir * (h / 64.0)).k_s - ga.k_s).abs();
+                    assert!(
+                        fine < jump / 8.0,
+                        "discontinuity inside a grain at {a}: {jump} then {fine}"
+                    );
+                    refined += 1;
+                }
+            } else {
+                // Bisect to the boundary, then compare the two sides.
+                let (mut lo, mut hi) = (0.0f32, h);
+                for _ in 0..14 {
+                    let mid = 0.5 * (lo + hi);
+                    if tex.grain_at(a + dir * mid).id == ga.id {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let step = (tex.grain_at(a + dir * hi).k_s - tex.grain_at(a + dir * lo).k_s).abs();
+                assert!(step <= 0.041, "step {step} across a grain boundary at {a}");
+                boundaries += 1;
+            }
         }
     }
+    assert!(boundaries > 1000, "crossed {boundaries} boundaries");
+    assert!(refined > 0, "the steep parts were exercised");
 }
 
 /// The same seed gives the same grains; another seed other grains.
