@@ -4,7 +4,7 @@
 
 use image::{Rgb, RgbImage};
 use snowscape_core::{Grid3, NoProgress, SolidGrid, Vec3};
-use snowscape_snowfall::testbed::{ground, in_box, fill, lantern, plate_on_post};
+use snowscape_snowfall::testbed::{fill, ground, in_box, lantern, plate_on_post};
 use snowscape_snowfall::{SnowfallParams, accumulate};
 use std::time::Instant;
 
@@ -72,18 +72,33 @@ fn run(out: &std::path::Path, name: &str, solid: &SolidGrid, p: &SnowfallParams,
         r.max_overhang_voxels
     );
     let d = solid.spec.dims;
-    section(solid, &acc.snow, d.nz / 2, scale).save(out.join(format!("{name}_section.png"))).expect("png");
-    height_map(solid, &acc.snow, scale).save(out.join(format!("{name}_depth.png"))).expect("png");
+    section(solid, &acc.snow, d.nz / 2, scale)
+        .save(out.join(format!("{name}_section.png")))
+        .expect("png");
+    height_map(solid, &acc.snow, scale)
+        .save(out.join(format!("{name}_depth.png")))
+        .expect("png");
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let out = std::path::PathBuf::from(args.get(1).map(String::as_str).unwrap_or("/tmp/snow_views"));
+    let out =
+        std::path::PathBuf::from(args.get(1).map(String::as_str).unwrap_or("/tmp/snow_views"));
     let only = args.get(2).cloned();
     std::fs::create_dir_all(&out).expect("out dir");
     let want = |n: &str| only.as_deref().is_none_or(|o| n.starts_with(o));
-    let wet = SnowfallParams { ground_temperature: 0.0, cloud_temperature: -2.0, depth: 0.15, ..Default::default() };
-    let dry = SnowfallParams { ground_temperature: -10.0, cloud_temperature: -14.0, depth: 0.15, ..Default::default() };
+    let wet = SnowfallParams {
+        ground_temperature: 0.0,
+        cloud_temperature: -2.0,
+        depth: 0.15,
+        ..Default::default()
+    };
+    let dry = SnowfallParams {
+        ground_temperature: -10.0,
+        cloud_temperature: -14.0,
+        depth: 0.15,
+        ..Default::default()
+    };
     if want("plate") {
         let s = plate_on_post(Vec3::new(0.8, 0.6, 0.8), 0.01, 0.3, 0.35);
         run(&out, "plate_wet", &s, &wet, 3);
@@ -91,14 +106,22 @@ fn main() {
     }
     if want("lantern") {
         let s = lantern(0.02);
-        let wet = SnowfallParams { depth: 0.25, ..wet.clone() };
-        let dry = SnowfallParams { depth: 0.25, ..dry.clone() };
+        let wet = SnowfallParams {
+            depth: 0.25,
+            ..wet.clone()
+        };
+        let dry = SnowfallParams {
+            depth: 0.25,
+            ..dry.clone()
+        };
         run(&out, "lantern_wet", &s, &wet, 3);
         run(&out, "lantern_dry", &s, &dry, 3);
     }
     if want("wall") {
         let mut s = ground(Vec3::new(3.0, 0.8, 0.4), 0.02, 0.04);
-        fill(&mut s, 2, |p| in_box(p, Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.04, 0.34, 1.0)));
+        fill(&mut s, 2, |p| {
+            in_box(p, Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.04, 0.34, 1.0))
+        });
         let windy = SnowfallParams {
             wind: Vec3::new(2.0, 0.0, 0.0),
             roughness: 0.01,

@@ -87,7 +87,11 @@ pub fn accumulate_from(
     let spec = solid.spec;
     let d = spec.dims;
     if d.is_empty() || solid.labels.dims() != d {
-        return Err(SnowfallError::Grid(format!("labels {:?} do not match the spec {:?}", solid.labels.dims(), d)));
+        return Err(SnowfallError::Grid(format!(
+            "labels {:?} do not match the spec {:?}",
+            solid.labels.dims(),
+            d
+        )));
     }
     if d.ny > u16::MAX as usize - 16 || d.len() >= (1usize << 31) {
         return Err(SnowfallError::Grid(format!("grid {:?} is too large", d)));
@@ -102,8 +106,12 @@ pub fn accumulate_from(
     // The wind: vortex field sampled on a coarse grid (none in still air).
     let mut field = VortexField::for_solid(&p, solid, seed);
     let still = p.wind.length() < 1e-6 && !field.is_unsteady();
-    let wind = (!still).then(|| WindGrid::build(&mut field, solid, &WindGridOptions::for_domain(&spec)));
-    let period = wind.as_ref().map(|w| w.dt_frame * w.frames.len() as f32).unwrap_or(1.0);
+    let wind =
+        (!still).then(|| WindGrid::build(&mut field, solid, &WindGridOptions::for_domain(&spec)));
+    let period = wind
+        .as_ref()
+        .map(|w| w.dt_frame * w.frames.len() as f32)
+        .unwrap_or(1.0);
 
     // How many parcels, released where.
     let top = spec.origin.y + spec.size().y;
@@ -123,11 +131,21 @@ pub fn accumulate_from(
         Source::Point { parcels, .. } => (parcels, Vec3::ZERO),
     };
     if n_parcels > 4_000_000_000 {
-        return Err(SnowfallError::Grid(format!("{n_parcels} parcels are too many; use a larger domain.voxel")));
+        return Err(SnowfallError::Grid(format!(
+            "{n_parcels} parcels are too many; use a larger domain.voxel"
+        )));
     }
     let stride = scramble_stride(n_cols);
     // Sides the mean wind blows out through (> 0.1 m/s): parcels leaving there escape.
-    let side = |u: f32| if u > 0.1 { 1.0 } else if u < -0.1 { -1.0 } else { 0.0 };
+    let side = |u: f32| {
+        if u > 0.1 {
+            1.0
+        } else if u < -0.1 {
+            -1.0
+        } else {
+            0.0
+        }
+    };
     let downwind = Vec3::new(side(u_top.x), 0.0, side(u_top.z));
     let release = |pi: u64, r: &mut rng::Rng| -> Release {
         let t0 = r.random::<f32>() * period;
@@ -136,19 +154,30 @@ pub fn accumulate_from(
                 let round = pi / n_cols;
                 let off = rng::mix64(seed ^ rng::mix64(round.wrapping_add(0x5EED))) % n_cols;
                 let col = ((pi % n_cols) as u128 * stride as u128 + off as u128) % n_cols as u128;
-                let (ci, ck) = ((col as u64 / d.nz as u64) as f32, (col as u64 % d.nz as u64) as f32);
-                let x = spec.origin + h * Vec3::new(ci + r.random::<f32>(), 0.0, ck + r.random::<f32>());
-                Release { x: Vec3::new(x.x, top - 0.01 * h, x.z) - drift, t0 }
+                let (ci, ck) = (
+                    (col as u64 / d.nz as u64) as f32,
+                    (col as u64 % d.nz as u64) as f32,
+                );
+                let x = spec.origin
+                    + h * Vec3::new(ci + r.random::<f32>(), 0.0, ck + r.random::<f32>());
+                Release {
+                    x: Vec3::new(x.x, top - 0.01 * h, x.z) - drift,
+                    t0,
+                }
             }
             Source::Point { at, .. } => Release { x: at, t0 },
         }
     };
 
     // Batches: parallel flights, then settling in index order.
-    let mut stamps = vec![u32::MAX; d.nx.div_ceil(crate::transport::BRICK) * d.nz.div_ceil(crate::transport::BRICK)];
+    let mut stamps = vec![
+        u32::MAX;
+        d.nx.div_ceil(crate::transport::BRICK)
+            * d.nz.div_ceil(crate::transport::BRICK)
+    ];
     let (mut settled, mut escaped, mut retraced) = (0u64, 0u64, 0u64);
     let t_max = 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period;
-    let dt_far = 0.5 * flake.flutter_tau;
+    let dt_far = flake.flutter_tau;
     let n_batches = n_parcels.div_ceil(BATCH as u64);
     for batch in 0..n_batches {
         let b0 = batch * BATCH as u64;
@@ -254,7 +283,14 @@ pub fn accumulate_from(
         &p,
         &flake,
         &rules,
-        AccumulateCounts { launched: n_parcels, settled, escaped, retraced, forced: state.forced, parcels_per_voxel: m },
+        AccumulateCounts {
+            launched: n_parcels,
+            settled,
+            escaped,
+            retraced,
+            forced: state.forced,
+            parcels_per_voxel: m,
+        },
         wind.as_ref(),
     );
     Ok(Accumulation { snow, report })
@@ -275,7 +311,10 @@ pub(crate) struct AccumulateCounts {
 /// (or the domain's bottom): the release plane is shifted upwind by this much.
 fn fall_drift(field: &VortexField, flake: &FlakeType, top: f32, bottom: f32) -> Vec3 {
     let ground = field.boundary.map(|b| b.ground_y).unwrap_or(bottom);
-    let still = FlakeType { flutter_sigma: 0.0, ..*flake };
+    let still = FlakeType {
+        flutter_sigma: 0.0,
+        ..*flake
+    };
     let x0 = Vec3::new(0.0, top, 0.0);
     let mut f = crate::flake::Flake::at_rest_in(x0, field.mean_velocity(x0), &still, Vec3::ZERO);
     let dt = 0.01;
@@ -320,5 +359,9 @@ pub fn estimate_memory(spec: &GridSpec, params: &SnowfallParams) -> MemoryEstima
     };
     // Paths of one batch of flights.
     let paths = (BATCH as u64) * 4 * (2 * spec.dims.ny as u64 + 64);
-    MemoryEstimate::new("accumulate: snow and wind grids", grids + wind + paths, "a larger domain.voxel")
+    MemoryEstimate::new(
+        "accumulate: snow and wind grids",
+        grids + wind + paths,
+        "a larger domain.voxel",
+    )
 }

@@ -27,7 +27,11 @@ use serde::Serialize;
 
 /// Fresh-snow density of Anderson (1976) at ground temperature `t` (°C), kg/m³.
 pub fn fresh_density(t: f32) -> f32 {
-    if t > -15.0 { 50.0 + 1.7 * (t + 15.0).powf(1.5) } else { 50.0 }
+    if t > -15.0 {
+        50.0 + 1.7 * (t + 15.0).powf(1.5)
+    } else {
+        50.0
+    }
 }
 
 /// Stickiness of new snow at ground temperature `t` (°C): 0 dry … 1 wet.

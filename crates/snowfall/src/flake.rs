@@ -32,7 +32,11 @@ pub struct Flake {
 impl Flake {
     /// A flake at `x` moving with the air `u` at its terminal speed, flutter `a`.
     pub fn at_rest_in(x: Vec3, u: Vec3, ft: &FlakeType, a: Vec3) -> Flake {
-        Flake { x, v: u + Vec3::new(0.0, -ft.terminal_speed, 0.0) + a * ft.tau, a }
+        Flake {
+            x,
+            v: u + Vec3::new(0.0, -ft.terminal_speed, 0.0) + a * ft.tau,
+            a,
+        }
     }
 
     /// Advances by `dt` in air velocity `u`; `xi` are three standard normal numbers.
@@ -60,7 +64,11 @@ pub fn normals3(w0: u64, w1: u64) -> Vec3 {
         // Sum of 4 uniforms on [0, 1): mean 2, variance 1/3.
         (s as f32 * (1.0 / 65536.0) - 2.0) * 1.732_050_8
     }
-    Vec3::new(irwin_hall(w0), irwin_hall(w1), irwin_hall(w0.rotate_left(24) ^ w1.rotate_left(40)))
+    Vec3::new(
+        irwin_hall(w0),
+        irwin_hall(w1),
+        irwin_hall(w0.rotate_left(24) ^ w1.rotate_left(40)),
+    )
 }
 
 #[cfg(test)]
@@ -69,7 +77,10 @@ mod tests {
     use rand::RngExt;
 
     fn still(ft: &FlakeType) -> FlakeType {
-        FlakeType { flutter_sigma: 0.0, ..*ft }
+        FlakeType {
+            flutter_sigma: 0.0,
+            ..*ft
+        }
     }
 
     #[test]
@@ -77,12 +88,21 @@ mod tests {
         for t_cloud in [-1.0, -8.0, -14.0, -25.0] {
             let ft = still(&FlakeType::from_cloud(t_cloud, 1.0));
             for dt in [0.005, 0.05, 0.5] {
-                let mut f = Flake { x: Vec3::ZERO, v: Vec3::ZERO, a: Vec3::ZERO };
+                let mut f = Flake {
+                    x: Vec3::ZERO,
+                    v: Vec3::ZERO,
+                    a: Vec3::ZERO,
+                };
                 for _ in 0..((3.0 / dt) as usize) {
                     f.step(Vec3::ZERO, &ft, dt, Vec3::ZERO);
                 }
                 let err = (f.v.length() - ft.terminal_speed).abs() / ft.terminal_speed;
-                assert!(err < 0.02, "T {t_cloud} dt {dt}: {} vs {}", f.v.length(), ft.terminal_speed);
+                assert!(
+                    err < 0.02,
+                    "T {t_cloud} dt {dt}: {} vs {}",
+                    f.v.length(),
+                    ft.terminal_speed
+                );
                 assert!(f.v.x.abs() < 1e-6 && f.v.z.abs() < 1e-6);
             }
         }
@@ -92,7 +112,11 @@ mod tests {
     fn drifts_at_the_wind_speed_in_uniform_wind() {
         let ft = still(&FlakeType::from_cloud(-5.0, 1.0));
         let u = Vec3::new(2.0, 0.0, -0.5);
-        let mut f = Flake { x: Vec3::ZERO, v: Vec3::ZERO, a: Vec3::ZERO };
+        let mut f = Flake {
+            x: Vec3::ZERO,
+            v: Vec3::ZERO,
+            a: Vec3::ZERO,
+        };
         for _ in 0..200 {
             f.step(u, &ft, 0.02, Vec3::ZERO);
         }
@@ -115,7 +139,8 @@ mod tests {
         }
         let rms = (s2 / n as f64).sqrt() as f32;
         // OU through a first-order lag: rms = σ τ √(τ_f / (τ_f + τ)).
-        let expect = ft.flutter_sigma * ft.tau * (ft.flutter_tau / (ft.flutter_tau + ft.tau)).sqrt();
+        let expect =
+            ft.flutter_sigma * ft.tau * (ft.flutter_tau / (ft.flutter_tau + ft.tau)).sqrt();
         assert!((rms - expect).abs() < 0.15 * expect, "{rms} vs {expect}");
     }
 }

@@ -135,7 +135,11 @@ impl FlakeType {
         let diameter_m = habit.crystal_diameter() * (1.0 + aggregation);
         // Locatelli & Hobbs 1974 aggregates, blended with the single-crystal speed (rule 4).
         let d_mm = diameter_m * 1e3;
-        let v_agg = if habit.is_dendritic() { 0.8 * d_mm.powf(0.16) } else { 0.69 * d_mm.powf(0.41) };
+        let v_agg = if habit.is_dendritic() {
+            0.8 * d_mm.powf(0.16)
+        } else {
+            0.69 * d_mm.powf(0.41)
+        };
         let w = aggregation.min(1.0);
         let terminal_speed = (1.0 - w) * habit.crystal_speed() + w * v_agg;
         let f_r = (1.0 - w) * habit.flutter_ratio() + w * 0.10;
@@ -176,9 +180,17 @@ mod tests {
     fn botan_yuki_near_zero_fine_crystals_when_cold() {
         let warm = FlakeType::from_cloud(-0.5, 1.0);
         let cold = FlakeType::from_cloud(-20.0, 1.0);
-        assert!(warm.diameter_m > 0.01, "ぼたん雪 should be over 1 cm: {}", warm.diameter_m);
+        assert!(
+            warm.diameter_m > 0.01,
+            "ぼたん雪 should be over 1 cm: {}",
+            warm.diameter_m
+        );
         assert!(cold.diameter_m < 0.0015, "{}", cold.diameter_m);
-        assert!(warm.terminal_speed > 1.0 && warm.terminal_speed < 2.5, "{}", warm.terminal_speed);
+        assert!(
+            warm.terminal_speed > 1.0 && warm.terminal_speed < 2.5,
+            "{}",
+            warm.terminal_speed
+        );
         assert!(cold.terminal_speed < 0.6);
         // Slow fine crystals drift further in the same wind.
         assert!(cold.drift_per_wind > 2.0 * warm.drift_per_wind);

@@ -100,15 +100,31 @@ impl Default for SnowfallParams {
 impl SnowfallParams {
     /// Records every out-of-range value (paths relative to the `[snowfall]` table).
     pub fn check(&self, c: &mut Checker) {
-        c.range("cloud_temperature", self.cloud_temperature as f64, -40.0, 5.0);
-        c.range("ground_temperature", self.ground_temperature as f64, -40.0, 5.0);
+        c.range(
+            "cloud_temperature",
+            self.cloud_temperature as f64,
+            -40.0,
+            5.0,
+        );
+        c.range(
+            "ground_temperature",
+            self.ground_temperature as f64,
+            -40.0,
+            5.0,
+        );
         c.positive("depth", self.depth as f64);
         if self.depth.is_finite() && self.depth > 20.0 {
-            c.fail("depth", format!("at most 20 m of snow, found {}", self.depth));
+            c.fail(
+                "depth",
+                format!("at most 20 m of snow, found {}", self.depth),
+            );
         }
         c.finite("wind", &self.wind.to_array());
         if self.wind.is_finite() && self.wind.length() > 40.0 {
-            c.fail("wind", format!("a wind of at most 40 m/s, found {:.1}", self.wind.length()));
+            c.fail(
+                "wind",
+                format!("a wind of at most 40 m/s, found {:.1}", self.wind.length()),
+            );
         }
         c.range("roughness", self.roughness as f64, 0.0, 1.0);
         c.range("turbulence", self.turbulence as f64, 0.0, 1.0);
@@ -116,7 +132,10 @@ impl SnowfallParams {
         c.range("vortex_lifetime", self.vortex_lifetime as f64, 0.0, 1.0e6);
         c.range("flutter", self.flutter as f64, 0.0, 4.0);
         if !(1..=8).contains(&self.parcels_per_voxel) {
-            c.fail("parcels_per_voxel", format!("an integer in 1..=8, found {}", self.parcels_per_voxel));
+            c.fail(
+                "parcels_per_voxel",
+                format!("an integer in 1..=8, found {}", self.parcels_per_voxel),
+            );
         }
         c.within("vortex", |c| {
             for (n, v) in self.vortex.iter().enumerate() {
@@ -167,7 +186,11 @@ mod tests {
         let mut c = Checker::new();
         SnowfallParams::default().check(&mut c);
         assert!(c.is_ok(), "{:?}", c.found);
-        let p = SnowfallParams { parcels_per_voxel: 0, turbulence: 2.0, ..Default::default() };
+        let p = SnowfallParams {
+            parcels_per_voxel: 0,
+            turbulence: 2.0,
+            ..Default::default()
+        };
         let mut c = Checker::new();
         p.check(&mut c);
         let paths: Vec<_> = c.found.iter().map(|f| f.path.as_str()).collect();
@@ -176,11 +199,19 @@ mod tests {
 
     #[test]
     fn preset_fills_defaults_only() {
-        let p = SnowfallParams { preset: WindPreset::Blizzard, ..Default::default() }.effective();
+        let p = SnowfallParams {
+            preset: WindPreset::Blizzard,
+            ..Default::default()
+        }
+        .effective();
         assert_eq!(p.wind, Vec3::new(8.0, 0.0, 0.0));
         assert_eq!(p.turbulence, 1.0);
-        let p = SnowfallParams { preset: WindPreset::Blizzard, wind: Vec3::new(0.0, 0.0, 2.0), ..Default::default() }
-            .effective();
+        let p = SnowfallParams {
+            preset: WindPreset::Blizzard,
+            wind: Vec3::new(0.0, 0.0, 2.0),
+            ..Default::default()
+        }
+        .effective();
         assert_eq!(p.wind, Vec3::new(0.0, 0.0, 2.0));
     }
 }

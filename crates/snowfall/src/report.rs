@@ -137,7 +137,9 @@ pub fn open_level_ground(solid: &SolidGrid) -> Vec<Option<usize>> {
     let mut open = vec![None; d.nx * d.nz];
     for i in 0..d.nx as i64 {
         for k in 0..d.nz as i64 {
-            let Some(g) = ground_top[(i as usize) * d.nz + k as usize] else { continue };
+            let Some(g) = ground_top[(i as usize) * d.nz + k as usize] else {
+                continue;
+            };
             let mut ok = true;
             'near: for a in (i - r).max(0)..(i + r + 1).min(d.nx as i64) {
                 for b in (k - r).max(0)..(k + r + 1).min(d.nz as i64) {
@@ -171,5 +173,9 @@ pub fn mean_depth_open(solid: &SolidGrid, snow: &Grid3<f32>) -> (f64, u64) {
             }
         }
     }
-    if n == 0 { (0.0, 0) } else { (sum / n as f64 * solid.spec.voxel as f64, n) }
+    if n == 0 {
+        (0.0, 0)
+    } else {
+        (sum / n as f64 * solid.spec.voxel as f64, n)
+    }
 }

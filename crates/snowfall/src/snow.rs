@@ -105,7 +105,15 @@ impl<'a> SnowState<'a> {
                 }
             }
         }
-        SnowState { solid, dims, count: vec![0; dims.len()], over: vec![0; dims.len()], col_top, rules, forced: 0 }
+        SnowState {
+            solid,
+            dims,
+            count: vec![0; dims.len()],
+            over: vec![0; dims.len()],
+            col_top,
+            rules,
+            forced: 0,
+        }
     }
 
     #[inline(always)]
@@ -133,14 +141,19 @@ impl<'a> SnowState<'a> {
     /// Overhang distance an occupied voxel passes on to snow held by it.
     #[inline(always)]
     fn over_of(&self, idx: usize) -> u32 {
-        if self.is_solid_idx(idx) { 0 } else { self.over[idx] as u32 }
+        if self.is_solid_idx(idx) {
+            0
+        } else {
+            self.over[idx] as u32
+        }
     }
 
     /// Side neighbour in the grid.
     #[inline(always)]
     fn side(&self, i: usize, k: usize, dx: i64, dz: i64) -> Option<(usize, usize)> {
         let (a, b) = (i as i64 + dx, k as i64 + dz);
-        (a >= 0 && b >= 0 && (a as usize) < self.dims.nx && (b as usize) < self.dims.nz).then_some((a as usize, b as usize))
+        (a >= 0 && b >= 0 && (a as usize) < self.dims.nx && (b as usize) < self.dims.nz)
+            .then_some((a as usize, b as usize))
     }
 
     /// Can voxel (i, j, k) hold snow beside it? Solid can; snow only when full and itself
@@ -149,7 +162,8 @@ impl<'a> SnowState<'a> {
     #[inline]
     fn holds_sideways(&self, i: usize, j: usize, k: usize) -> bool {
         let q = self.idx(i, j, k);
-        self.is_solid_idx(q) || (self.count[q] >= self.rules.m && j > 0 && self.occupied(self.idx(i, j - 1, k)))
+        self.is_solid_idx(q)
+            || (self.count[q] >= self.rules.m && j > 0 && self.occupied(self.idx(i, j - 1, k)))
     }
 
     /// The overhang a parcel at (i, j, k) would have if held sideways, or `None` when it
@@ -208,7 +222,11 @@ impl<'a> SnowState<'a> {
             if self.count[c] == 0 {
                 let supported = j > 0 && self.occupied(self.idx(i, j - 1, k));
                 if !supported {
-                    hang = if may_hang { self.lateral_hold(i, j, k) } else { None };
+                    hang = if may_hang {
+                        self.lateral_hold(i, j, k)
+                    } else {
+                        None
+                    };
                     if hang.is_none() {
                         match self.drop_down(i, j, k) {
                             Some(y) => {
@@ -240,7 +258,9 @@ impl<'a> SnowState<'a> {
             let mut n_cand = 0;
             let mut total = 0.0f32;
             for (dx, dz, d) in RING {
-                let Some((a, b)) = self.side(i, k, dx, dz) else { continue };
+                let Some((a, b)) = self.side(i, k, dx, dz) else {
+                    continue;
+                };
                 // Surface of the neighbour column, searched down from level j to the level
                 // of what supports this stack (base − 1); nothing there makes it an edge.
                 let mut h_n = None;
@@ -263,7 +283,11 @@ impl<'a> SnowState<'a> {
                     None => (base as f32, true),
                 };
                 // At an edge cohesive snow may stand in a vertical wall up to `stand`.
-                let limit = if edge { (self.rules.tan_theta * d).max(self.rules.stand) } else { self.rules.tan_theta * d };
+                let limit = if edge {
+                    (self.rules.tan_theta * d).max(self.rules.stand)
+                } else {
+                    self.rules.tan_theta * d
+                };
                 let excess = h_c - h - limit;
                 if excess > 1e-6 {
                     cand[n_cand] = (a, b, h, edge, excess);
@@ -275,7 +299,12 @@ impl<'a> SnowState<'a> {
                 return self.deposit(i, j, k, hang);
             }
             // Move to a too-low neighbour, chosen with probability ∝ its excess drop.
-            let u = rng::hash01(seed, "settle", p.wrapping_mul(8192).wrapping_add(moves as u64)) as f32 * total;
+            let u = rng::hash01(
+                seed,
+                "settle",
+                p.wrapping_mul(8192).wrapping_add(moves as u64),
+            ) as f32
+                * total;
             let mut acc = 0.0;
             let mut pick = n_cand - 1;
             for (n, cd) in cand[..n_cand].iter().enumerate() {
@@ -362,7 +391,9 @@ pub fn stability_violations(solid: &SolidGrid, snow: &Grid3<f32>, rules: &SnowRu
     // itself supported from below).
     let mut over = vec![0u32; d.len()];
     let mut bad = 0;
-    let holds = |i: usize, j: usize, k: usize| solid.is_solid(i, j, k) || (full(i, j, k) && j > 0 && occ(i, j - 1, k));
+    let holds = |i: usize, j: usize, k: usize| {
+        solid.is_solid(i, j, k) || (full(i, j, k) && j > 0 && occ(i, j - 1, k))
+    };
     for (j, pass) in (0..d.ny).flat_map(|j| [(j, 0), (j, 1)]) {
         // Pass 0 of a layer: solid and supported voxels; pass 1: hanging ones.
         for i in 0..d.nx {

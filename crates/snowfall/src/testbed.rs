@@ -47,15 +47,23 @@ pub fn lantern(h: f32) -> SolidGrid {
     let mut s = ground(size, h, 0.1);
     s.spec.origin = Vec3::new(-1.2, -0.1, -1.2);
     // Base slab, post, fire box.
-    fill(&mut s, 2, |p| in_box(p, Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 0.1, 0.2)));
-    fill(&mut s, 3, |p| p.y >= 0.1 && p.y < 0.5 && p.x * p.x + p.z * p.z < 0.08 * 0.08);
-    fill(&mut s, 4, |p| in_box(p, Vec3::new(-0.16, 0.5, -0.16), Vec3::new(0.16, 0.7, 0.16)));
+    fill(&mut s, 2, |p| {
+        in_box(p, Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 0.1, 0.2))
+    });
+    fill(&mut s, 3, |p| {
+        p.y >= 0.1 && p.y < 0.5 && p.x * p.x + p.z * p.z < 0.08 * 0.08
+    });
+    fill(&mut s, 4, |p| {
+        in_box(p, Vec3::new(-0.16, 0.5, -0.16), Vec3::new(0.16, 0.7, 0.16))
+    });
     // Roof: a wide square plate whose top slopes up gently to the centre, then a knob.
     fill(&mut s, 5, |p| {
         let r = p.x.abs().max(p.z.abs());
         p.y >= 0.7 && r < 0.36 && p.y < 0.74 + 0.25 * (0.36 - r).max(0.0)
     });
-    fill(&mut s, 6, |p| (p - Vec3::new(0.0, 0.87, 0.0)).length() < 0.05);
+    fill(&mut s, 6, |p| {
+        (p - Vec3::new(0.0, 0.87, 0.0)).length() < 0.05
+    });
     s
 }
 
@@ -65,7 +73,15 @@ pub fn plate_on_post(size: Vec3, h: f32, w: f32, y_top: f32) -> SolidGrid {
     let mut s = ground(size, h, 2.0 * h);
     let c = Vec3::new(0.5 * size.x, 0.0, 0.5 * size.z);
     let t = 3.0 * h;
-    fill(&mut s, 2, |p| in_box(p, Vec3::new(c.x - 0.5 * w, y_top - t, c.z - 0.5 * w), Vec3::new(c.x + 0.5 * w, y_top, c.z + 0.5 * w)));
-    fill(&mut s, 3, |p| p.y < y_top - t && (p.x - c.x).abs() < 2.0 * h && (p.z - c.z).abs() < 2.0 * h);
+    fill(&mut s, 2, |p| {
+        in_box(
+            p,
+            Vec3::new(c.x - 0.5 * w, y_top - t, c.z - 0.5 * w),
+            Vec3::new(c.x + 0.5 * w, y_top, c.z + 0.5 * w),
+        )
+    });
+    fill(&mut s, 3, |p| {
+        p.y < y_top - t && (p.x - c.x).abs() < 2.0 * h && (p.z - c.z).abs() < 2.0 * h
+    });
     s
 }

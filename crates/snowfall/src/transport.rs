@@ -73,8 +73,9 @@ impl ClearMap {
     /// The brick columns whose neighbourhood holds column (i, k).
     pub fn around(&self, i: usize, k: usize) -> impl Iterator<Item = usize> + '_ {
         let (bx, bz) = (i / BRICK, k / BRICK);
-        (bx.saturating_sub(1)..(bx + 2).min(self.nbx))
-            .flat_map(move |ax| (bz.saturating_sub(1)..(bz + 2).min(self.nbz)).map(move |az| ax * self.nbz + az))
+        (bx.saturating_sub(1)..(bx + 2).min(self.nbx)).flat_map(move |ax| {
+            (bz.saturating_sub(1)..(bz + 2).min(self.nbz)).map(move |az| ax * self.nbz + az)
+        })
     }
 }
 
@@ -177,7 +178,10 @@ impl Tracer<'_> {
             } else {
                 // Released upwind: it lands outside (escaped) when it sinks below the ground
                 // at the nearest edge column, or when it moves away instead of coming in.
-                let (ei, ek) = (q.x.clamp(0.0, nx - 1.0) as usize, q.z.clamp(0.0, nz - 1.0) as usize);
+                let (ei, ek) = (
+                    q.x.clamp(0.0, nx - 1.0) as usize,
+                    q.z.clamp(0.0, nz - 1.0) as usize,
+                );
                 if q.y < self.col_top[ei * d.nz + ek] as f32 {
                     return Landing::Escaped;
                 }
@@ -201,7 +205,14 @@ impl Tracer<'_> {
                 let (i, k) = (q.x as usize, q.z as usize);
                 let b = self.clear.brick_of(i, k);
                 let stale = self.stale.is_some_and(|(s, batch)| s[b] == batch);
-                (b, if stale { u16::MAX as f32 } else { self.clear.clear[b] as f32 })
+                (
+                    b,
+                    if stale {
+                        u16::MAX as f32
+                    } else {
+                        self.clear.clear[b] as f32
+                    },
+                )
             });
             let far_ok = match col {
                 Some((_, c)) => q.y >= c + 1.0,
@@ -219,10 +230,14 @@ impl Tracer<'_> {
                 }
                 dt
             } else {
-                (1.5 * h / speed).min(cell / speed)
+                (3.0 * h / speed).min(cell / speed)
             };
             let x0 = f.x;
-            let xi = if ft.flutter_sigma > 0.0 { normals3(rng.random(), rng.random()) } else { Vec3::ZERO };
+            let xi = if ft.flutter_sigma > 0.0 {
+                normals3(rng.random(), rng.random())
+            } else {
+                Vec3::ZERO
+            };
             f.step(u, &ft, dt, xi);
             t += dt;
             let q1 = self.spec.to_voxel(f.x);
@@ -241,7 +256,10 @@ impl Tracer<'_> {
                         // Entered the grid from outside: walk the segment.
                     }
                     Some((b, c)) => {
-                        if q1.y >= c && (q1.x - q.x).abs() <= BRICK as f32 && (q1.z - q.z).abs() <= BRICK as f32 {
+                        if q1.y >= c
+                            && (q1.x - q.x).abs() <= BRICK as f32
+                            && (q1.z - q.z).abs() <= BRICK as f32
+                        {
                             if path.last() != Some(&(FAR | b as u32)) {
                                 path.push(FAR | b as u32);
                             }
@@ -267,9 +285,21 @@ impl Tracer<'_> {
         let end = b.floor().as_ivec3();
         let step = dir.signum().as_ivec3();
         let inv = Vec3::new(
-            if dir.x != 0.0 { 1.0 / dir.x.abs() } else { f32::INFINITY },
-            if dir.y != 0.0 { 1.0 / dir.y.abs() } else { f32::INFINITY },
-            if dir.z != 0.0 { 1.0 / dir.z.abs() } else { f32::INFINITY },
+            if dir.x != 0.0 {
+                1.0 / dir.x.abs()
+            } else {
+                f32::INFINITY
+            },
+            if dir.y != 0.0 {
+                1.0 / dir.y.abs()
+            } else {
+                f32::INFINITY
+            },
+            if dir.z != 0.0 {
+                1.0 / dir.z.abs()
+            } else {
+                f32::INFINITY
+            },
         );
         let frac = a - a.floor();
         let first = |f: f32, s: i32| if s > 0 { 1.0 - f } else { f };
@@ -278,7 +308,9 @@ impl Tracer<'_> {
             first(frac.y, step.y) * inv.y,
             first(frac.z, step.z) * inv.z,
         );
-        let mut prev: Option<u32> = d.contains(cell).then(|| d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32);
+        let mut prev: Option<u32> = d
+            .contains(cell)
+            .then(|| d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32);
         let mut guard = 0;
         while cell != end && guard < 100_000 {
             guard += 1;

@@ -97,7 +97,11 @@ impl VortexElement {
         let rc = self.radius();
         let x = r2 / (rc * rc);
         // (1 − e^{−x}) / r², with its finite limit 1/R² on the axis.
-        let g = if x < 1e-4 { (1.0 - 0.5 * x) / (rc * rc) } else { (1.0 - (-x).exp()) / r2 };
+        let g = if x < 1e-4 {
+            (1.0 - 0.5 * x) / (rc * rc)
+        } else {
+            (1.0 - (-x).exp()) / r2
+        };
         (w * self.gamma * g / std::f32::consts::TAU) * self.axis.cross(r_perp)
     }
 }
@@ -118,7 +122,11 @@ impl BoundaryLayer {
     #[inline]
     pub fn factor(&self, y: f32) -> f32 {
         let h = y - self.ground_y;
-        if h <= 0.0 { 0.0 } else { ((1.0 + h / self.z0).ln() / (1.0 + self.h_ref / self.z0).ln()).min(1.5) }
+        if h <= 0.0 {
+            0.0
+        } else {
+            ((1.0 + h / self.z0).ln() / (1.0 + self.h_ref / self.z0).ln()).min(1.5)
+        }
     }
 }
 
@@ -171,12 +179,20 @@ pub struct VortexField {
 impl VortexField {
     /// A field for `params` (with its preset applied) over `bounds`, ground at `ground_y`
     /// (for the boundary layer), shedding from `obstacles`; eddies seeded by `seed`.
-    pub fn new(params: &SnowfallParams, bounds: Aabb, ground_y: Option<f32>, obstacles: &[Obstacle], seed: u64) -> Self {
+    pub fn new(
+        params: &SnowfallParams,
+        bounds: Aabb,
+        ground_y: Option<f32>,
+        obstacles: &[Obstacle],
+        seed: u64,
+    ) -> Self {
         let p = params.effective();
         let boundary = match (ground_y, p.roughness > 0.0) {
-            (Some(g), true) => {
-                Some(BoundaryLayer { ground_y: g, h_ref: (bounds.max.y - g).max(0.1), z0: p.roughness })
-            }
+            (Some(g), true) => Some(BoundaryLayer {
+                ground_y: g,
+                h_ref: (bounds.max.y - g).max(0.1),
+                z0: p.roughness,
+            }),
             _ => None,
         };
         let vortices = p
@@ -270,7 +286,11 @@ impl VortexField {
                 continue;
             }
             let lateral = r.dot(cross).abs() - across;
-            let w_l = if lateral <= 0.0 { 1.0 } else { (1.0 - lateral / (0.5 * height)).max(0.0) };
+            let w_l = if lateral <= 0.0 {
+                1.0
+            } else {
+                (1.0 - lateral / (0.5 * height)).max(0.0)
+            };
             let bubble = height * (1.0 - s / l_w);
             if p.y - g < bubble && w_l > 0.0 {
                 f = f.min(1.0 - 0.8 * (1.0 - s / l_w) * w_l);
@@ -282,7 +302,9 @@ impl VortexField {
     /// The part of the velocity the vortex elements induce at `p`.
     #[inline]
     pub fn vortex_velocity(&self, p: Vec3) -> Vec3 {
-        self.vortices.iter().fold(Vec3::ZERO, |u, v| u + v.velocity(p))
+        self.vortices
+            .iter()
+            .fold(Vec3::ZERO, |u, v| u + v.velocity(p))
     }
 
     /// Air velocity at `p` now, in free air (obstacles are not seen here).
@@ -322,7 +344,8 @@ impl VortexField {
         // Remove decayed shed vortices and those blown far out; renew dead eddies.
         let margin = 0.5 * b.size().max_element();
         self.vortices.retain(|v| {
-            v.kind != VortexKind::Shed || (v.gamma.abs() > 0.05 * v.gamma0.abs() && b.expand(margin).contains(v.center))
+            v.kind != VortexKind::Shed
+                || (v.gamma.abs() > 0.05 * v.gamma0.abs() && b.expand(margin).contains(v.center))
         });
         for i in 0..self.vortices.len() {
             let v = self.vortices[i];
@@ -435,8 +458,12 @@ impl VortexField {
         let gamma = v_max * std::f32::consts::TAU * radius / 0.72;
         let sign = if r.random::<bool>() { 1.0 } else { -1.0 };
         // Axes mostly horizontal: eddies of a sheared wind roll over.
-        let axis = Vec3::new(r.random::<f32>() - 0.5, 0.4 * (r.random::<f32>() - 0.5), r.random::<f32>() - 0.5)
-            .normalize_or(Vec3::Z);
+        let axis = Vec3::new(
+            r.random::<f32>() - 0.5,
+            0.4 * (r.random::<f32>() - 0.5),
+            r.random::<f32>() - 0.5,
+        )
+        .normalize_or(Vec3::Z);
         let center = b.min + size * Vec3::new(r.random(), r.random(), r.random());
         let lifetime = 1.0 + 2.0 * r.random::<f32>();
         VortexElement {
@@ -446,7 +473,11 @@ impl VortexField {
             gamma0: sign * gamma,
             radius0: radius,
             span: 2.5 * radius,
-            age: if initial { 3.0 * lifetime * r.random::<f32>() } else { 0.0 },
+            age: if initial {
+                3.0 * lifetime * r.random::<f32>()
+            } else {
+                0.0
+            },
             lifetime,
             nu: 0.0,
             kind: VortexKind::Ambient,
@@ -457,7 +488,11 @@ impl VortexField {
 /// `x` wrapped into `lo .. hi`.
 fn wrap(x: f32, lo: f32, hi: f32) -> f32 {
     let w = hi - lo;
-    if w <= 0.0 { x } else { lo + (x - lo).rem_euclid(w) }
+    if w <= 0.0 {
+        x
+    } else {
+        lo + (x - lo).rem_euclid(w)
+    }
 }
 
 /// The ground level (median height of the ground's top) and each object's bounding box.
@@ -494,7 +529,14 @@ pub fn scan_solid(solid: &SolidGrid) -> (Option<f32>, Vec<Obstacle>) {
         let (_, m, _) = tops.select_nth_unstable(mid);
         Some(solid.spec.origin.y + h * (*m as f32 + 1.0))
     };
-    (ground_y, boxes.into_iter().filter(|b| !b.is_empty()).map(|bounds| Obstacle { bounds }).collect())
+    (
+        ground_y,
+        boxes
+            .into_iter()
+            .filter(|b| !b.is_empty())
+            .map(|bounds| Obstacle { bounds })
+            .collect(),
+    )
 }
 
 #[cfg(test)]
@@ -507,8 +549,20 @@ mod tests {
             wind: Vec3::new(1.0, 0.0, 0.3),
             turbulence: 0.6,
             vortex: vec![
-                Vortex { center: Vec3::new(0.0, 0.5, 0.0), axis: Vec3::Z, strength: 0.8, radius: 0.2, span: 0.0 },
-                Vortex { center: Vec3::new(0.3, 0.4, 0.2), axis: Vec3::new(1.0, 1.0, 0.0), strength: -0.5, radius: 0.1, span: 0.3 },
+                Vortex {
+                    center: Vec3::new(0.0, 0.5, 0.0),
+                    axis: Vec3::Z,
+                    strength: 0.8,
+                    radius: 0.2,
+                    span: 0.0,
+                },
+                Vortex {
+                    center: Vec3::new(0.3, 0.4, 0.2),
+                    axis: Vec3::new(1.0, 1.0, 0.0),
+                    strength: -0.5,
+                    radius: 0.1,
+                    span: 0.3,
+                },
             ],
             ..Default::default()
         };
@@ -523,14 +577,21 @@ mod tests {
         let mut rng = rng::stream(5, "test", 0);
         let mut worst = 0.0f32;
         for _ in 0..500 {
-            let p = Vec3::new(rng.random::<f32>() * 2.0 - 1.0, rng.random::<f32>() * 1.4 + 0.05, rng.random::<f32>() * 2.0 - 1.0);
+            let p = Vec3::new(
+                rng.random::<f32>() * 2.0 - 1.0,
+                rng.random::<f32>() * 1.4 + 0.05,
+                rng.random::<f32>() * 2.0 - 1.0,
+            );
             // Central differences of the vortex part: the Jacobian and its trace.
             let mut jac = [Vec3::ZERO; 3];
             for (a, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
-                jac[a] = (f.vortex_velocity(p + eps * e) - f.vortex_velocity(p - eps * e)) / (2.0 * eps);
+                jac[a] =
+                    (f.vortex_velocity(p + eps * e) - f.vortex_velocity(p - eps * e)) / (2.0 * eps);
             }
             let div = jac[0].x + jac[1].y + jac[2].z;
-            let grad = (jac[0].length_squared() + jac[1].length_squared() + jac[2].length_squared()).sqrt();
+            let grad =
+                (jac[0].length_squared() + jac[1].length_squared() + jac[2].length_squared())
+                    .sqrt();
             if grad > 1e-2 {
                 worst = worst.max(div.abs() / grad);
             }
@@ -561,22 +622,38 @@ mod tests {
 
     #[test]
     fn vortices_are_advected_and_shed_vortices_decay() {
-        let params = SnowfallParams { wind: Vec3::new(2.0, 0.0, 0.0), ..Default::default() };
+        let params = SnowfallParams {
+            wind: Vec3::new(2.0, 0.0, 0.0),
+            ..Default::default()
+        };
         let b = Aabb::new(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.5, 1.0));
-        let ob = Obstacle { bounds: Aabb::new(Vec3::new(-0.1, 0.0, -0.1), Vec3::new(0.1, 0.5, 0.1)) };
+        let ob = Obstacle {
+            bounds: Aabb::new(Vec3::new(-0.1, 0.0, -0.1), Vec3::new(0.1, 0.5, 0.1)),
+        };
         let mut f = VortexField::new(&params, b, Some(0.0), &[ob], 1);
         for _ in 0..20 {
             f.step(0.02);
         }
-        let roll = f.vortices.iter().find(|v| v.axis.y.abs() < 0.5).expect("a lee roll is shed");
+        let roll = f
+            .vortices
+            .iter()
+            .find(|v| v.axis.y.abs() < 0.5)
+            .expect("a lee roll is shed");
         // Shed at the top lee edge, then carried downwind.
-        assert!(roll.center.x > 0.1 && roll.center.y > 0.3, "{:?}", roll.center);
+        assert!(
+            roll.center.x > 0.1 && roll.center.y > 0.3,
+            "{:?}",
+            roll.center
+        );
         // The roll turns the flow down behind the obstacle: below its centre the flow runs back.
         let below = roll.velocity(roll.center - Vec3::new(0.0, 0.5 * roll.radius(), 0.0));
         assert!(below.x < 0.0, "{below:?}");
         for _ in 0..400 {
             f.step(0.02);
         }
-        assert!(f.vortices.iter().all(|v| v.age < 2.0), "old shed vortices are removed");
+        assert!(
+            f.vortices.iter().all(|v| v.age < 2.0),
+            "old shed vortices are removed"
+        );
     }
 }

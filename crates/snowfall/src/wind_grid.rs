@@ -56,7 +56,12 @@ impl WindGridOptions {
     /// side, 48 frames of 0.1 s, 2 s of spin-up.
     pub fn for_domain(spec: &GridSpec) -> Self {
         let longest = spec.size().max_element();
-        Self { cell: (3.0 * spec.voxel).max(longest / 48.0), frames: 48, dt_frame: 0.1, spin_up: 2.0 }
+        Self {
+            cell: (3.0 * spec.voxel).max(longest / 48.0),
+            frames: 48,
+            dt_frame: 0.1,
+            spin_up: 2.0,
+        }
     }
 
     /// Bytes the grid holds.
@@ -70,7 +75,11 @@ impl WindGridOptions {
 fn coarse_spec(spec: &GridSpec, cell: f32) -> GridSpec {
     let s = spec.size();
     let n = |x: f32| ((x / cell).ceil() as usize).max(2);
-    GridSpec { origin: spec.origin, voxel: cell, dims: Dims::new(n(s.x), n(s.y), n(s.z)) }
+    GridSpec {
+        origin: spec.origin,
+        voxel: cell,
+        dims: Dims::new(n(s.x), n(s.y), n(s.z)),
+    }
 }
 
 impl WindGrid {
@@ -105,7 +114,13 @@ impl WindGrid {
                     let mut n = Vec3::ZERO;
                     for (di, dj, dk) in NEIGHBOURS {
                         let (a, b, e) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
-                        if a >= 0 && b >= 0 && e >= 0 && (a as usize) < d.nx && (b as usize) < d.ny && (e as usize) < d.nz {
+                        if a >= 0
+                            && b >= 0
+                            && e >= 0
+                            && (a as usize) < d.nx
+                            && (b as usize) < d.ny
+                            && (e as usize) < d.nz
+                        {
                             if cells[d.index(a as usize, b as usize, e as usize)] {
                                 n += Vec3::new(di as f32, dj as f32, dk as f32);
                             }
@@ -125,14 +140,24 @@ impl WindGrid {
                 .collect();
             frames.push(frame);
         }
-        WindGrid { spec, dt_frame: opt.dt_frame, frames, solid: cells, projection_residual }
+        WindGrid {
+            spec,
+            dt_frame: opt.dt_frame,
+            frames,
+            solid: cells,
+            projection_residual,
+        }
     }
 
     /// The frame index at time `t` (wrapping around the period).
     #[inline]
     pub fn frame_at(&self, t: f32) -> usize {
         let n = self.frames.len();
-        if n == 1 { 0 } else { ((t / self.dt_frame).floor() as i64).rem_euclid(n as i64) as usize }
+        if n == 1 {
+            0
+        } else {
+            ((t / self.dt_frame).floor() as i64).rem_euclid(n as i64) as usize
+        }
     }
 
     /// Trilinear velocity at `p` in frame `f` (positions outside clamp to the edge cells).
@@ -164,11 +189,19 @@ impl WindGrid {
         let s = t / self.dt_frame;
         let f0 = (s.floor() as i64).rem_euclid(n as i64) as usize;
         let w = s - s.floor();
-        self.sample_frame(p, f0).lerp(self.sample_frame(p, (f0 + 1) % n), w)
+        self.sample_frame(p, f0)
+            .lerp(self.sample_frame(p, (f0 + 1) % n), w)
     }
 }
 
-const NEIGHBOURS: [(i64, i64, i64); 6] = [(-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)];
+const NEIGHBOURS: [(i64, i64, i64); 6] = [
+    (-1, 0, 0),
+    (1, 0, 0),
+    (0, -1, 0),
+    (0, 1, 0),
+    (0, 0, -1),
+    (0, 0, 1),
+];
 
 /// Coarse cells that are at least half solid.
 fn coarse_solid(solid: &SolidGrid, spec: &GridSpec) -> Vec<bool> {
@@ -211,9 +244,15 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
     let mut uy = vec![0.0f32; nx * (ny + 1) * nz];
     let mut uz = vec![0.0f32; nx * ny * (nz + 1)];
     // A face is open unless a solid cell or the bottom wall is on either side.
-    let open_x = |i: usize, j: usize, k: usize| !((i > 0 && is_solid(i - 1, j, k)) || (i < nx && is_solid(i, j, k)));
-    let open_y = |i: usize, j: usize, k: usize| j > 0 && !(is_solid(i, j - 1, k) || (j < ny && is_solid(i, j, k)));
-    let open_z = |i: usize, j: usize, k: usize| !((k > 0 && is_solid(i, j, k - 1)) || (k < nz && is_solid(i, j, k)));
+    let open_x = |i: usize, j: usize, k: usize| {
+        !((i > 0 && is_solid(i - 1, j, k)) || (i < nx && is_solid(i, j, k)))
+    };
+    let open_y = |i: usize, j: usize, k: usize| {
+        j > 0 && !(is_solid(i, j - 1, k) || (j < ny && is_solid(i, j, k)))
+    };
+    let open_z = |i: usize, j: usize, k: usize| {
+        !((k > 0 && is_solid(i, j, k - 1)) || (k < nz && is_solid(i, j, k)))
+    };
     for i in 0..=nx {
         for j in 0..ny {
             for k in 0..nz {
@@ -251,7 +290,8 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
                 if solid[c] {
                     0.0
                 } else {
-                    ux[ix(i + 1, j, k)] - ux[ix(i, j, k)] + uy[iy(i, j + 1, k)] - uy[iy(i, j, k)] + uz[iz(i, j, k + 1)]
+                    ux[ix(i + 1, j, k)] - ux[ix(i, j, k)] + uy[iy(i, j + 1, k)] - uy[iy(i, j, k)]
+                        + uz[iz(i, j, k + 1)]
                         - uz[iz(i, j, k)]
                 }
             })
@@ -308,10 +348,19 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
                 *out = s;
             })
         };
-        let b: Vec<f32> = div.iter().enumerate().map(|(c, &v)| if diag[c] > 0.0 { -v } else { 0.0 }).collect();
+        let b: Vec<f32> = div
+            .iter()
+            .enumerate()
+            .map(|(c, &v)| if diag[c] > 0.0 { -v } else { 0.0 })
+            .collect();
         let mut p = vec![0.0f32; n];
         let mut r = b.clone();
-        let precond = |r: &[f32]| -> Vec<f32> { r.iter().zip(&diag).map(|(&r, &m)| if m > 0.0 { r / m } else { 0.0 }).collect() };
+        let precond = |r: &[f32]| -> Vec<f32> {
+            r.iter()
+                .zip(&diag)
+                .map(|(&r, &m)| if m > 0.0 { r / m } else { 0.0 })
+                .collect()
+        };
         let mut z = precond(&r);
         let mut s = z.clone();
         let mut rz: f64 = r.iter().zip(&z).map(|(&a, &b)| a as f64 * b as f64).sum();
@@ -380,7 +429,11 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
         }
     }
     let div = divergence(&ux, &uy, &uz);
-    let u_max = ux.iter().chain(&uy).chain(&uz).fold(0.0f32, |m, &v| m.max(v.abs()));
+    let u_max = ux
+        .iter()
+        .chain(&uy)
+        .chain(&uz)
+        .fold(0.0f32, |m, &v| m.max(v.abs()));
     let div_max = div.iter().fold(0.0f32, |m, &v| m.max(v.abs()));
     let residual = if u_max > 0.0 { div_max / u_max } else { 0.0 };
     // Cell-centre velocities: the mean of the two faces on each axis.
@@ -423,11 +476,24 @@ mod tests {
             }
         }
         let solid = SolidGrid { spec, labels };
-        let params = SnowfallParams { wind: Vec3::new(2.0, 0.0, 0.0), shedding: 0.0, ..Default::default() };
+        let params = SnowfallParams {
+            wind: Vec3::new(2.0, 0.0, 0.0),
+            shedding: 0.0,
+            ..Default::default()
+        };
         let mut field = VortexField::for_solid(&params, &solid, 1);
-        let opt = WindGridOptions { cell: 0.04, frames: 1, dt_frame: 0.1, spin_up: 0.0 };
+        let opt = WindGridOptions {
+            cell: 0.04,
+            frames: 1,
+            dt_frame: 0.1,
+            spin_up: 0.0,
+        };
         let g = WindGrid::build(&mut field, &solid, &opt);
-        assert!(g.projection_residual < 1e-3, "divergence left: {}", g.projection_residual);
+        assert!(
+            g.projection_residual < 1e-3,
+            "divergence left: {}",
+            g.projection_residual
+        );
         // In front of the wall the air slows and rises; over it, it speeds up.
         let front = g.sample_frame(Vec3::new(0.72, 0.2, 0.2), 0);
         let over = g.sample_frame(Vec3::new(0.8, 0.5, 0.2), 0);

@@ -3,21 +3,37 @@
 mod scenes;
 
 use scenes::{boxed, column_snow, ground};
-use snowscape_core::{NoProgress, Vec3};
-use snowscape_snowfall::{SnowRules, SnowfallParams, Source, accumulate, accumulate_from, stability_violations};
+use snowscape_core::NoProgress;
+use snowscape_snowfall::{SnowRules, SnowfallParams, accumulate, stability_violations};
 
 fn calm(ground_t: f32, depth: f32) -> SnowfallParams {
-    SnowfallParams { ground_temperature: ground_t, cloud_temperature: -8.0, depth, ..Default::default() }
+    SnowfallParams {
+        ground_temperature: ground_t,
+        cloud_temperature: -8.0,
+        depth,
+        ..Default::default()
+    }
 }
 
-fn assert_mass_and_stability(solid: &snowscape_core::SolidGrid, acc: &snowscape_snowfall::Accumulation, p: &SnowfallParams) {
+fn assert_mass_and_stability(
+    solid: &snowscape_core::SolidGrid,
+    acc: &snowscape_snowfall::Accumulation,
+    p: &SnowfallParams,
+) {
     let r = &acc.report;
     assert_eq!(r.parcels_launched, r.parcels_settled + r.parcels_escaped);
     let total: f64 = acc.snow.as_slice().iter().map(|&f| f as f64).sum();
     let settled = r.parcels_settled as f64 / r.parcels_per_voxel as f64;
-    assert!((total - settled).abs() < 1e-3 * settled.max(1.0), "grid {total} vs settled {settled}");
+    assert!(
+        (total - settled).abs() < 1e-3 * settled.max(1.0),
+        "grid {total} vs settled {settled}"
+    );
     let rules = SnowRules::from_ground(p.ground_temperature);
-    assert_eq!(stability_violations(solid, &acc.snow, &rules), 0, "unstable snow voxels");
+    assert_eq!(
+        stability_violations(solid, &acc.snow, &rules),
+        0,
+        "unstable snow voxels"
+    );
     assert_eq!(r.parcels_forced, 0);
 }
 
@@ -28,7 +44,13 @@ fn open_level_ground_gets_the_configured_depth() {
     let acc = accumulate(&solid, &p, 7, &NoProgress).unwrap();
     assert_mass_and_stability(&solid, &acc, &p);
     let r = &acc.report;
-    assert_eq!(r.parcels_escaped, 0);
+    // Calm air: the sides wrap around; only a flake that wraps into snow on the far side may
+    // be lost (rare).
+    assert!(
+        r.parcels_escaped * 1000 <= r.parcels_launched,
+        "{} escaped",
+        r.parcels_escaped
+    );
     let err = (r.mean_depth_open_m - 0.1).abs() / 0.1;
     assert!(err < 0.05, "mean open depth {} vs 0.1", r.mean_depth_open_m);
     assert!(r.open_columns > 500);

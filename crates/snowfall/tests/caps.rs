@@ -6,7 +6,13 @@ use snowscape_snowfall::{SnowRules, SnowfallParams, accumulate, stability_violat
 
 /// Largest distance (voxels) by which snow at or above the plate's underside reaches past the
 /// plate's edge, over all four sides and all rows.
-fn overhang(solid: &SolidGrid, snow: &Grid3<f32>, plate: [usize; 3], y_under: usize, verbose: bool) -> usize {
+fn overhang(
+    solid: &SolidGrid,
+    snow: &Grid3<f32>,
+    plate: [usize; 3],
+    y_under: usize,
+    verbose: bool,
+) -> usize {
     let d = solid.spec.dims;
     let (lo, hi) = (plate[0], plate[1]);
     let mut best = 0;
@@ -15,7 +21,13 @@ fn overhang(solid: &SolidGrid, snow: &Grid3<f32>, plate: [usize; 3], y_under: us
         for k in lo..hi {
             for i in 0..d.nx {
                 if *snow.get(i, j, k) > 0.0 {
-                    let out = if i < lo { lo - i } else if i >= hi { i + 1 - hi } else { 0 };
+                    let out = if i < lo {
+                        lo - i
+                    } else if i >= hi {
+                        i + 1 - hi
+                    } else {
+                        0
+                    };
                     row_best = row_best.max(out);
                 }
             }
@@ -35,11 +47,19 @@ fn wet_snow_caps_overhang_the_plate_and_dry_snow_does_not() {
     // Plate voxels 18..42 in x and z, top at y = 35, underside at 32.
     let plate = [18, 42, 0];
     for (t, want_cap) in [(0.0f32, true), (-10.0, false)] {
-        let p = SnowfallParams { ground_temperature: t, cloud_temperature: -2.0, depth: 0.12, ..Default::default() };
+        let p = SnowfallParams {
+            ground_temperature: t,
+            cloud_temperature: -2.0,
+            depth: 0.12,
+            ..Default::default()
+        };
         let acc = accumulate(&solid, &p, 11, &NoProgress).unwrap();
         let r = &acc.report;
         assert_eq!(r.parcels_launched, r.parcels_settled + r.parcels_escaped);
-        assert_eq!(stability_violations(&solid, &acc.snow, &SnowRules::from_ground(t)), 0);
+        assert_eq!(
+            stability_violations(&solid, &acc.snow, &SnowRules::from_ground(t)),
+            0
+        );
         let o = overhang(&solid, &acc.snow, plate, 32, true);
         if want_cap {
             assert!(o >= 3, "wet snow overhang {o} voxels");

@@ -9,7 +9,9 @@ fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
     // A 0.3 m wall across a 3 m long domain, wind 2 m/s along +x (2 cm voxels).
     let h = 0.02;
     let mut solid = ground(Vec3::new(3.0, 0.8, 0.3), h, 0.04);
-    fill(&mut solid, 2, |p| in_box(p, Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.04, 0.34, 1.0)));
+    fill(&mut solid, 2, |p| {
+        in_box(p, Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.04, 0.34, 1.0))
+    });
     let p = SnowfallParams {
         wind: Vec3::new(2.0, 0.0, 0.0),
         roughness: 0.01,
@@ -21,13 +23,18 @@ fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
     let r = &acc.report;
     assert_eq!(r.parcels_launched, r.parcels_settled + r.parcels_escaped);
     assert!(r.parcels_escaped > 0, "some snow blows out downwind");
-    assert_eq!(stability_violations(&solid, &acc.snow, &SnowRules::from_ground(-8.0)), 0);
+    assert_eq!(
+        stability_violations(&solid, &acc.snow, &SnowRules::from_ground(-8.0)),
+        0
+    );
     let d = solid.spec.dims;
     let depth = |i0: usize, i1: usize| {
         let mut s = 0.0f64;
         for i in i0..i1 {
             for k in 0..d.nz {
-                s += (2..d.ny).map(|j| *acc.snow.get(i, j, k) as f64).sum::<f64>();
+                s += (2..d.ny)
+                    .map(|j| *acc.snow.get(i, j, k) as f64)
+                    .sum::<f64>();
             }
         }
         s * h as f64 / ((i1 - i0) * d.nz) as f64
@@ -37,7 +44,13 @@ fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
     let windward = depth(35, 50); // within 1 H upwind
     let lee = depth(52, 67); // within 1 H downwind
     eprintln!("open {open:.4} windward {windward:.4} lee {lee:.4}");
-    assert!((open - 0.1).abs() < 0.15 * 0.1, "open ground upwind gets about the depth: {open}");
-    assert!(windward > 1.5 * open, "windward drift {windward} vs open {open}");
+    assert!(
+        (open - 0.1).abs() < 0.15 * 0.1,
+        "open ground upwind gets about the depth: {open}"
+    );
+    assert!(
+        windward > 1.5 * open,
+        "windward drift {windward} vs open {open}"
+    );
     assert!(lee < 0.5 * open, "lee shelter {lee} vs open {open}");
 }

@@ -5,7 +5,11 @@ use snowscape_core::{Grid3, GridSpec, SolidGrid, Vec3};
 
 /// A grid of `n` voxels of edge `h` with `ground` voxel layers of ground.
 pub fn ground(n: [usize; 3], h: f32, ground: usize) -> SolidGrid {
-    let spec = GridSpec::from_domain(Vec3::ZERO, h * Vec3::new(n[0] as f32, n[1] as f32, n[2] as f32), h);
+    let spec = GridSpec::from_domain(
+        Vec3::ZERO,
+        h * Vec3::new(n[0] as f32, n[1] as f32, n[2] as f32),
+        h,
+    );
     let mut labels = Grid3::new(spec.dims);
     for i in 0..n[0] {
         for j in 0..ground {
