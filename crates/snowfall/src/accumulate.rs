@@ -56,6 +56,9 @@ pub enum Source {
     },
 }
 
+/// One work item's flights: first parcel, (landing, path start, path end) per parcel, paths.
+type Flights = (u64, Vec<(Landing, u32, u32)>, Vec<u32>);
+
 /// Parcels traced in parallel per batch.
 const BATCH: usize = 8192;
 /// Parcels per parallel work item.
@@ -198,7 +201,7 @@ pub fn accumulate_from(
             col_top: &state.col_top,
         };
         // Flights, in parallel against the grid at the batch's start.
-        let chunks: Vec<(u64, Vec<(Landing, u32, u32)>, Vec<u32>)> = (b0..b1)
+        let chunks: Vec<Flights> = (b0..b1)
             .step_by(CHUNK)
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -216,7 +219,6 @@ pub fn accumulate_from(
                 (c0, out, path)
             })
             .collect();
-        drop(tracer);
         // Settling, in index order; re-trace flights that snow of this batch would change.
         let stamp = batch as u32;
         let mut retrace_path = Vec::new();

@@ -223,10 +223,8 @@ impl Tracer<'_> {
                 if v_h > 0.0 {
                     dt = dt.min(0.9 * BRICK as f32 * h / v_h);
                 }
-                if let Some((_, c)) = col {
-                    if f.v.y < 0.0 {
-                        dt = dt.min(((q.y - c) * h / -f.v.y).max(0.2 * h / speed));
-                    }
+                if let (Some((_, c)), true) = (col, f.v.y < 0.0) {
+                    dt = dt.min(((q.y - c) * h / -f.v.y).max(0.2 * h / speed));
                 }
                 dt
             } else {
