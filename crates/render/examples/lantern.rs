@@ -29,7 +29,14 @@ fn main() {
     };
     let tris: usize = l.objects.iter().map(|o| o.mesh.len()).sum();
     eprintln!("obstacle triangles: {tris}");
-    for mode in [RenderMode::Polygon, RenderMode::Full] {
+    // SNOWSCAPE_TIMING_ONLY=1: one full-mode render, timed, no pictures.
+    let timing_only = std::env::var("SNOWSCAPE_TIMING_ONLY").is_ok_and(|v| v == "1");
+    let modes: &[RenderMode] = if timing_only {
+        &[RenderMode::Full]
+    } else {
+        &[RenderMode::Polygon, RenderMode::Full]
+    };
+    for &mode in modes {
         let p = snowscape_render::RenderParams {
             mode,
             ..params.clone()
@@ -50,6 +57,9 @@ fn main() {
             t0.elapsed().as_secs_f64(),
             r.stats
         );
+    }
+    if timing_only {
+        return;
     }
     let input = RenderInput {
         snow: &l.snow,

@@ -234,6 +234,9 @@ impl Integrator<'_> {
         if depth <= 0.0 {
             return Vec3::ZERO;
         }
+        let half = (l + v).normalize_or_zero();
+        let spec_norm_k_s = t.scatter.k_s * t.scatter.spec_norm();
+        let k_d_pi = t.scatter.k_d / std::f32::consts::PI;
         let steps = (depth / t.step).ceil().max(1.0) as u32;
         let ds = depth / steps as f32;
         let mut t_view = 1.0f32;
@@ -250,7 +253,10 @@ impl Integrator<'_> {
                 // Iso-density normal (either orientation serves the two-sided facet).
                 let n_rho = grad.normalize_or(hit.n);
                 let t_sun = trans.sample(x);
-                let lit = t.sun * (t_sun * std::f32::consts::PI * t.scatter.shade(n_rho, l, v));
+                // π f(n_ρ, l, v) |n_ρ·l| with the half vector fixed along the ray.
+                let cos_h = n_rho.dot(half).abs().min(1.0);
+                let f = k_d_pi + spec_norm_k_s * cos_h.powf(t.scatter.n_s);
+                let lit = t.sun * (t_sun * std::f32::consts::PI * f * n_rho.dot(l).abs());
                 sum += t_view * alpha * (lit + ambient * t_view);
                 t_view *= 1.0 - alpha;
                 if t_view < 0.02 {

@@ -14,6 +14,7 @@ pub mod error;
 pub mod film;
 pub mod grain;
 pub mod integrator;
+pub mod lattice;
 pub mod params;
 pub mod render;
 pub mod scatter;

@@ -63,7 +63,7 @@ pub struct RenderStats {
     pub mode: RenderMode,
     /// Blur and surface extraction, s.
     pub surface_seconds: f64,
-    /// BVH builds, s.
+    /// Snow lattice grid and obstacle BVH builds, s.
     pub bvh_seconds: f64,
     /// Noise, grain texture and transmittance grid, s.
     pub volume_setup_seconds: f64,
@@ -193,7 +193,12 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
 
     // BVHs over the snow and the obstacles.
     let t0 = Instant::now();
-    let world = World::new(&snow_mesh, input.objects);
+    let world = World::new(
+        &snow_mesh,
+        spec.origin + Vec3::splat(0.5 * spec.voxel),
+        spec.voxel,
+        input.objects,
+    );
     stats.bvh_seconds = t0.elapsed().as_secs_f64();
 
     // Volume: noise, grains, transmittance toward the sun.

@@ -53,6 +53,20 @@ impl FacetShading {
         (n + 2.0) * (n + 4.0) / (8.0 * PI * ((-0.5 * n).exp2() + n))
     }
 
+    /// [`FacetShading::shade`] with the half vector `h = normalize(l + v)` given (zero when
+    /// `l = −v`), for a march whose `l` and `v` stay fixed along the ray.
+    #[inline]
+    pub fn shade_with_half(&self, n: Vec3, l: Vec3, h: Vec3) -> f32 {
+        let diffuse = self.k_d * (1.0 / PI);
+        let f = if h == Vec3::ZERO {
+            diffuse
+        } else {
+            let cos_h = n.dot(h).abs().min(1.0);
+            diffuse + self.k_s * self.spec_norm() * cos_h.powf(self.n_s)
+        };
+        f * n.dot(l).abs()
+    }
+
     /// Light scattered toward `v` per unit light arriving from `l`: `f(l, v) |n·l|`.
     #[inline]
     pub fn shade(&self, n: Vec3, l: Vec3, v: Vec3) -> f32 {
@@ -93,6 +107,8 @@ mod tests {
             assert!(a >= 0.0 && a.is_finite());
             assert!((a - s.f(n, v, l)).abs() <= 1e-5 * a.max(1.0));
             assert!(s.f(-n, l, v) == a, "two-sided");
+            let h = (l + v).normalize_or_zero();
+            assert!((s.shade_with_half(n, l, h) - s.shade(n, l, v)).abs() <= 1e-5 * a.max(1.0));
         }
     }
 

@@ -126,9 +126,11 @@ impl TransmittanceGrid {
     pub fn sample(&self, p: Vec3) -> f32 {
         let d = self.spec.dims;
         let f = self.spec.to_voxel(p) - Vec3::splat(0.5);
-        let i0 = f.floor();
-        let w = f - i0;
-        let (x0, y0, z0) = (i0.x as i64, i0.y as i64, i0.z as i64);
+        if !f.is_finite() {
+            return 1.0;
+        }
+        let (i0, w) = crate::volume::floor_frac(f);
+        let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
         let get = |x: i64, y: i64, z: i64| -> f32 {
             if x < 0 || y < 0 || z < 0 || x >= d.nx as i64 || y >= d.ny as i64 || z >= d.nz as i64 {
                 1.0

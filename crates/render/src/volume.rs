@@ -46,12 +46,18 @@ impl NoiseVolume {
     pub fn sample(&self, p: Vec3) -> (f32, Vec3) {
         let n = self.n;
         let f = p * (n as f32 / self.tile_m);
-        let i0 = f.floor();
-        let w = f - i0;
-        let m = n as i64;
-        let wrap = |x: f32| (x as i64).rem_euclid(m) as usize;
-        let (x0, y0, z0) = (wrap(i0.x), wrap(i0.y), wrap(i0.z));
-        let (x1, y1, z1) = ((x0 + 1) % n, (y0 + 1) % n, (z0 + 1) % n);
+        let (i0, w) = floor_frac(f);
+        // n is a power of two (the texture's contract), so wrapping is a mask; the
+        // rem_euclid keeps any other n correct.
+        let wrap = |x: i32| -> usize {
+            if n.is_power_of_two() {
+                (x as usize) & (n - 1)
+            } else {
+                (x as i64).rem_euclid(n as i64) as usize
+            }
+        };
+        let (x0, y0, z0) = (wrap(i0[0]), wrap(i0[1]), wrap(i0[2]));
+        let (x1, y1, z1) = (wrap(i0[0] + 1), wrap(i0[1] + 1), wrap(i0[2] + 1));
         let t = |x: usize, y: usize, z: usize| self.texels[(x * n + y) * n + z];
         let c00 = t(x0, y0, z0).lerp(t(x1, y0, z0), w.x);
         let c10 = t(x0, y1, z0).lerp(t(x1, y1, z0), w.x);
@@ -77,15 +83,31 @@ impl NoiseVolume {
     }
 }
 
+/// `floor` of each component as integers, and the fraction left (`x − floor x`), without a
+/// libm call (the x86-64 baseline has no rounding instruction). Values beyond the `i32`
+/// range saturate.
+#[inline(always)]
+pub fn floor_frac(f: Vec3) -> ([i32; 3], Vec3) {
+    let fl = |x: f32| {
+        let i = x as i32;
+        i - i32::from(x < i as f32)
+    };
+    let i = [fl(f.x), fl(f.y), fl(f.z)];
+    let w = f - Vec3::new(i[0] as f32, i[1] as f32, i[2] as f32);
+    (i, w)
+}
+
 /// Trilinear value of a voxel grid at a world point (voxel centres per `spec`); outside the
 /// grid the field is 0 (no snow).
 #[inline]
 pub fn trilinear(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3) -> f32 {
     let d = grid.dims();
     let f = spec.to_voxel(p) - Vec3::splat(0.5);
-    let i0 = f.floor();
-    let w = f - i0;
-    let (x0, y0, z0) = (i0.x as i64, i0.y as i64, i0.z as i64);
+    if !f.is_finite() {
+        return 0.0;
+    }
+    let (i0, w) = floor_frac(f);
+    let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
     if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= d.nx as i64 || y0 >= d.ny as i64 || z0 >= d.nz as i64
     {
         return 0.0;

@@ -1,14 +1,16 @@
-//! What the rays hit: the snow mesh and the obstacles (ground included), each with its own
-//! BVH, and the shading frame at a hit.
+//! What the rays hit: the snow mesh (in a [`LatticeGrid`], no tree to build) and the
+//! obstacles (ground included, in a BVH), and the shading frame at a hit.
 //!
-//! Two BVHs rather than one merged mesh, so the (possibly large) snow mesh is not copied and
-//! a query can ask for obstacles only (the transmittance grid's shadow rays). Promise: the
+//! Two structures rather than one merged mesh, so the (possibly large) snow mesh needs no
+//! BVH build and a query can ask for obstacles only (the transmittance grid's shadow rays). Promise: the
 //! nearest hit over both, a unit shading normal interpolated from the vertex normals (face
 //! normal where a mesh has none) and turned toward the incoming ray.
 
 use glam::Vec3;
 use snowscape_core::{Material, Ray, TriMesh};
 use snowscape_geometry::Bvh;
+
+use crate::lattice::LatticeGrid;
 
 use crate::RenderObject;
 
@@ -38,10 +40,10 @@ pub struct SurfaceHit {
     pub what: Surface,
 }
 
-/// The snow and obstacle meshes with their BVHs.
+/// The snow and obstacle meshes with their ray-casting structures.
 pub struct World<'a> {
     snow: &'a TriMesh,
-    snow_bvh: Bvh,
+    snow_grid: LatticeGrid,
     objects: TriMesh,
     object_of: Vec<u32>,
     objects_bvh: Bvh,
@@ -49,8 +51,10 @@ pub struct World<'a> {
 }
 
 impl<'a> World<'a> {
-    /// Builds the BVHs.
-    pub fn new(snow: &'a TriMesh, objects: &'a [RenderObject]) -> Self {
+    /// Buckets the snow mesh into the cells of the sample lattice through `anchor` with edge
+    /// `h` (for a marching-tetrahedra mesh of a grid: a voxel centre and the voxel edge) and
+    /// builds the obstacles' BVH.
+    pub fn new(snow: &'a TriMesh, anchor: Vec3, h: f32, objects: &'a [RenderObject]) -> Self {
         let mut merged = TriMesh::default();
         let mut object_of = Vec::new();
         for (n, o) in objects.iter().enumerate() {
@@ -61,12 +65,14 @@ impl<'a> World<'a> {
             merged.append(&m);
             object_of.extend(std::iter::repeat_n(n as u32, m.triangles.len()));
         }
-        let snow_bvh = Bvh::build(snow);
-        let objects_bvh = Bvh::build(&merged);
+        let (snow_grid, objects_bvh) = rayon::join(
+            || LatticeGrid::build(snow, anchor, h),
+            || Bvh::build(&merged),
+        );
         let materials = objects.iter().map(|o| &o.material).collect();
         Self {
             snow,
-            snow_bvh,
+            snow_grid,
             objects: merged,
             object_of,
             objects_bvh,
@@ -86,7 +92,7 @@ impl<'a> World<'a> {
 
     /// Nearest hit in `(t_min, t_max)`.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
-        let s = self.snow_bvh.intersect(self.snow, ray, t_min, t_max);
+        let s = self.snow_grid.intersect(ray, t_min, t_max);
         let t_obj_max = s.as_ref().map_or(t_max, |h| h.t);
         let o = self
             .objects_bvh
@@ -117,7 +123,7 @@ impl<'a> World<'a> {
     /// True when anything lies on the ray in `(t_min, t_max)`.
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         self.objects_bvh.occluded(&self.objects, ray, t_min, t_max)
-            || self.snow_bvh.occluded(self.snow, ray, t_min, t_max)
+            || self.snow_grid.occluded(ray, t_min, t_max)
     }
 
     /// Ray parameter of the nearest obstacle (not snow) hit in `(t_min, t_max)`.

@@ -1,0 +1,615 @@
+//! A uniform-grid ("lattice bucket") ray-casting structure for the snow mesh.
+//!
+//! Marching tetrahedra puts every triangle inside one cube of its sample lattice (the cells
+//! between voxel centres), so bucketing triangles by cell needs no tree: a counting sort by
+//! cell key, O(triangles), in parallel. Rays walk the cells in order with a 3-D DDA
+//! (Amanatides & Woo 1987), two levels deep: macro cells of [`MACRO`]³ cells, of which only
+//! the occupied ones are entered. Empty air is crossed in jumps: each empty macro cell knows
+//! its Chebyshev distance `d` (in macro cells) to the nearest occupied one, so the ray leaves
+//! the empty cube of `2d − 1` macro cells around it in one step (proximity clouds, Cohen &
+//! Sheffer 1994).
+//!
+//! Promises (for any mesh, not only lattice-aligned ones): a triangle is listed in every cell
+//! its bounding box overlaps (one cell when it fits in one, which is the marching-tetrahedra
+//! case), so [`LatticeGrid::intersect`] returns the nearest hit with `t_min < t < t_max`
+//! exactly as a brute-force test of all triangles would (ties on shared edges may go to
+//! either triangle), and [`LatticeGrid::occluded`] says whether any exists. The layout depends
+//! only on the mesh and the lattice, never on the thread count.
+
+use glam::Vec3;
+use rayon::prelude::*;
+use snowscape_core::{Ray, TriMesh};
+use snowscape_geometry::Hit;
+
+/// Cells per edge of a macro cell.
+pub const MACRO: i32 = 4;
+const MACRO_CELLS: usize = (MACRO * MACRO * MACRO) as usize;
+/// Marks an empty macro cell.
+const EMPTY: u32 = u32::MAX;
+/// Largest jump distance kept, macro cells.
+const MAX_SKIP: u32 = 16;
+/// Most cells per axis (keeps keys in 64 bits and the macro table small).
+const MAX_CELLS_PER_AXIS: i64 = 1 << 16;
+
+/// A triangle ready for Möller–Trumbore.
+#[derive(Clone, Copy, Debug)]
+struct Tri {
+    v0: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    id: u32,
+}
+
+/// Triangles bucketed by lattice cell, with an occupancy table of macro cells.
+#[derive(Clone, Debug)]
+pub struct LatticeGrid {
+    /// Min corner of cell (0, 0, 0).
+    origin: Vec3,
+    /// Cell edge.
+    h: f32,
+    /// Cells per axis.
+    dims: [i32; 3],
+    /// Macro cells per axis.
+    mdims: [i32; 3],
+    /// Per macro cell: its block number in `starts`, or [`EMPTY`].
+    slot: Vec<u32>,
+    /// Per macro cell: Chebyshev distance to the nearest occupied macro cell (0 occupied,
+    /// at most [`MAX_SKIP`]).
+    skip: Vec<u8>,
+    /// Per occupied macro cell, `MACRO_CELLS + 1` offsets into `tris` (local cell order x, y, z
+    /// with z fastest).
+    starts: Vec<u32>,
+    /// Triangle copies in cell order.
+    tris: Vec<Tri>,
+}
+
+impl LatticeGrid {
+    /// Buckets `mesh` into cubic cells of edge `h` whose corners lie on the lattice through
+    /// `anchor` (for marching tetrahedra on a grid spec: `spec.origin + 0.5 h`, a voxel centre).
+    pub fn build(mesh: &TriMesh, anchor: Vec3, h: f32) -> Self {
+        let empty = Self {
+            origin: anchor,
+            h: h.max(f32::MIN_POSITIVE),
+            dims: [0; 3],
+            mdims: [0; 3],
+            slot: Vec::new(),
+            skip: Vec::new(),
+            starts: Vec::new(),
+            tris: Vec::new(),
+        };
+        let b = mesh.bounds();
+        if mesh.triangles.is_empty() || b.is_empty() || !(h.is_finite() && h > 0.0) {
+            return empty;
+        }
+        // The cell box: the mesh's bounds snapped outward to the lattice.
+        let lo = ((b.min - anchor) / h).floor() - Vec3::ONE;
+        let hi = ((b.max - anchor) / h).floor() + Vec3::splat(2.0);
+        let n = hi - lo;
+        if !n.is_finite() || n.max_element() > MAX_CELLS_PER_AXIS as f32 {
+            return empty;
+        }
+        let origin = anchor + lo * h;
+        let dims = [n.x as i32, n.y as i32, n.z as i32];
+        let mdims = dims.map(|d| (d + MACRO - 1) / MACRO);
+        let inv_h = 1.0 / h;
+        let clampc = |c: Vec3| -> [i32; 3] {
+            [
+                (c.x as i32).clamp(0, dims[0] - 1),
+                (c.y as i32).clamp(0, dims[1] - 1),
+                (c.z as i32).clamp(0, dims[2] - 1),
+            ]
+        };
+        let key = |c: [i32; 3]| -> u64 {
+            let m = c.map(|v| v / MACRO);
+            let l = c.map(|v| v % MACRO);
+            let macro_id =
+                ((m[0] as u64 * mdims[1] as u64) + m[1] as u64) * mdims[2] as u64 + m[2] as u64;
+            let local = ((l[0] * MACRO + l[1]) * MACRO + l[2]) as u64;
+            macro_id * MACRO_CELLS as u64 + local
+        };
+        // (cell key, triangle) for every cell a triangle's box overlaps (shrunk by a hair so
+        // a triangle on a cell face stays in one cell).
+        let eps = 1e-4;
+        let per_tri: Vec<Vec<(u64, u32)>> = mesh
+            .triangles
+            .par_chunks(4096)
+            .enumerate()
+            .map(|(chunk, tris)| {
+                let mut out = Vec::with_capacity(tris.len());
+                for (i, t) in tris.iter().enumerate() {
+                    let id = (chunk * 4096 + i) as u32;
+                    let [a, bb, c] = t.map(|v| mesh.positions[v as usize]);
+                    let tmin = (a.min(bb).min(c) - origin) * inv_h + Vec3::splat(eps);
+                    let tmax = (a.max(bb).max(c) - origin) * inv_h - Vec3::splat(eps);
+                    if !(tmin.is_finite() && tmax.is_finite()) {
+                        continue;
+                    }
+                    let c0 = clampc(tmin.min(tmax).floor());
+                    let c1 = clampc(tmax.max(tmin).floor());
+                    for x in c0[0]..=c1[0] {
+                        for y in c0[1]..=c1[1] {
+                            for z in c0[2]..=c1[2] {
+                                out.push((key([x, y, z]), id));
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut refs: Vec<(u64, u32)> = per_tri.into_iter().flatten().collect();
+        refs.par_sort_unstable();
+        // Macro table and per-macro cell offsets.
+        let n_macro = mdims.iter().map(|&d| d as usize).product::<usize>();
+        let mut slot = vec![EMPTY; n_macro];
+        let mut starts: Vec<u32> = Vec::new();
+        let mut i = 0usize;
+        while i < refs.len() {
+            let m = (refs[i].0 / MACRO_CELLS as u64) as usize;
+            let block = (starts.len() / (MACRO_CELLS + 1)) as u32;
+            slot[m] = block;
+            let base = starts.len();
+            starts.resize(base + MACRO_CELLS + 1, 0);
+            let mut j = i;
+            for local in 0..MACRO_CELLS {
+                starts[base + local] = j as u32;
+                let k = (m * MACRO_CELLS + local) as u64;
+                while j < refs.len() && refs[j].0 == k {
+                    j += 1;
+                }
+            }
+            starts[base + MACRO_CELLS] = j as u32;
+            i = j;
+        }
+        let skip = chebyshev_distance(&slot, mdims);
+        let tris = refs
+            .par_iter()
+            .map(|&(_, id)| {
+                let [a, b, c] = mesh.corners(id as usize);
+                Tri {
+                    v0: a,
+                    e1: b - a,
+                    e2: c - a,
+                    id,
+                }
+            })
+            .collect();
+        Self {
+            origin,
+            h,
+            dims,
+            mdims,
+            slot,
+            skip,
+            starts,
+            tris,
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.slot.len() * 5 + self.starts.len() * 4 + self.tris.len() * std::mem::size_of::<Tri>()
+    }
+
+    /// Triangle references (a triangle spanning cells counts once per cell).
+    pub fn references(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Nearest hit with `t_min < t < t_max`.
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+        self.traverse::<false>(ray, t_min, t_max)
+    }
+
+    /// True when the ray hits a triangle with `t_min < t < t_max`.
+    pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        self.traverse::<true>(ray, t_min, t_max).is_some()
+    }
+
+    fn traverse<const ANY: bool>(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+        if self.tris.is_empty() {
+            return None;
+        }
+        let inv = ray.dir.recip();
+        // Clip to the grid's box.
+        let size = Vec3::new(
+            self.dims[0] as f32,
+            self.dims[1] as f32,
+            self.dims[2] as f32,
+        ) * self.h;
+        let t0 = (self.origin - ray.origin) * inv;
+        let t1 = (self.origin + size - ray.origin) * inv;
+        let t_near = t0.min(t1).max_element().max(t_min);
+        let t_far = t0.max(t1).min_element().min(t_max);
+        if !(t_near <= t_far) {
+            return None;
+        }
+        let mut best: Option<Hit> = None;
+        let mut t_best = t_max;
+        let mh = self.h * MACRO as f32;
+        let mhi = [self.mdims[0] - 1, self.mdims[1] - 1, self.mdims[2] - 1];
+        let mut outer = Dda::new(self.origin, mh, ray, inv, t_near, [0; 3], mhi);
+        loop {
+            let (mc, m_enter, m_exit) = outer.current();
+            if m_enter > t_far.min(t_best) {
+                break;
+            }
+            let mid = ((mc[0] as usize * self.mdims[1] as usize) + mc[1] as usize)
+                * self.mdims[2] as usize
+                + mc[2] as usize;
+            let s = self.slot[mid];
+            if s == EMPTY {
+                // Jump out of the empty cube of macro cells around this one.
+                let r = self.skip[mid] as i32 - 1;
+                if r >= 1 {
+                    let t_jump = cube_exit(self.origin, mh, mc, r, ray, inv);
+                    if !(t_jump < t_far.min(t_best)) {
+                        break;
+                    }
+                    outer = Dda::new(self.origin, mh, ray, inv, t_jump, [0; 3], mhi);
+                    let c = outer.current().0;
+                    if (0..3).all(|a| (c[a] - mc[a]).abs() <= r) && !outer.step() {
+                        break;
+                    }
+                    continue;
+                }
+            } else {
+                let base = s as usize * (MACRO_CELLS + 1);
+                let lo = mc.map(|v| v * MACRO);
+                let hi = [
+                    (lo[0] + MACRO - 1).min(self.dims[0] - 1),
+                    (lo[1] + MACRO - 1).min(self.dims[1] - 1),
+                    (lo[2] + MACRO - 1).min(self.dims[2] - 1),
+                ];
+                let m_end = m_exit.min(t_far);
+                let mut inner = Dda::new(self.origin, self.h, ray, inv, m_enter, lo, hi);
+                loop {
+                    let (c, c_enter, c_exit) = inner.current();
+                    if c_enter > m_end.min(t_best) {
+                        break;
+                    }
+                    let local = (((c[0] - lo[0]) * MACRO + (c[1] - lo[1])) * MACRO + (c[2] - lo[2]))
+                        as usize;
+                    let (a, b) = (
+                        self.starts[base + local] as usize,
+                        self.starts[base + local + 1] as usize,
+                    );
+                    for tri in &self.tris[a..b] {
+                        if let Some((t, u, v)) = moller_trumbore(tri, ray, t_min, t_best) {
+                            t_best = t;
+                            best = Some(Hit {
+                                t,
+                                triangle: tri.id,
+                                u,
+                                v,
+                            });
+                            if ANY {
+                                return best;
+                            }
+                        }
+                    }
+                    // The nearest hit so far lies within this cell: nothing later is nearer.
+                    if t_best <= c_exit {
+                        return best;
+                    }
+                    if !inner.step() {
+                        break;
+                    }
+                }
+            }
+            if t_best <= m_exit || !outer.step() {
+                break;
+            }
+        }
+        best
+    }
+}
+
+/// Ray parameter where the ray leaves the cube of cells `c − r ..= c + r` (cell edge `h`).
+#[inline]
+fn cube_exit(origin: Vec3, h: f32, c: [i32; 3], r: i32, ray: &Ray, inv: Vec3) -> f32 {
+    let (o, d, iv, org) = (
+        ray.origin.to_array(),
+        ray.dir.to_array(),
+        inv.to_array(),
+        origin.to_array(),
+    );
+    let mut t = f32::INFINITY;
+    for a in 0..3 {
+        let face = if d[a] > 0.0 {
+            c[a] + r + 1
+        } else if d[a] < 0.0 {
+            c[a] - r
+        } else {
+            continue;
+        };
+        t = t.min((org[a] + face as f32 * h - o[a]) * iv[a]);
+    }
+    t
+}
+
+/// Chebyshev distance from each macro cell to the nearest occupied one (slot not
+/// [`EMPTY`]), capped at [`MAX_SKIP`]: three 1-D passes, since `max(|dx|, |dy|, |dz|)`
+/// separates; each pass looks [`MAX_SKIP`] cells either way, O(cells).
+fn chebyshev_distance(slot: &[u32], mdims: [i32; 3]) -> Vec<u8> {
+    let [nx, ny, nz] = mdims.map(|v| v as usize);
+    let far = MAX_SKIP;
+    let mut d: Vec<u32> = slot
+        .iter()
+        .map(|&s| if s == EMPTY { far } else { 0 })
+        .collect();
+    let idx = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
+    // One pass along an axis: d'(x) = min over x' of max(|x − x'|, d(x')).
+    let pass = |d: &mut Vec<u32>,
+                n: usize,
+                at: &dyn Fn(usize, usize, usize) -> usize,
+                m1: usize,
+                m2: usize| {
+        let mut line = vec![0u32; n];
+        for a in 0..m1 {
+            for b in 0..m2 {
+                for (x, v) in line.iter_mut().enumerate() {
+                    *v = d[at(a, b, x)];
+                }
+                for x in 0..n {
+                    let mut best = line[x];
+                    let w = far as usize;
+                    for (y, &v) in line
+                        .iter()
+                        .enumerate()
+                        .take((x + w + 1).min(n))
+                        .skip(x.saturating_sub(w))
+                    {
+                        best = best.min(v.max(x.abs_diff(y) as u32));
+                    }
+                    d[at(a, b, x)] = best.min(far);
+                }
+            }
+        }
+    };
+    pass(&mut d, nz, &|i, j, k| idx(i, j, k), nx, ny);
+    pass(&mut d, ny, &|i, k, j| idx(i, j, k), nx, nz);
+    pass(&mut d, nx, &|j, k, i| idx(i, j, k), ny, nz);
+    d.into_iter().map(|v| v.min(far) as u8).collect()
+}
+
+/// `floor` as an integer without a libm call (x86-64 baseline has no rounding instruction).
+#[inline(always)]
+fn floor_i(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from(x < i as f32)
+}
+
+/// Amanatides–Woo cell walk over cells `lo ..= hi` of a grid of cell edge `h` at `origin`.
+struct Dda {
+    cell: [i32; 3],
+    step: [i32; 3],
+    t_next: [f32; 3],
+    t_delta: [f32; 3],
+    t_enter: f32,
+    lo: [i32; 3],
+    hi: [i32; 3],
+}
+
+impl Dda {
+    #[inline]
+    fn new(
+        origin: Vec3,
+        h: f32,
+        ray: &Ray,
+        inv: Vec3,
+        t_start: f32,
+        lo: [i32; 3],
+        hi: [i32; 3],
+    ) -> Self {
+        let p = (ray.at(t_start) - origin) / h;
+        let (o, d, iv) = (ray.origin.to_array(), ray.dir.to_array(), inv.to_array());
+        let pa = p.to_array();
+        let org = origin.to_array();
+        let mut cell = [0i32; 3];
+        let mut step = [0i32; 3];
+        let mut t_next = [f32::INFINITY; 3];
+        let mut t_delta = [f32::INFINITY; 3];
+        for a in 0..3 {
+            let c = if pa[a].is_finite() {
+                floor_i(pa[a]).clamp(lo[a], hi[a])
+            } else {
+                lo[a]
+            };
+            cell[a] = c;
+            if d[a] > 0.0 {
+                step[a] = 1;
+                t_next[a] = (org[a] + (c + 1) as f32 * h - o[a]) * iv[a];
+                t_delta[a] = h * iv[a];
+            } else if d[a] < 0.0 {
+                step[a] = -1;
+                t_next[a] = (org[a] + c as f32 * h - o[a]) * iv[a];
+                t_delta[a] = -h * iv[a];
+            }
+        }
+        Self {
+            cell,
+            step,
+            t_next,
+            t_delta,
+            t_enter: t_start,
+            lo,
+            hi,
+        }
+    }
+
+    /// The current cell with its entry and exit ray parameters.
+    #[inline]
+    fn current(&self) -> ([i32; 3], f32, f32) {
+        let t_exit = self.t_next[0].min(self.t_next[1]).min(self.t_next[2]);
+        (self.cell, self.t_enter, t_exit)
+    }
+
+    /// Moves to the next cell; false when the walk leaves `lo ..= hi`.
+    #[inline]
+    fn step(&mut self) -> bool {
+        let a = if self.t_next[0] <= self.t_next[1] && self.t_next[0] <= self.t_next[2] {
+            0
+        } else if self.t_next[1] <= self.t_next[2] {
+            1
+        } else {
+            2
+        };
+        if self.step[a] == 0 {
+            return false;
+        }
+        self.t_enter = self.t_next[a];
+        self.cell[a] += self.step[a];
+        self.t_next[a] += self.t_delta[a];
+        self.cell[a] >= self.lo[a] && self.cell[a] <= self.hi[a]
+    }
+}
+
+/// Möller–Trumbore (1997) with inclusive edges, so a ray through a shared edge hits.
+#[inline(always)]
+fn moller_trumbore(tri: &Tri, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+    let p = ray.dir.cross(tri.e2);
+    let det = tri.e1.dot(p);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let s = ray.origin - tri.v0;
+    let u = s.dot(p) * inv_det;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(tri.e1);
+    let v = ray.dir.dot(q) * inv_det;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = tri.e2.dot(q) * inv_det;
+    (t > t_min && t < t_max).then_some((t, u, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::RngExt;
+    use snowscape_core::{Dims, Grid3, GridSpec};
+
+    fn brute(mesh: &TriMesh, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+        let mut best: Option<f32> = None;
+        for i in 0..mesh.triangles.len() {
+            let [a, b, c] = mesh.corners(i);
+            let tri = Tri {
+                v0: a,
+                e1: b - a,
+                e2: c - a,
+                id: i as u32,
+            };
+            if let Some((t, _, _)) = moller_trumbore(&tri, ray, t_min, best.unwrap_or(t_max)) {
+                best = Some(t);
+            }
+        }
+        best
+    }
+
+    fn random_rays(seed: u64, n: usize, centre: Vec3, r: f32) -> Vec<Ray> {
+        let mut rng = snowscape_core::rng::stream(seed, "test-rays", 0);
+        (0..n)
+            .map(|_| {
+                let mut v = || Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
+                let o = centre + v() * 2.0 * r;
+                let target = centre + v() * r;
+                Ray::new(o, target - o)
+            })
+            .collect()
+    }
+
+    fn check(mesh: &TriMesh, grid: &LatticeGrid, rays: &[Ray]) {
+        let mut hits = 0;
+        for ray in rays {
+            let a = brute(mesh, ray, 0.0, f32::INFINITY);
+            let b = grid.intersect(ray, 0.0, f32::INFINITY).map(|h| h.t);
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    hits += 1;
+                    assert!((a - b).abs() <= 1e-4 * a.max(1.0), "{a} vs {b} on {ray:?}");
+                }
+                (None, None) => {}
+                _ => panic!("brute {a:?}, grid {b:?} on {ray:?}"),
+            }
+            assert_eq!(a.is_some(), grid.occluded(ray, 0.0, f32::INFINITY));
+        }
+        assert!(hits > rays.len() / 10, "too few hits to test: {hits}");
+    }
+
+    /// A marching-tetrahedra mesh (every triangle in one cell): the grid finds what brute
+    /// force finds.
+    #[test]
+    fn matches_brute_force_on_a_lattice_mesh() {
+        let spec = GridSpec {
+            origin: Vec3::new(-0.3, 0.1, 0.2),
+            voxel: 0.05,
+            dims: Dims::new(14, 11, 13),
+        };
+        let mut g = Grid3::new(spec.dims);
+        let mut rng = snowscape_core::rng::stream(3, "test-field", 0);
+        for v in g.as_mut_slice() {
+            *v = rng.random::<f32>();
+        }
+        snowscape_surface::blur_box3(&mut g, 1);
+        let mesh = snowscape_surface::marching_tetrahedra(&g, &spec, 0.5).unwrap();
+        assert!(mesh.len() > 500);
+        let grid = LatticeGrid::build(&mesh, spec.origin + Vec3::splat(0.5 * spec.voxel), 0.05);
+        assert_eq!(grid.references(), mesh.len(), "one cell per triangle");
+        let c = spec.bounds().center();
+        check(&mesh, &grid, &random_rays(1, 3000, c, 0.35));
+    }
+
+    #[test]
+    fn chebyshev_distance_matches_brute_force() {
+        let mdims = [7, 5, 9];
+        let n = 7 * 5 * 9;
+        let mut rng = snowscape_core::rng::stream(9, "test-cheb", 0);
+        let slot: Vec<u32> = (0..n)
+            .map(|_| if rng.random::<f32>() < 0.03 { 0 } else { EMPTY })
+            .collect();
+        let d = chebyshev_distance(&slot, mdims);
+        let at = |i: usize| [i / 45, (i / 9) % 5, i % 9];
+        for i in 0..n {
+            let p = at(i);
+            let want = (0..n)
+                .filter(|&j| slot[j] != EMPTY)
+                .map(|j| {
+                    let q = at(j);
+                    (0..3).map(|a| p[a].abs_diff(q[a])).max().unwrap() as u32
+                })
+                .min()
+                .unwrap_or(MAX_SKIP)
+                .min(MAX_SKIP);
+            assert_eq!(d[i] as u32, want, "cell {p:?}");
+        }
+    }
+
+    /// Large triangles spanning many cells are listed in each, still exact.
+    #[test]
+    fn matches_brute_force_on_a_soup() {
+        let mut rng = snowscape_core::rng::stream(5, "test-soup", 0);
+        let mut mesh = TriMesh::default();
+        for i in 0..200u32 {
+            let c = Vec3::new(rng.random(), rng.random(), rng.random());
+            for _ in 0..3 {
+                let d = Vec3::new(rng.random(), rng.random(), rng.random()) - 0.5;
+                mesh.positions.push(c + d * 0.4);
+            }
+            mesh.triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        let grid = LatticeGrid::build(&mesh, Vec3::ZERO, 0.03);
+        assert!(grid.references() > mesh.len());
+        check(&mesh, &grid, &random_rays(2, 2000, Vec3::splat(0.5), 0.6));
+        // t_min / t_max are honoured.
+        for ray in random_rays(3, 300, Vec3::splat(0.5), 0.6) {
+            let a = brute(&mesh, &ray, 0.3, 0.9);
+            let b = grid.intersect(&ray, 0.3, 0.9).map(|h| h.t);
+            assert_eq!(a.is_some(), b.is_some());
+        }
+    }
+}
