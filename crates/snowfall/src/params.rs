@@ -74,7 +74,7 @@ pub struct SnowfallParams {
     pub vortex: Vec<Vortex>,
     /// Scale of the flakes' random flutter force, 0 (none) … 4; 1 = nominal for the habit.
     pub flutter: f32,
-    /// Snow parcels per voxel: each parcel is 1/n of a voxel of fresh snow (1 … 8).
+    /// Snow parcels per voxel: each parcel is 1/n of a voxel of fresh snow (2 … 8).
     pub parcels_per_voxel: u32,
 }
 
@@ -131,10 +131,10 @@ impl SnowfallParams {
         c.range("shedding", self.shedding as f64, 0.0, 2.0);
         c.range("vortex_lifetime", self.vortex_lifetime as f64, 0.0, 1.0e6);
         c.range("flutter", self.flutter as f64, 0.0, 4.0);
-        if !(1..=8).contains(&self.parcels_per_voxel) {
+        if !(2..=8).contains(&self.parcels_per_voxel) {
             c.fail(
                 "parcels_per_voxel",
-                format!("an integer in 1..=8, found {}", self.parcels_per_voxel),
+                format!("an integer in 2..=8, found {}", self.parcels_per_voxel),
             );
         }
         c.within("vortex", |c| {
