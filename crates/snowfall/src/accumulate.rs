@@ -63,6 +63,8 @@ type Flights = (u64, Vec<(Landing, u32, u32)>, Vec<u32>);
 const BATCH: usize = 8192;
 /// Parcels per parallel work item.
 const CHUNK: usize = 256;
+/// Parcels released per period of the wind.
+const SWEEP: u64 = 4099;
 
 /// Accumulates the snowfall of `params` on `solid` (a snowfall over the domain top).
 pub fn accumulate(
@@ -151,7 +153,9 @@ pub fn accumulate_from(
     };
     let downwind = Vec3::new(side(u_top.x), 0.0, side(u_top.z));
     let release = |pi: u64, r: &mut rng::Rng| -> Release {
-        let t0 = r.random::<f32>() * period;
+        // Release time: parcels follow one another through the wind's period (the sky
+        // snows all the time), so a work item's flights read the same few wind frames.
+        let t0 = (((pi % SWEEP) as f32 + r.random::<f32>()) / SWEEP as f32) * period;
         match source {
             Source::Sky => {
                 let round = pi / n_cols;

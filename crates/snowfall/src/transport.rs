@@ -8,7 +8,8 @@
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
 //! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to half
-//! the flutter's correlation time, and one wind cell). Near surfaces the steps are about one
+//! the flutter's correlation time, and three wind cells; the wind is read at the step's
+//! predicted midpoint, which keeps such steps second-order accurate). Near surfaces the steps are about one
 //! voxel and every voxel is tested.
 //!
 //! The flight records what it relied on ("path"): each voxel it walked through (all empty),
@@ -28,6 +29,8 @@ pub(crate) const FAR: u32 = 1 << 31;
 pub(crate) const BRICK: usize = 8;
 /// Margin of the clearance above the highest material, voxels.
 const MARGIN: u16 = 2;
+/// Longest far step, in wind cells crossed.
+const FAR_CELLS: f32 = 3.0;
 
 /// Heights above which each brick column's neighbourhood is empty.
 pub(crate) struct ClearMap {
@@ -197,7 +200,6 @@ impl Tracer<'_> {
                 ft.flutter_sigma = 0.0;
                 f.a = Vec3::ZERO;
             }
-            let u = self.wind_at(f.x, rel.t0 + t);
             let speed = f.v.length().max(0.05);
             let v_h = Vec3::new(f.v.x, 0.0, f.v.z).length();
             // Far mode: above the clearance of this brick column (or outside the grid).
@@ -219,7 +221,7 @@ impl Tracer<'_> {
                 None => true,
             };
             let dt = if far_ok {
-                let mut dt = self.dt_far.min(cell / speed);
+                let mut dt = self.dt_far.min(FAR_CELLS * cell / speed);
                 if v_h > 0.0 {
                     dt = dt.min(0.9 * BRICK as f32 * h / v_h);
                 }
@@ -231,6 +233,9 @@ impl Tracer<'_> {
                 (3.0 * h / speed).min(cell / speed)
             };
             let x0 = f.x;
+            // The wind at the step's predicted midpoint (second order in dt, so a far step
+            // may span several wind cells).
+            let u = self.wind_at(f.x + 0.5 * dt * f.v, rel.t0 + t + 0.5 * dt);
             let xi = if ft.flutter_sigma > 0.0 {
                 normals3(rng.random(), rng.random())
             } else {
