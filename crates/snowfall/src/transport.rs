@@ -9,8 +9,8 @@
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
 //! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to half
 //! the flutter's correlation time, and three wind cells; the wind is read at the step's
-//! predicted midpoint, which keeps such steps second-order accurate). Near surfaces the steps are about one
-//! voxel and every voxel is tested.
+//! predicted midpoint, which keeps such steps second-order accurate). Near surfaces a step
+//! crosses one wind cell (3 voxels in still air) and every voxel on it is tested.
 //!
 //! The flight records what it relied on ("path"): each voxel it walked through (all empty),
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
@@ -230,7 +230,12 @@ impl Tracer<'_> {
                 }
                 dt
             } else {
-                (3.0 * h / speed).min(cell / speed)
+                // Near: one wind cell (3 voxels in still air), every voxel walked.
+                if cell.is_finite() {
+                    (3.0 * h).max(cell) / speed
+                } else {
+                    3.0 * h / speed
+                }
             };
             let x0 = f.x;
             // The wind at the step's predicted midpoint (second order in dt, so a far step
