@@ -15,10 +15,13 @@
 //! 4. **Lateral support**: a parcel with no support below may hang on its side neighbours if
 //!    at least k = 3 − round(2 s) of its 4 side neighbours are solid or full snow
 //!    (literature.md §1.3: k = 3 dry … 1 wet).
-//! 5. **Standing height** H_s = 0.3 m · s²: cohesive snow stands in a vertical wall at an
-//!    edge up to the critical height of a vertical cut, H = 4c / (ρ g) (soil mechanics,
-//!    Terzaghi); with a cohesion c of order 100 Pa for new wet snow and ρ ≈ 150 kg/m³ that is
-//!    about 0.3 m [R: order of magnitude]; dry snow (c → 0) ends at an edge in a bevel at θ.
+//! 5. **Standing height** H_s = 0.04 m + 0.26 m · s²: cohesive snow stands in a vertical
+//!    wall at an edge up to the critical height of a vertical cut, H = 4c / (ρ g) (soil
+//!    mechanics, Terzaghi); with a cohesion c of order 100 Pa for new wet snow and
+//!    ρ ≈ 150 kg/m³ that is about 0.3 m [R: order of magnitude]. Even dry new snow is not
+//!    cohesionless (its branched crystals interlock: powder stacks up on a fence rail or a
+//!    bench slat): c of a few Pa at ρ ≈ 50–80 kg/m³ gives a few centimetres [R], so a narrow
+//!    board keeps a layer about 4 cm thick before its edges bevel at θ.
 //! 6. **Overhang**: hanging snow may reach at most L = 0.10 m · s² sideways past the last
 //!    voxel supported from below, so wet snow builds caps (冠雪) that grow past a roof's edge
 //!    and dry snow (s = 0) builds none.
@@ -67,7 +70,7 @@ impl SnowRules {
             repose_angle_deg: 38.0 + 24.0 * s,
             lateral_support: 3 - (2.0 * s).round() as u32,
             max_overhang_m: 0.10 * s * s,
-            standing_height_m: 0.3 * s * s,
+            standing_height_m: 0.04 + 0.26 * s * s,
         }
     }
 
