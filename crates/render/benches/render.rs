@@ -23,6 +23,8 @@ fn bench(c: &mut Criterion) {
         let input = RenderInput {
             snow: &l.snow,
             spec: l.spec,
+            solid: Some(&l.solid),
+            ground: Some(&l.ground),
             objects: &l.objects,
             camera,
             sun: l.sun,

@@ -44,6 +44,8 @@ fn main() {
         let input = RenderInput {
             snow: &l.snow,
             spec: l.spec,
+            solid: Some(&l.solid),
+            ground: Some(&l.ground),
             objects: &l.objects,
             camera,
             sun: l.sun,
@@ -64,6 +66,8 @@ fn main() {
     let input = RenderInput {
         snow: &l.snow,
         spec: l.spec,
+        solid: Some(&l.solid),
+        ground: Some(&l.ground),
         objects: &l.objects,
         camera,
         sun: l.sun,

@@ -128,7 +128,8 @@ impl Integrator<'_> {
             };
         };
         match hit.what {
-            Surface::Snow => self.snow(ray, &hit),
+            Surface::Snow => self.snow(ray, &hit, false),
+            Surface::Surround => self.snow(ray, &hit, true),
             Surface::Object(n) => {
                 let c = self.object(ray, &hit, n);
                 Sample {
@@ -174,8 +175,8 @@ impl Integrator<'_> {
             + self.terms.ambient * albedo * hemi(n)
     }
 
-    /// Equation (26) at a snow hit.
-    fn snow(&self, ray: &Ray, hit: &SurfaceHit) -> Sample {
+    /// Equation (26) at a snow hit (`surround`: on the surround's snow).
+    fn snow(&self, ray: &Ray, hit: &SurfaceHit, surround: bool) -> Sample {
         let t = &self.terms;
         let (n, l, v) = (hit.n, self.sky.sun_dir, -ray.dir);
 
@@ -205,7 +206,7 @@ impl Integrator<'_> {
             };
         }
         let volume = if t.volume {
-            self.march(ray, hit, ambient)
+            self.march(ray, hit, ambient, surround.then_some(vis))
         } else {
             Vec3::ZERO
         };
@@ -216,8 +217,11 @@ impl Integrator<'_> {
         }
     }
 
-    /// The volume term from `t_in` (the snow hit) to `t_out`.
-    fn march(&self, ray: &Ray, hit: &SurfaceHit, ambient: Vec3) -> Vec3 {
+    /// The volume term from `t_in` (the snow hit) to `t_out`. On the surround
+    /// (`surround = Some(V_sun)`), which is level snow deeper than the march, the snow does not
+    /// end inside and `T_sun` is that of a uniform layer of the noise's mean density,
+    /// `V_sun exp(−γ ρ̄ d / max(n·l, 0.05))` at depth `d` below the surface.
+    fn march(&self, ray: &Ray, hit: &SurfaceHit, ambient: Vec3, surround: Option<f32>) -> Vec3 {
         let (Some(noise), Some(trans), Some((field, spec))) = (self.noise, self.trans, self.field)
         else {
             return Vec3::ZERO;
@@ -235,6 +239,7 @@ impl Integrator<'_> {
             return Vec3::ZERO;
         }
         let half = (l + v).normalize_or_zero();
+        let rho_mean = noise.mean();
         let spec_norm_k_s = t.scatter.k_s * t.scatter.spec_norm();
         let k_d_pi = t.scatter.k_d / std::f32::consts::PI;
         let steps = (depth / t.step).ceil().max(1.0) as u32;
@@ -244,7 +249,10 @@ impl Integrator<'_> {
         for i in 0..steps {
             let x = inside.at((i as f32 + 0.5) * ds);
             // Past the first step, stop where the ray has left the snow (thin caps, edges).
-            if i > 0 && volume::trilinear(field, &spec, x) < self.threshold_level() {
+            if surround.is_none()
+                && i > 0
+                && volume::trilinear(field, &spec, x) < self.threshold_level()
+            {
                 break;
             }
             let (rho, grad) = noise.sample(x);
@@ -252,7 +260,13 @@ impl Integrator<'_> {
             if alpha > 0.0 {
                 // Iso-density normal (either orientation serves the two-sided facet).
                 let n_rho = grad.normalize_or(hit.n);
-                let t_sun = trans.sample(x);
+                let t_sun = match surround {
+                    None => trans.sample(x),
+                    Some(vis) => {
+                        let d = (i as f32 + 0.5) * ds * v.dot(hit.n).abs();
+                        vis * (-t.gamma * rho_mean * d / hit.n.dot(l).max(0.05)).exp()
+                    }
+                };
                 // π f(n_ρ, l, v) |n_ρ·l| with the half vector fixed along the ray.
                 let cos_h = n_rho.dot(half).abs().min(1.0);
                 let f = k_d_pi + spec_norm_k_s * cos_h.powf(t.scatter.n_s);

@@ -10,6 +10,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cover;
 pub mod error;
 pub mod film;
 pub mod grain;
@@ -19,6 +20,7 @@ pub mod params;
 pub mod render;
 pub mod scatter;
 pub mod sky;
+pub mod surround;
 pub mod tonemap;
 pub mod transmittance;
 pub mod volume;

@@ -1,9 +1,11 @@
 //! The entry point: snow grid, obstacles, camera and sun in; picture(s), the rendered snow
 //! mesh and statistics out.
 //!
-//! Stages, each timed in [`RenderStats`]: check the inputs; blur the snow field and extract
-//! its surface (seed 6.2); build the BVHs; in full mode make the 1/f noise, the ice grains and
-//! the sun-transmittance grid; trace the film; scale by the exposure.
+//! Stages, each timed in [`RenderStats`]: check the inputs; blur the snow ∪ solid field and
+//! extract the snow's surface ([`crate::cover`], seed 6.2) and build the surround
+//! ([`crate::surround`]); bucket the snow mesh and build the obstacles' BVH; in full mode make
+//! the 1/f noise, the ice grains and the sun-transmittance grid; trace the film; scale by the
+//! exposure.
 
 use glam::Vec3;
 use serde::Serialize;
@@ -38,6 +40,12 @@ pub struct RenderInput<'a> {
     pub snow: &'a Grid3<f32>,
     /// Where the snow grid sits.
     pub spec: GridSpec,
+    /// The voxelized ground and obstacles on the same grid, if known: the surface is drawn
+    /// from snow ∪ solid so thin snow on them survives the blur ([`crate::cover`]).
+    pub solid: Option<&'a snowscape_core::SolidGrid>,
+    /// The ground, if any: outside the domain it is covered by the surround's snow
+    /// ([`crate::surround`]). The ground's own mesh (in `objects`) need only cover the domain.
+    pub ground: Option<&'a snowscape_geometry::Ground>,
     /// Obstacles and ground.
     pub objects: &'a [RenderObject],
     /// The camera (its width and height are the picture's).
@@ -59,9 +67,13 @@ pub struct RenderStats {
     pub height: u32,
     /// Triangles of the snow surface.
     pub triangles: usize,
+    /// Triangles of the surround.
+    pub surround_triangles: usize,
+    /// Snow depth of the surround (median of the domain's border columns), m.
+    pub surround_depth: f32,
     /// full | polygon | both.
     pub mode: RenderMode,
-    /// Blur and surface extraction, s.
+    /// Field, blur, surface extraction and surround, s.
     pub surface_seconds: f64,
     /// Snow lattice grid and obstacle BVH builds, s.
     pub bvh_seconds: f64,
@@ -129,22 +141,16 @@ fn transmittance_spec(mesh_bounds: snowscape_core::Aabb, spec: &GridSpec, margin
     }
 }
 
-/// True when the voxel holding `x` or one of its 6 neighbours holds blurred snow.
-fn near_snow(b: &Grid3<f32>, spec: &GridSpec, x: Vec3) -> bool {
+/// True when the voxel holding `x` or one of its 26 neighbours holds snow.
+fn near_snow(snow: &Grid3<f32>, spec: &GridSpec, x: Vec3) -> bool {
     let c = spec.voxel_of(x);
-    [
-        (0, 0, 0),
-        (1, 0, 0),
-        (-1, 0, 0),
-        (0, 1, 0),
-        (0, -1, 0),
-        (0, 0, 1),
-        (0, 0, -1),
-    ]
-    .iter()
-    .any(|&(dx, dy, dz)| {
-        b.get_checked(c + glam::IVec3::new(dx, dy, dz))
-            .is_some_and(|&v| v > 0.01)
+    (-1..=1).any(|dx| {
+        (-1..=1).any(|dy| {
+            (-1..=1).any(|dz| {
+                snow.get_checked(c + glam::IVec3::new(dx, dy, dz))
+                    .is_some_and(|&v| v > 0.01)
+            })
+        })
     })
 }
 
@@ -182,22 +188,33 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         ..Default::default()
     };
 
-    // Blur and surface (seed 6.2 steps 1-4).
+    // Snow ∪ solid field, blur and the snow's surface (seed 6.2 steps 1-4); the surround.
     let t0 = Instant::now();
-    let mut blurred = snowscape_surface::surface_field(input.snow);
-    snowscape_surface::blur_box3(&mut blurred, p.blur_passes);
-    let snow_mesh = snowscape_surface::marching_tetrahedra(&blurred, &spec, p.threshold)
-        .map_err(|e| RenderError::Surface(e.to_string()))?;
+    let cover =
+        crate::cover::snow_cover(input.snow, input.solid, &spec, p.blur_passes, p.threshold)?;
+    let (blurred, f_spec, snow_mesh) = (cover.field, cover.spec, cover.mesh);
     stats.triangles = snow_mesh.len();
+    let surround = match input.ground {
+        Some(g) => {
+            let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
+            let d = crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
+            stats.surround_depth = d;
+            let reach = 50.0 * spec.size().max_element();
+            crate::surround::surround_mesh(g, &spec, &depths, d, reach)
+        }
+        None => TriMesh::default(),
+    };
+    stats.surround_triangles = surround.len();
     stats.surface_seconds = t0.elapsed().as_secs_f64();
 
-    // BVHs over the snow and the obstacles.
+    // The snow mesh in its lattice grid, the obstacles' and the surround's BVHs.
     let t0 = Instant::now();
     let world = World::new(
         &snow_mesh,
-        spec.origin + Vec3::splat(0.5 * spec.voxel),
-        spec.voxel,
+        f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
+        f_spec.voxel,
         input.objects,
+        surround,
     );
     stats.bvh_seconds = t0.elapsed().as_secs_f64();
 
@@ -216,16 +233,16 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
             .map_err(|e| RenderError::Texture(e.to_string()))?;
         let noise = NoiseVolume::from_tiled(&tiled);
         drop(tiled);
-        let t_spec = transmittance_spec(snow_mesh.bounds(), &spec, p.max_depth);
+        let t_spec = transmittance_spec(snow_mesh.bounds(), &f_spec, p.max_depth);
         let (gamma, thr) = (p.gamma, p.threshold);
         let sigma_t = |x: Vec3| {
-            gamma * snow_fraction(trilinear(&blurred, &spec, x), thr) * noise.sample(x).0.max(0.0)
+            gamma * snow_fraction(trilinear(&blurred, &f_spec, x), thr) * noise.sample(x).0.max(0.0)
         };
         let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
         // Obstacle shadows, where light can still reach and there is snow nearby.
-        let (bl, sp) = (&blurred, &spec);
+        let (sn, sp) = (input.snow, &spec);
         trans.apply_visibility(
-            |t, x| t > 1e-3 && near_snow(bl, sp, x),
+            |t, x| t > 1e-3 && near_snow(sn, sp, x),
             |x| !world.occluded_by_objects(&Ray::new(x, sun_dir), 0.0, f32::INFINITY),
         );
         stats.transmittance_cells = t_spec.dims.len();
@@ -256,7 +273,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         volume: want_volume,
         threshold: p.threshold,
     };
-    let field = want_volume.then_some((&blurred, spec));
+    let field = want_volume.then_some((&blurred, f_spec));
     let integ = Integrator {
         world: &world,
         sky,

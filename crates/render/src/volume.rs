@@ -18,6 +18,8 @@ pub struct NoiseVolume {
     tile_m: f32,
     /// `(ρ, ∇ρ)` per texel, gradient in 1/m, C order (z fastest).
     texels: Vec<Vec4>,
+    /// Mean density over the texels.
+    mean: f32,
 }
 
 impl NoiseVolume {
@@ -37,8 +39,20 @@ impl NoiseVolume {
                 let (rho, g) = value_grad(i, j, k);
                 Vec4::new(rho, g.x * scale, g.y * scale, g.z * scale)
             })
-            .collect();
-        Self { n, tile_m, texels }
+            .collect::<Vec<Vec4>>();
+        let mean = (texels.iter().map(|t| t.x.max(0.0) as f64).sum::<f64>()
+            / texels.len().max(1) as f64) as f32;
+        Self {
+            n,
+            tile_m,
+            texels,
+            mean,
+        }
+    }
+
+    /// Mean density `ρ̄` (negative texels count as 0, as in the march).
+    pub fn mean(&self) -> f32 {
+        self.mean
     }
 
     /// Density `ρ` and its gradient (1/m) at a world point, trilinear, periodic.

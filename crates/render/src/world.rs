@@ -21,6 +21,8 @@ pub enum Surface {
     Snow,
     /// Obstacle (or ground) number `n` of the input.
     Object(u32),
+    /// The snow of the surround, outside the domain ([`crate::surround`]).
+    Surround,
 }
 
 /// A ray's nearest hit with its shading frame.
@@ -47,6 +49,8 @@ pub struct World<'a> {
     objects: TriMesh,
     object_of: Vec<u32>,
     objects_bvh: Bvh,
+    surround: TriMesh,
+    surround_bvh: Bvh,
     materials: Vec<&'a Material>,
 }
 
@@ -54,7 +58,14 @@ impl<'a> World<'a> {
     /// Buckets the snow mesh into the cells of the sample lattice through `anchor` with edge
     /// `h` (for a marching-tetrahedra mesh of a grid: a voxel centre and the voxel edge) and
     /// builds the obstacles' BVH.
-    pub fn new(snow: &'a TriMesh, anchor: Vec3, h: f32, objects: &'a [RenderObject]) -> Self {
+    /// `surround` is the snow outside the domain (may be empty).
+    pub fn new(
+        snow: &'a TriMesh,
+        anchor: Vec3,
+        h: f32,
+        objects: &'a [RenderObject],
+        surround: TriMesh,
+    ) -> Self {
         let mut merged = TriMesh::default();
         let mut object_of = Vec::new();
         for (n, o) in objects.iter().enumerate() {
@@ -65,9 +76,9 @@ impl<'a> World<'a> {
             merged.append(&m);
             object_of.extend(std::iter::repeat_n(n as u32, m.triangles.len()));
         }
-        let (snow_grid, objects_bvh) = rayon::join(
+        let (snow_grid, (objects_bvh, surround_bvh)) = rayon::join(
             || LatticeGrid::build(snow, anchor, h),
-            || Bvh::build(&merged),
+            || rayon::join(|| Bvh::build(&merged), || Bvh::build(&surround)),
         );
         let materials = objects.iter().map(|o| &o.material).collect();
         Self {
@@ -76,6 +87,8 @@ impl<'a> World<'a> {
             objects: merged,
             object_of,
             objects_bvh,
+            surround,
+            surround_bvh,
             materials,
         }
     }
@@ -93,7 +106,11 @@ impl<'a> World<'a> {
     /// Nearest hit in `(t_min, t_max)`.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
         let s = self.snow_grid.intersect(ray, t_min, t_max);
-        let t_obj_max = s.as_ref().map_or(t_max, |h| h.t);
+        let t_sur_max = s.as_ref().map_or(t_max, |h| h.t);
+        let r = self
+            .surround_bvh
+            .intersect(&self.surround, ray, t_min, t_sur_max);
+        let t_obj_max = r.as_ref().map_or(t_sur_max, |h| h.t);
         let o = self
             .objects_bvh
             .intersect(&self.objects, ray, t_min, t_obj_max);
@@ -107,6 +124,17 @@ impl<'a> World<'a> {
                 h.v,
                 Surface::Object(self.object_of[h.triangle as usize]),
             )),
+            (_, None) if r.is_some() => r.map(|h| {
+                self.frame(
+                    ray,
+                    &self.surround,
+                    h.t,
+                    h.triangle as usize,
+                    h.u,
+                    h.v,
+                    Surface::Surround,
+                )
+            }),
             (Some(h), None) => Some(self.frame(
                 ray,
                 self.snow,
@@ -124,6 +152,9 @@ impl<'a> World<'a> {
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         self.objects_bvh.occluded(&self.objects, ray, t_min, t_max)
             || self.snow_grid.occluded(ray, t_min, t_max)
+            || self
+                .surround_bvh
+                .occluded(&self.surround, ray, t_min, t_max)
     }
 
     /// Ray parameter of the nearest obstacle (not snow) hit in `(t_min, t_max)`.

@@ -48,9 +48,32 @@ fn render_512_cubed_under_4_gib() {
         ..Default::default()
     };
     let est = snowscape_render::estimate_memory(spec.dims, &params, &camera);
+    // The ground: solid below y = 0.02 (the snow starts above it).
+    let labels = snowscape_core::Grid3::from_vec(
+        spec.dims,
+        (0..spec.dims.len())
+            .map(|idx| {
+                let (_, j, _) = spec.dims.coords(idx);
+                u16::from(spec.center(0, j, 0).y < 0.02)
+            })
+            .collect(),
+    )
+    .unwrap();
+    for (v, &l) in snow.as_mut_slice().iter_mut().zip(labels.as_slice()) {
+        if l != 0 {
+            *v = 0.0;
+        }
+    }
+    let solid = snowscape_core::SolidGrid { spec, labels };
+    let ground = snowscape_geometry::Ground::Plane {
+        height: 0.02,
+        slope: glam::Vec2::ZERO,
+    };
     let input = RenderInput {
         snow: &snow,
         spec,
+        solid: Some(&solid),
+        ground: Some(&ground),
         objects: &objects,
         camera,
         sun: common::sun(),

@@ -16,6 +16,8 @@ fn input<'a>(
     RenderInput {
         snow: &f.snow,
         spec: f.spec,
+        solid: Some(&f.solid),
+        ground: Some(&f.ground),
         objects: &f.objects,
         camera,
         sun: sun(),

@@ -2,13 +2,16 @@
 //! and its obstacles tessellated for rendering, for the renderer's bench and pictures.
 #![allow(dead_code)]
 
-use snowscape_core::{Camera, Grid3, GridSpec, NoProgress, Sun};
+use snowscape_core::{Camera, Grid3, GridSpec, NoProgress, SolidGrid, Sun};
+use snowscape_geometry::Ground;
 use snowscape_render::{RenderObject, RenderParams};
 
 /// The lantern after its snowfall, ready to render.
 pub struct Lantern {
     pub snow: Grid3<f32>,
     pub spec: GridSpec,
+    pub solid: SolidGrid,
+    pub ground: Ground,
     pub objects: Vec<RenderObject>,
     pub camera: Camera,
     pub sun: Sun,
@@ -30,15 +33,11 @@ pub fn lantern() -> Lantern {
                 .collect::<Vec<f32>>()
         })
         .and_then(|v| Grid3::from_vec(scene.domain.dims, v));
+    let solid =
+        snowscape_voxel::voxelize(&scene.ground, &scene.objects, &scene.domain, &NoProgress);
     let snow = match cached {
         Some(g) => g,
         None => {
-            let solid = snowscape_voxel::voxelize(
-                &scene.ground,
-                &scene.objects,
-                &scene.domain,
-                &NoProgress,
-            );
             let snowfall = scene.snowfall.as_ref().expect("lantern has a snowfall");
             let snow = snowscape_snowfall::accumulate(&solid, snowfall, scene.seed, &NoProgress)
                 .expect("accumulate")
@@ -68,6 +67,8 @@ pub fn lantern() -> Lantern {
     Lantern {
         snow,
         spec: scene.domain,
+        solid,
+        ground: scene.ground.clone(),
         objects,
         camera: scene.camera,
         sun: scene.sun,

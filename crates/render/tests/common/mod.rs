@@ -3,7 +3,8 @@
 //! cap on the box, made by formulas (never shipped as a result of the snowfall stages).
 #![allow(dead_code)]
 
-use snowscape_core::{Camera, Dims, Grid3, GridSpec, Material, Sun, TriMesh, Vec3};
+use snowscape_core::{Camera, Dims, Grid3, GridSpec, Material, SolidGrid, Sun, TriMesh, Vec3};
+use snowscape_geometry::Ground;
 use snowscape_render::RenderObject;
 
 /// An axis-aligned box as a closed mesh, counter-clockwise seen from outside.
@@ -50,10 +51,12 @@ pub fn ground_quad(half: f32, y: f32) -> TriMesh {
     }
 }
 
-/// The fixture: snow grid, its spec, and the obstacles.
+/// The fixture: snow grid, its spec, the solid grid (the box), the ground and the obstacles.
 pub struct Fixture {
     pub snow: Grid3<f32>,
     pub spec: GridSpec,
+    pub solid: SolidGrid,
+    pub ground: Ground,
     pub objects: Vec<RenderObject>,
 }
 
@@ -68,11 +71,15 @@ pub fn fixture(h: f32) -> Fixture {
     let spec = GridSpec::from_domain(Vec3::new(-0.3, 0.0, -0.3), Vec3::new(0.6, 0.3, 0.6), h);
     let d = spec.dims;
     let mut snow = Grid3::new(d);
+    let mut labels = Grid3::new(d);
     for i in 0..d.nx {
         for j in 0..d.ny {
             for k in 0..d.nz {
                 let c = spec.center(i, j, k);
                 let on_box = c.x.abs() < BOX_HALF && c.z.abs() < BOX_HALF;
+                if on_box && c.y < BOX_TOP {
+                    *labels.get_mut(i, j, k) = SolidGrid::object_label(0);
+                }
                 // Snow surface height over this column.
                 let top = if on_box {
                     let r = (c.x.abs().max(c.z.abs()) / BOX_HALF).min(1.0);
@@ -105,6 +112,11 @@ pub fn fixture(h: f32) -> Fixture {
     Fixture {
         snow,
         spec,
+        solid: SolidGrid { spec, labels },
+        ground: Ground::Plane {
+            height: 0.0,
+            slope: glam::Vec2::ZERO,
+        },
         objects,
     }
 }
