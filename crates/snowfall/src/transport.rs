@@ -7,7 +7,7 @@
 //! Speed comes from a **clearance map**: the columns are grouped into bricks of `B × B`; each
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
-//! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to half
+//! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to
 //! the flutter's correlation time, and three wind cells; the wind is read at the step's
 //! predicted midpoint, which keeps such steps second-order accurate). Near surfaces a step
 //! crosses one wind cell (3 voxels in still air) and every voxel on it is tested.
