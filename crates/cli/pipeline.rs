@@ -172,6 +172,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         let input = RenderInput {
             snow: &snow,
             spec: scene.domain,
+            solid: Some(&solid),
+            ground: Some(&scene.ground),
             objects: &objects,
             camera: scene.camera,
             sun: scene.sun,
@@ -225,11 +227,8 @@ fn render_objects(scene: &Scene) -> Vec<RenderObject> {
         .iter()
         .map(|o| RenderObject { mesh: o.tessellate(h), material: o.material.clone() })
         .collect();
-    // The ground reaches well past the domain so the horizon does not end at its edge.
-    let b = scene.domain.bounds();
-    let reach = b.size().max_element() * 6.0;
-    let ground_bounds = snowscape_core::Aabb::new(b.min - Vec3::new(reach, 0.0, reach), b.max + Vec3::new(reach, 0.0, reach));
-    let ground = scene.ground.tessellate(ground_bounds, (h * 4.0).max(0.02));
+    // The ground inside the domain; outside it the renderer lays its surround of snow.
+    let ground = scene.ground.tessellate(scene.domain.bounds(), (h * 4.0).max(0.02));
     if !ground.is_empty() {
         objects.push(RenderObject { mesh: ground, material: scene.ground_material.clone() });
     }
