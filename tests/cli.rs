@@ -175,3 +175,13 @@ fn unavailable_stages_and_bad_flags_exit_2() {
         assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
     }
 }
+
+#[test]
+fn a_folder_named_like_a_builtin_does_not_hide_it() {
+    // `snowscape demo` writes out/lantern/; running `render lantern` from out/ must still
+    // mean the built-in scene.
+    let dir = tempdir();
+    fs::create_dir(dir.path().join("lantern")).unwrap();
+    let o = crate::util::snowscape().current_dir(dir.path()).args(["check", "lantern"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+}

@@ -51,10 +51,11 @@ pub fn parse(text: &str, file_name: &str, base_dir: &Path) -> Result<Scene, Scen
 
 /// A scene from a command-line argument: a path if it names an existing file or ends in
 /// `.toml`, else the name of a built-in scene (whose relative paths start at the current
-/// folder). An unknown name is an error that lists the built-ins.
+/// folder; a folder of that name, such as a previous run's `lantern/` output, does not
+/// hide the built-in). An unknown name is an error that lists the built-ins.
 pub fn resolve(arg: &str) -> Result<Scene, SceneError> {
     let path = Path::new(arg);
-    if path.exists() || arg.ends_with(".toml") {
+    if path.is_file() || arg.ends_with(".toml") || (path.exists() && builtin(arg).is_none()) {
         return load(path);
     }
     match builtin(arg) {
