@@ -14,6 +14,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::integrator::{Integrator, Sample};
 use crate::tonemap::filmic;
 
+/// Display step (sRGB, 0..1) between neighbours above which a pixel is supersampled: about
+/// 25 codes of 255, a visible edge rather than the snow's own fine texture.
+const CONTRAST: f32 = 0.1;
+
 /// Both pictures and how many camera rays they took.
 pub struct Film {
     /// Full-method radiance per pixel.
@@ -26,10 +30,11 @@ pub struct Film {
     pub refined: u64,
 }
 
-/// Display value used to find contrast edges (after exposure and the tone curve).
+/// Display value used to find contrast edges (after exposure, the tone curve and the sRGB
+/// transfer, so a step is weighed as the eye sees it on screen).
 #[inline]
 fn display(c: Vec3, exposure: f32) -> f32 {
-    filmic(crate::sky::luminance(c) * exposure)
+    crate::tonemap::srgb_oetf(filmic(crate::sky::luminance(c) * exposure))
 }
 
 /// Renders the film with up to `spp` samples in pixels that need them.
@@ -78,8 +83,8 @@ pub fn render_film(
             }
             let o = &first[ny as usize * w + nx as usize];
             if o.id != c.id
-                || (display(o.full, exposure) - dc).abs() > 0.08
-                || (display(o.polygon, exposure) - dp).abs() > 0.08
+                || (display(o.full, exposure) - dc).abs() > CONTRAST
+                || (display(o.polygon, exposure) - dp).abs() > CONTRAST
             {
                 return true;
             }

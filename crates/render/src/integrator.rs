@@ -15,8 +15,10 @@
 //!   carries the energy normalisation `(n+2)/2` (our change to the seed's plain `cos^n ψ`):
 //!   an ice facet mirrors the sun far brighter than the diffuse snow around it, which is what
 //!   makes a sparkle, and the glints' total energy no longer depends on `n`.
-//! - `h(n) = (1 + n_y)/2 + 0.3 (1 − n_y)/2`: sky light from above plus light bounced by the
-//!   snow field below (our addition to the seed's constant `I_a K_d`, so overhangs darken).
+//! - `h(n) = V_sky (1 + n_y)/2 + 0.4 (1 − n_y)/2`: sky light from above, times the sky
+//!   visibility `V_sky` of [`crate::skyvis`] (ambient occlusion), plus light bounced by the
+//!   snow field below (our addition to the seed's constant `I_a K_d`, so overhangs and the
+//!   snow under a roof darken and turn blue).
 //! - `T_view = exp(−γ Σ ρ Δs)` is the seed's attenuation; `1 − e^{−γρΔs}` is `γ ρ Δs` integrated
 //!   exactly over a step, so a coarse step cannot overshoot. The scattering function `f` is the
 //!   flake shading function ([`crate::scatter::FacetShading`]) with the iso-density normal
@@ -79,6 +81,8 @@ pub struct Terms {
     pub scatter: FacetShading,
     /// Offset of secondary ray origins off surfaces, m.
     pub eps: f32,
+    /// Angle one pixel subtends, radians (the glints' footprint).
+    pub pixel_angle: f32,
     /// Whether to march the volume at all.
     pub volume: bool,
     /// Iso-level of the surface in the blurred field.
@@ -97,8 +101,10 @@ pub struct Integrator<'a> {
     pub trans: Option<&'a TransmittanceGrid>,
     /// The blurred snow field and its placement (full mode): where the snow ends inside.
     pub field: Option<(&'a snowscape_core::Grid3<f32>, snowscape_core::GridSpec)>,
-    /// Ice grains.
-    pub grains: &'a dyn GrainLookup,
+    /// Ice grains (filtered glints).
+    pub grains: &'a crate::grain::Grains,
+    /// Sky visibility (ambient occlusion); none: the whole sky everywhere.
+    pub sky_vis: Option<&'a crate::skyvis::SkyVisibility>,
     /// Equation constants.
     pub terms: Terms,
 }
@@ -111,9 +117,12 @@ impl Integrator<'_> {
     }
 }
 
+/// Ambient weight of a surface with unit normal `n` that sees a fraction `v_sky` of the sky:
+/// sky light from above, occluded, plus light bounced off the sunlit snow field below (not
+/// occluded by what hides the sky: the underside of a roof still sees the snow).
 #[inline]
-fn hemi(n: Vec3) -> f32 {
-    0.5 * (1.0 + n.y) + 0.15 * (1.0 - n.y)
+fn hemi(n: Vec3, v_sky: f32) -> f32 {
+    0.5 * (1.0 + n.y) * v_sky + 0.2 * (1.0 - n.y)
 }
 
 impl Integrator<'_> {
@@ -139,6 +148,12 @@ impl Integrator<'_> {
                 }
             }
         }
+    }
+
+    /// Fraction of the sky seen from a surface point (1 without a grid).
+    #[inline]
+    fn sky_visibility(&self, hit: &SurfaceHit) -> f32 {
+        self.sky_vis.map_or(1.0, |s| s.sample(hit.p, hit.n))
     }
 
     /// Sun visibility from a surface point (1 lit, 0 shadowed or facing away).
@@ -172,7 +187,7 @@ impl Integrator<'_> {
         let h = (l + v).normalize_or_zero();
         let spec = 0.04 * (n_s + 8.0) / 8.0 * n.dot(h).max(0.0).powf(n_s);
         self.terms.sun * vis * (albedo * cos_t + Vec3::splat(spec * cos_t))
-            + self.terms.ambient * albedo * hemi(n)
+            + self.terms.ambient * albedo * hemi(n, self.sky_visibility(hit))
     }
 
     /// Equation (26) at a snow hit (`surround`: on the surround's snow).
@@ -187,15 +202,16 @@ impl Integrator<'_> {
         } else {
             0.0
         };
-        let (k_s, n_f) = self.grains.lookup(hit.p, n);
-        let k_s = k_s.clamp(0.0, 1.0);
-        let cos_psi = if n_f.dot(l) > 0.0 {
-            (2.0 * n_f.dot(l) * n_f - l).dot(v).max(0.0)
+        let k_s = self.grains.k_s_mean();
+        let ambient = t.ambient * t.k_d * hemi(n, self.sky_visibility(hit));
+        // Glints filtered over the pixel footprint (crate::grain).
+        let glint = if vis > 0.0 {
+            let dist = hit.t * ray.dir.length();
+            let footprint = dist * t.pixel_angle / v.dot(n).abs().max(0.1).sqrt();
+            self.grains.glint(hit.p, n, l, v, footprint)
         } else {
             0.0
         };
-        let ambient = t.ambient * t.k_d * hemi(n);
-        let glint = k_s * 0.5 * (t.phong_n + 2.0) * cos_psi.powf(t.phong_n);
         let surface = t.sun * vis * (t.k_d * cos_t + glint) + ambient;
         if !hit.front {
             // Seen from inside the snow (camera buried): no volume, just the surface.

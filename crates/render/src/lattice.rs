@@ -221,7 +221,7 @@ impl LatticeGrid {
         let t1 = (self.origin + size - ray.origin) * inv;
         let t_near = t0.min(t1).max_element().max(t_min);
         let t_far = t0.max(t1).min_element().min(t_max);
-        if !(t_near <= t_far) {
+        if t_near.is_nan() || t_far.is_nan() || t_near > t_far {
             return None;
         }
         let mut best: Option<Hit> = None;
@@ -243,7 +243,7 @@ impl LatticeGrid {
                 let r = self.skip[mid] as i32 - 1;
                 if r >= 1 {
                     let t_jump = cube_exit(self.origin, mh, mc, r, ray, inv);
-                    if !(t_jump < t_far.min(t_best)) {
+                    if t_jump.is_nan() || t_jump >= t_far.min(t_best) {
                         break;
                     }
                     outer = Dda::new(self.origin, mh, ray, inv, t_jump, [0; 3], mhi);
@@ -574,7 +574,7 @@ mod tests {
             .collect();
         let d = chebyshev_distance(&slot, mdims);
         let at = |i: usize| [i / 45, (i / 9) % 5, i % 9];
-        for i in 0..n {
+        for (i, &got) in d.iter().enumerate() {
             let p = at(i);
             let want = (0..n)
                 .filter(|&j| slot[j] != EMPTY)
@@ -585,7 +585,7 @@ mod tests {
                 .min()
                 .unwrap_or(MAX_SKIP)
                 .min(MAX_SKIP);
-            assert_eq!(d[i] as u32, want, "cell {p:?}");
+            assert_eq!(got as u32, want, "cell {p:?}");
         }
     }
 

@@ -20,6 +20,7 @@ pub mod params;
 pub mod render;
 pub mod scatter;
 pub mod sky;
+pub mod skyvis;
 pub mod surround;
 pub mod tonemap;
 pub mod transmittance;

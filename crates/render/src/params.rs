@@ -75,8 +75,9 @@ pub struct RenderParams {
     pub tile_size: f32,
     /// Texels per edge of the 1/f-noise texture (a power of two, 16..256). Default 64.
     pub noise_size: u32,
-    /// `β`: spectral slope of the noise, power ∝ 1/f^β. Default 1.5: β = 1 is the seed's
-    /// "1/f" but looks grainy at this tile size; 1.5 keeps fine detail with larger blobs.
+    /// `β`: spectral slope of the noise, power ∝ 1/f^β. Default 2.0: β = 1 is the seed's
+    /// "1/f" but looks grainy at this tile size; 2.0 keeps the soft bumps of new snow and
+    /// drops the stucco-like speckle that the linear part of the tone curve would show.
     pub beta: f32,
     /// Kind of snow, for the ice-grain texture (new | compacted | granular).
     pub snow_type: SnowType,
@@ -94,9 +95,10 @@ pub struct RenderParams {
     /// pixels at edges or strong contrast get up to this many, on a fixed stratified pattern,
     /// so the picture stays deterministic and free of noise. Default 4.
     pub samples: u32,
-    /// Exposure multiplier applied before the filmic tone curve. Default 1.8: sunlit snow
-    /// then sits near the top of the curve's linear part (as a photographer exposes snow
-    /// +1 to +2 stops over a grey card), shadows stay in the mid-tones.
+    /// Exposure multiplier applied before the tone curve. Default 1.15: sunlit snow (about
+    /// 0.8 before exposure) then lands near 0.9, at the top of the curve's linear part, as a
+    /// photographer exposes snow +1.5 to +2 stops over a grey card, so a grey stone beside it
+    /// keeps its true ratio (mid-grey) and shadows stay in the mid-tones.
     pub exposure: f32,
     /// Also write the linear picture as OpenEXR (`image.exr`).
     pub exr: bool,
@@ -117,13 +119,13 @@ impl Default for RenderParams {
             max_depth: 0.03,
             tile_size: 0.4,
             noise_size: 64,
-            beta: 1.5,
+            beta: 2.0,
             snow_type: SnowType::New,
             grain_size: 0.0,
             scatter_k_s: 0.2,
             scatter_n: 20.0,
             samples: 4,
-            exposure: 1.8,
+            exposure: 1.15,
             exr: false,
         }
     }

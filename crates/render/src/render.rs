@@ -77,6 +77,8 @@ pub struct RenderStats {
     pub surface_seconds: f64,
     /// Snow lattice grid and obstacle BVH builds, s.
     pub bvh_seconds: f64,
+    /// Sky-visibility grid, s.
+    pub sky_visibility_seconds: f64,
     /// Noise, grain texture and transmittance grid, s.
     pub volume_setup_seconds: f64,
     /// Tracing the film, s.
@@ -218,6 +220,23 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
     );
     stats.bvh_seconds = t0.elapsed().as_secs_f64();
 
+    // Sky visibility near surfaces (ambient occlusion).
+    let t0 = Instant::now();
+    let sv_cell = (4.0 * spec.voxel).max(spec.size().max_element() / 64.0);
+    let matter = |i: usize, j: usize, k: usize| {
+        *input.snow.get(i, j, k) > 0.5 || input.solid.is_some_and(|s| s.is_solid(i, j, k))
+    };
+    let cells = crate::skyvis::surface_cells(&spec, sv_cell, matter);
+    let sky_vis = crate::skyvis::SkyVisibility::compute(
+        &spec,
+        sv_cell,
+        16.0 * sv_cell,
+        |_, i, j, k| *cells.get(i, j, k),
+        |o, w, t_max| world.occluded(&Ray::new(o, w), 0.0, t_max),
+    );
+    drop(cells);
+    stats.sky_visibility_seconds = t0.elapsed().as_secs_f64();
+
     // Volume: noise, grains, transmittance toward the sun.
     let t0 = Instant::now();
     let want_volume = p.mode != RenderMode::Polygon && !snow_mesh.is_empty();
@@ -270,6 +289,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
             n_s: p.scatter_n,
         },
         eps: 0.02 * spec.voxel,
+        pixel_angle: input.camera.fov.to_radians() / input.camera.height.max(1) as f32,
         volume: want_volume,
         threshold: p.threshold,
     };
@@ -281,6 +301,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         trans: trans.as_ref(),
         field,
         grains: &grains,
+        sky_vis: Some(&sky_vis),
         terms,
     };
     let film = render_film(

@@ -1,14 +1,19 @@
-//! From linear light to an 8-bit sRGB picture: a filmic tone curve, then the sRGB transfer.
+//! From linear light to an 8-bit sRGB picture: a tone curve, then the sRGB transfer.
 //!
-//! The curve is Narkowicz's (2015) fit of the ACES reference rendering transform,
-//! `f(x) = x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)`, clamped to 0..1: a gentle toe,
-//! nearly linear mid-tones and a long shoulder, so sunlit snow (linear ≈ 1) keeps texture
-//! instead of clipping and sparkles (linear ≫ 1) roll off to white. Promises: `f(0) = 0`,
-//! monotone non-decreasing, values in 0..1, applied per channel.
+//! The curve is linear up to a knee `k = 0.8` and above it rolls off exponentially toward
+//! white, `f(x) = k + (1 − k)(1 − e^{−(x − k)/(1 − k)})`, which keeps the slope continuous at
+//! the knee. A snow scene needs its mid-tones and the snow itself in the linear part: sunlit
+//! snow exposed to about 0.9 keeps its ratio to a grey stone beside it (an S-shaped filmic
+//! curve such as the ACES fit puts snow on its shoulder and lifts the stone toward it, so
+//! granite reads as pale plaster), while sparkles (linear ≫ 1) still roll off to white.
+//! Promises: `f(0) = 0`, monotone non-decreasing, values in 0..1, applied per channel.
 
 use crate::LinearImage;
 
-/// The filmic tone curve (see the module documentation).
+/// Where the tone curve leaves the identity.
+const KNEE: f32 = 0.8;
+
+/// The tone curve (see the module documentation).
 #[inline]
 pub fn filmic(x: f32) -> f32 {
     let x = if x.is_finite() {
@@ -18,8 +23,12 @@ pub fn filmic(x: f32) -> f32 {
     } else {
         0.0
     };
-    let y = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14);
-    y.clamp(0.0, 1.0)
+    if x <= KNEE {
+        x
+    } else {
+        let r = 1.0 - KNEE;
+        (KNEE + r * (1.0 - (-(x - KNEE) / r).exp())).min(1.0)
+    }
 }
 
 /// The sRGB opto-electronic transfer function (IEC 61966-2-1), 0..1 → 0..1.

@@ -186,7 +186,10 @@ fn shadows_are_bluish_and_sun_is_warm() {
         mode: RenderMode::Polygon,
         ..Default::default()
     };
-    let out = render(&input(&f, &params, camera(96, 64)), &NoProgress).unwrap();
+    // From the north-west, so the box's shadow (the sun is in the south-east) is in view.
+    let mut cam = camera(96, 64);
+    cam.position = snowscape_core::Vec3::new(-0.42, 0.34, -0.52);
+    let out = render(&input(&f, &params, cam), &NoProgress).unwrap();
     // Brightest and darkest quarter of the snow-coloured (nearly neutral, bright) pixels.
     let mut px: Vec<[f32; 3]> = out
         .image
