@@ -6,7 +6,9 @@ use crate::util::{run, text};
 use std::path::{Path, PathBuf};
 
 fn corpus() -> Vec<(PathBuf, usize, String)> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("bad_scenes");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("bad_scenes");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("tests/bad_scenes")
         .map(|e| e.expect("a directory entry").path())
@@ -44,8 +46,18 @@ fn every_bad_scene_exits_2_naming_its_line() {
             && stderr.contains(expect.as_str())
             && !stderr.contains("panicked");
         if !ok {
-            failures.push(format!("{} (want line {line}, `{expect}`):\n{}", path.display(), text(&o)));
+            failures.push(format!(
+                "{} (want line {line}, `{expect}`):\n{}",
+                path.display(),
+                text(&o)
+            ));
         }
     }
-    assert!(failures.is_empty(), "{} of {} failed:\n{}", failures.len(), files.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} failed:\n{}",
+        failures.len(),
+        files.len(),
+        failures.join("\n")
+    );
 }

@@ -22,7 +22,11 @@ fn scenes_lists_the_builtins_and_new_prints_checkable_toml() {
         let o = run(&["check", p.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
         let said = String::from_utf8_lossy(&o.stdout);
-        assert!(said.contains("grid:") && said.contains("memory:"), "{}", text(&o));
+        assert!(
+            said.contains("grid:") && said.contains("memory:"),
+            "{}",
+            text(&o)
+        );
     }
     let o = run(&["new", "igloo"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
@@ -32,9 +36,20 @@ fn scenes_lists_the_builtins_and_new_prints_checkable_toml() {
 fn run_writes_every_file_of_the_contract() {
     let dir = tempdir();
     let out = dir.path().join("out");
-    let o = run(&["run", fixture("tiny.toml").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = run(&[
+        "run",
+        fixture("tiny.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o));
-    for f in ["report.json", "solid.npy", "snow.npy", "snow_surface.ply", "image.png"] {
+    for f in [
+        "report.json",
+        "solid.npy",
+        "snow.npy",
+        "snow_surface.ply",
+        "image.png",
+    ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     // No temporary file is left behind.
@@ -52,7 +67,12 @@ fn run_writes_every_file_of_the_contract() {
     let escaped = acc["parcels_escaped"].as_u64().unwrap();
     assert!(launched > 0);
     assert_eq!(launched, settled + escaped);
-    for key in ["snow_volume_m3", "fresh_density_kg_m3", "mean_depth_open_m", "seconds"] {
+    for key in [
+        "snow_volume_m3",
+        "fresh_density_kg_m3",
+        "mean_depth_open_m",
+        "seconds",
+    ] {
         assert!(acc[key].is_number(), "accumulate.{key} missing: {acc}");
     }
     let rs = &r["stages"]["render"];
@@ -67,7 +87,14 @@ fn run_writes_every_file_of_the_contract() {
 fn solid_npy_has_numpys_header_and_round_trips() {
     let dir = tempdir();
     let out = dir.path().join("o");
-    let o = run(&["run", fixture("tiny.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--stages", "render"]);
+    let o = run(&[
+        "run",
+        fixture("tiny.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--stages",
+        "render",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let bytes = fs::read(out.join("solid.npy")).unwrap();
     // Exactly what numpy.save writes for a (40, 30, 40) uint8 array: 128-byte v1.0 header.
@@ -116,10 +143,18 @@ fn outputs_are_identical_with_one_and_two_threads() {
 
 #[test]
 fn memory_guard_refuses_before_allocating_with_the_figure() {
-    let o = run(&["check", fixture("tiny.toml").to_str().unwrap(), "--max-memory", "64K"]);
+    let o = run(&[
+        "check",
+        fixture("tiny.toml").to_str().unwrap(),
+        "--max-memory",
+        "64K",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("needs about") && err.contains("domain.voxel"), "{err}");
+    assert!(
+        err.contains("needs about") && err.contains("domain.voxel"),
+        "{err}"
+    );
     assert!(err.contains("tiny.toml:"), "names the file and line: {err}");
 }
 
@@ -129,10 +164,26 @@ fn render_rejects_a_snow_grid_of_the_wrong_shape() {
     let npy = dir.path().join("noise.npy");
     let o = run(&["noise", "--out", npy.to_str().unwrap(), "--size", "8"]);
     assert!(o.status.success(), "{}", text(&o));
-    let o = run(&["render", fixture("tiny.toml").to_str().unwrap(), "--snow", npy.to_str().unwrap(), "--out", dir.path().to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        fixture("tiny.toml").to_str().unwrap(),
+        "--snow",
+        npy.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("(40, 30, 40)"), "{}", text(&o));
-    let o = run(&["render", fixture("tiny.toml").to_str().unwrap(), "--snow", "/nonexistent.npy"]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("(40, 30, 40)"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&[
+        "render",
+        fixture("tiny.toml").to_str().unwrap(),
+        "--snow",
+        "/nonexistent.npy",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
@@ -140,21 +191,46 @@ fn render_rejects_a_snow_grid_of_the_wrong_shape() {
 fn mesh_and_noise_commands_write_their_files() {
     let dir = tempdir();
     let npy = dir.path().join("n.npy");
-    let o = run(&["noise", "--out", npy.to_str().unwrap(), "--size", "16", "--beta", "1"]);
+    let o = run(&[
+        "noise",
+        "--out",
+        npy.to_str().unwrap(),
+        "--size",
+        "16",
+        "--beta",
+        "1",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let g = snowscape_io::npy::read_grid_f32(&npy).unwrap();
     assert_eq!(g.dims().as_array(), [16, 16, 16]);
-    let (lo, hi) = g.as_slice().iter().fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = g
+        .as_slice()
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
     assert_eq!((lo, hi), (0.0, 1.0));
     for ext in ["ply", "obj", "glb"] {
         let out = dir.path().join(format!("m.{ext}"));
-        let o = run(&["mesh", npy.to_str().unwrap(), "--out", out.to_str().unwrap(), "--blur", "1"]);
+        let o = run(&[
+            "mesh",
+            npy.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--blur",
+            "1",
+        ]);
         assert!(o.status.success(), "{}", text(&o));
         assert!(fs::metadata(&out).unwrap().len() > 100);
     }
     let o = run(&["mesh", npy.to_str().unwrap(), "--out", "x.stl"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    let o = run(&["mesh", npy.to_str().unwrap(), "--out", "x.ply", "--threshold", "0.9"]);
+    let o = run(&[
+        "mesh",
+        npy.to_str().unwrap(),
+        "--out",
+        "x.ply",
+        "--threshold",
+        "0.9",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
@@ -182,6 +258,10 @@ fn a_folder_named_like_a_builtin_does_not_hide_it() {
     // mean the built-in scene.
     let dir = tempdir();
     fs::create_dir(dir.path().join("lantern")).unwrap();
-    let o = crate::util::snowscape().current_dir(dir.path()).args(["check", "lantern"]).output().unwrap();
+    let o = crate::util::snowscape()
+        .current_dir(dir.path())
+        .args(["check", "lantern"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", text(&o));
 }

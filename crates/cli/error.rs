@@ -45,7 +45,10 @@ impl CliError {
 
     /// A write error for `path`.
     pub fn write(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
-        move |source| CliError::Write { path: path.to_path_buf(), source }
+        move |source| CliError::Write {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 
     /// A stage error.

@@ -63,13 +63,23 @@ fn run(command: Command) -> Result<(), CliError> {
         }
         Command::New { name } => {
             let text = snowscape_scene::builtin(&name).ok_or_else(|| {
-                let names: Vec<&str> = snowscape_scene::builtins().iter().map(|(n, _)| *n).collect();
-                CliError::Usage(format!("no built-in scene named '{name}'; the built-ins are: {}", names.join(", ")))
+                let names: Vec<&str> = snowscape_scene::builtins()
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect();
+                CliError::Usage(format!(
+                    "no built-in scene named '{name}'; the built-ins are: {}",
+                    names.join(", ")
+                ))
             })?;
             let _ = std::io::stdout().lock().write_all(text.as_bytes());
             Ok(())
         }
-        Command::Check { scene, quality, max_memory } => {
+        Command::Check {
+            scene,
+            quality,
+            max_memory,
+        } => {
             let scene = load_scene(&scene, quality)?;
             let budget = memory_budget(max_memory.as_deref())?;
             let stages = StageSet::configured(&scene);
@@ -84,7 +94,12 @@ fn run(command: Command) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::Run { scene, out, stages, run } => {
+        Command::Run {
+            scene,
+            out,
+            stages,
+            run,
+        } => {
             let scene = load_scene(&scene, run.quality)?;
             let stages = match stages {
                 Some(list) => StageSet::parse(&list, &scene)?,
@@ -94,7 +109,13 @@ fn run(command: Command) -> Result<(), CliError> {
             opts.stages = stages;
             finish(pipeline::run(&scene, &opts)?, &opts)
         }
-        Command::Render { scene, snow, out, mode, run } => {
+        Command::Render {
+            scene,
+            snow,
+            out,
+            mode,
+            run,
+        } => {
             let mut scene = load_scene(&scene, run.quality)?;
             if let Some(m) = mode {
                 scene.render.mode = match m {
@@ -106,10 +127,20 @@ fn run(command: Command) -> Result<(), CliError> {
             let opts = run_options(&scene, out, Some(snow), &run)?;
             finish(pipeline::run(&scene, &opts)?, &opts)
         }
-        Command::Mesh { file, out, blur, threshold, voxel, origin } => {
-            pipeline::mesh_command(&file, &out, blur, threshold, voxel, &origin)
-        }
-        Command::Noise { out, size, beta, seed } => pipeline::noise_command(&out, size, beta, seed),
+        Command::Mesh {
+            file,
+            out,
+            blur,
+            threshold,
+            voxel,
+            origin,
+        } => pipeline::mesh_command(&file, &out, blur, threshold, voxel, &origin),
+        Command::Noise {
+            out,
+            size,
+            beta,
+            seed,
+        } => pipeline::noise_command(&out, size, beta, seed),
     }
 }
 
@@ -126,17 +157,28 @@ fn memory_budget(arg: Option<&str>) -> Result<MemoryBudget, CliError> {
         None => Ok(MemoryBudget::default_for_machine()),
         Some(s) => snowscape_core::memory::parse_bytes(s)
             .map(|max_bytes| MemoryBudget { max_bytes })
-            .ok_or_else(|| CliError::Usage(format!("--max-memory: expected a size such as 12G or 512M, found '{s}'"))),
+            .ok_or_else(|| {
+                CliError::Usage(format!(
+                    "--max-memory: expected a size such as 12G or 512M, found '{s}'"
+                ))
+            }),
     }
 }
 
-fn run_options(scene: &Scene, out: Option<PathBuf>, snow_file: Option<PathBuf>, run: &RunFlags) -> Result<RunOptions, CliError> {
+fn run_options(
+    scene: &Scene,
+    out: Option<PathBuf>,
+    snow_file: Option<PathBuf>,
+    run: &RunFlags,
+) -> Result<RunOptions, CliError> {
     if let Some(n) = run.threads {
         if n == 0 {
             return Err(CliError::Usage("--threads: expected at least 1".into()));
         }
         // The global pool can only be built once; a second build (never in this binary) is harmless.
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
     }
     let mut stages = StageSet::configured(scene);
     if snow_file.is_some() {

@@ -25,17 +25,26 @@ pub struct StageSet {
 impl StageSet {
     /// All the stages the scene configures.
     pub fn configured(scene: &Scene) -> Self {
-        Self { accumulate: scene.snowfall.is_some(), render: true }
+        Self {
+            accumulate: scene.snowfall.is_some(),
+            render: true,
+        }
     }
 
     /// Only rendering (with a snow grid from a file).
     pub fn render_only() -> Self {
-        Self { accumulate: false, render: true }
+        Self {
+            accumulate: false,
+            render: true,
+        }
     }
 
     /// `--stages a,b,c`.
     pub fn parse(list: &[String], scene: &Scene) -> Result<Self, CliError> {
-        let mut s = Self { accumulate: false, render: false };
+        let mut s = Self {
+            accumulate: false,
+            render: false,
+        };
         for name in list.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
             match name {
                 "accumulate" => {
@@ -97,18 +106,30 @@ fn estimates(scene: &Scene, stages: &StageSet) -> Vec<MemoryEstimate> {
         v.push(snowscape_snowfall::estimate_memory(&scene.domain, p));
     }
     if stages.render {
-        v.push(snowscape_render::estimate_memory(scene.domain.dims, &scene.render, &scene.camera));
+        v.push(snowscape_render::estimate_memory(
+            scene.domain.dims,
+            &scene.render,
+            &scene.camera,
+        ));
     }
     v
 }
 
 /// The largest estimate (stages run one after another).
 pub fn peak_memory(scene: &Scene, stages: &StageSet) -> u64 {
-    estimates(scene, stages).iter().map(|e| e.bytes).max().unwrap_or(0)
+    estimates(scene, stages)
+        .iter()
+        .map(|e| e.bytes)
+        .max()
+        .unwrap_or(0)
 }
 
 /// Refuses a run whose estimate exceeds the budget, pointing at `domain.voxel`.
-pub fn check_memory(scene: &Scene, stages: &StageSet, budget: MemoryBudget) -> Result<(), CliError> {
+pub fn check_memory(
+    scene: &Scene,
+    stages: &StageSet,
+    budget: MemoryBudget,
+) -> Result<(), CliError> {
     for e in estimates(scene, stages) {
         if let Err(m) = budget.check(&e) {
             return Err(scene.error_at("domain.voxel", m.to_string()).into());
@@ -145,7 +166,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
     let snow = if let Some(file) = &opts.snow_file {
         Some(read_snow(file, &scene.domain, &solid)?)
     } else if opts.stages.accumulate {
-        let params = scene.snowfall.as_ref().ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
+        let params = scene
+            .snowfall
+            .as_ref()
+            .ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
         let t0 = Instant::now();
         let bar = StageBar::new("accumulate");
         let acc = snowscape_snowfall::accumulate(&solid, params, opts.seed, &bar)
@@ -181,10 +205,12 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
             seed: opts.seed,
         };
         let bar = StageBar::new("render");
-        let rendered = snowscape_render::render(&input, &bar).map_err(|e| CliError::stage("render")(e.to_string()))?;
+        let rendered = snowscape_render::render(&input, &bar)
+            .map_err(|e| CliError::stage("render")(e.to_string()))?;
         bar.finish();
         let path = out.join("snow_surface.ply");
-        snowscape_io::mesh_out::write_ply(&path, &rendered.snow_mesh).map_err(CliError::write(&path))?;
+        snowscape_io::mesh_out::write_ply(&path, &rendered.snow_mesh)
+            .map_err(CliError::write(&path))?;
         write_image(&out.join("image.png"), &rendered.image)?;
         if let Some(poly) = &rendered.polygon_image {
             write_image(&out.join("image_polygon.png"), poly)?;
@@ -192,7 +218,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         if opts.exr {
             let path = out.join("image.exr");
             let img = &rendered.image;
-            snowscape_io::image::write_exr_rgb32f(&path, img.width, img.height, &img.rgb).map_err(CliError::write(&path))?;
+            snowscape_io::image::write_exr_rgb32f(&path, img.width, img.height, &img.rgb)
+                .map_err(CliError::write(&path))?;
         }
         let seconds = t0.elapsed().as_secs_f64();
         summary.lines.push(format!(
@@ -225,25 +252,35 @@ fn render_objects(scene: &Scene) -> Vec<RenderObject> {
     let mut objects: Vec<RenderObject> = scene
         .objects
         .iter()
-        .map(|o| RenderObject { mesh: o.tessellate(h), material: o.material.clone() })
+        .map(|o| RenderObject {
+            mesh: o.tessellate(h),
+            material: o.material.clone(),
+        })
         .collect();
     // The ground inside the domain; outside it the renderer lays its surround of snow.
-    let ground = scene.ground.tessellate(scene.domain.bounds(), (h * 4.0).max(0.02));
+    let ground = scene
+        .ground
+        .tessellate(scene.domain.bounds(), (h * 4.0).max(0.02));
     if !ground.is_empty() {
-        objects.push(RenderObject { mesh: ground, material: scene.ground_material.clone() });
+        objects.push(RenderObject {
+            mesh: ground,
+            material: scene.ground_material.clone(),
+        });
     }
     objects
 }
 
 fn write_image(path: &Path, img: &snowscape_render::LinearImage) -> Result<(), CliError> {
     let rgb8 = snowscape_render::to_srgb8(img);
-    snowscape_io::image::write_png_rgb8(path, img.width, img.height, &rgb8).map_err(CliError::write(path))
+    snowscape_io::image::write_png_rgb8(path, img.width, img.height, &rgb8)
+        .map_err(CliError::write(path))
 }
 
 /// Reads a snow grid for `render --snow`: shape must match the scene's domain; values are
 /// clamped to 0..1 and snow inside solids is removed.
 fn read_snow(file: &Path, spec: &GridSpec, solid: &SolidGrid) -> Result<Grid3<f32>, CliError> {
-    let mut g = snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
+    let mut g =
+        snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
     if g.dims() != spec.dims {
         return Err(CliError::Input(format!(
             "{}: expected a grid of shape ({}, {}, {}) to match the scene's domain, found ({}, {}, {})",
@@ -257,48 +294,89 @@ fn read_snow(file: &Path, spec: &GridSpec, solid: &SolidGrid) -> Result<Grid3<f3
         )));
     }
     for (v, &l) in g.as_mut_slice().iter_mut().zip(solid.labels.as_slice()) {
-        *v = if l == SolidGrid::AIR { v.clamp(0.0, 1.0) } else { 0.0 };
+        *v = if l == SolidGrid::AIR {
+            v.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
     }
     Ok(g)
 }
 
 /// `snowscape mesh`: surface of a grid, in world coordinates, as PLY/OBJ/GLB.
-pub fn mesh_command(file: &Path, out: &Path, blur: u32, threshold: f32, voxel: f32, origin: &[f32]) -> Result<(), CliError> {
+pub fn mesh_command(
+    file: &Path,
+    out: &Path,
+    blur: u32,
+    threshold: f32,
+    voxel: f32,
+    origin: &[f32],
+) -> Result<(), CliError> {
     if !(1..=3).contains(&blur) {
-        return Err(CliError::Usage(format!("--blur: expected 1..=3 passes (the seed's range), found {blur}")));
+        return Err(CliError::Usage(format!(
+            "--blur: expected 1..=3 passes (the seed's range), found {blur}"
+        )));
     }
     if !(0.3..=0.7).contains(&threshold) {
-        return Err(CliError::Usage(format!("--threshold: expected 0.3..=0.7 (the seed's range), found {threshold}")));
+        return Err(CliError::Usage(format!(
+            "--threshold: expected 0.3..=0.7 (the seed's range), found {threshold}"
+        )));
     }
     if !(voxel.is_finite() && voxel > 0.0) {
-        return Err(CliError::Usage(format!("--voxel: expected a positive size in metres, found {voxel}")));
+        return Err(CliError::Usage(format!(
+            "--voxel: expected a positive size in metres, found {voxel}"
+        )));
     }
-    let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     if !matches!(ext.as_str(), "ply" | "obj" | "glb") {
-        return Err(CliError::Usage(format!("--out: expected a .ply, .obj or .glb file, found '{}'", out.display())));
+        return Err(CliError::Usage(format!(
+            "--out: expected a .ply, .obj or .glb file, found '{}'",
+            out.display()
+        )));
     }
     let origin = Vec3::new(origin[0], origin[1], origin[2]);
     if !origin.is_finite() {
-        return Err(CliError::Usage("--origin: expected three finite numbers".into()));
+        return Err(CliError::Usage(
+            "--origin: expected three finite numbers".into(),
+        ));
     }
-    let grid = snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
-    let spec = GridSpec { origin, voxel, dims: grid.dims() };
+    let grid =
+        snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
+    let spec = GridSpec {
+        origin,
+        voxel,
+        dims: grid.dims(),
+    };
     let mesh = snowscape_surface::extract_surface(&grid, &spec, blur, threshold)
         .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
     snowscape_io::mesh_out::write_mesh(out, &mesh).map_err(CliError::write(out))?;
-    println!("wrote {} ({} triangles, {} vertices)", out.display(), mesh.len(), mesh.positions.len());
+    println!(
+        "wrote {} ({} triangles, {} vertices)",
+        out.display(),
+        mesh.len(),
+        mesh.positions.len()
+    );
     Ok(())
 }
 
 /// `snowscape noise`: the 1/f noise 3-D texture as .npy.
 pub fn noise_command(out: &Path, size: usize, beta: f32, seed: u64) -> Result<(), CliError> {
     if !(4..=512).contains(&size) {
-        return Err(CliError::Usage(format!("--size: expected 4..=512 texels, found {size}")));
+        return Err(CliError::Usage(format!(
+            "--size: expected 4..=512 texels, found {size}"
+        )));
     }
     if !(beta.is_finite() && (0.0..=4.0).contains(&beta)) {
-        return Err(CliError::Usage(format!("--beta: expected a number in 0..=4, found {beta}")));
+        return Err(CliError::Usage(format!(
+            "--beta: expected a number in 0..=4, found {beta}"
+        )));
     }
-    let tex = snowscape_texture::NoiseTexture::generate(size, beta, seed).map_err(|e| CliError::stage("noise")(e.to_string()))?;
+    let tex = snowscape_texture::NoiseTexture::generate(size, beta, seed)
+        .map_err(|e| CliError::stage("noise")(e.to_string()))?;
     snowscape_io::npy::write_grid(out, &tex.into_grid()).map_err(CliError::write(out))?;
     println!("wrote {} ({size}³, β = {beta})", out.display());
     Ok(())

@@ -33,6 +33,7 @@ impl StageBar {
 
 impl Progress for StageBar {
     fn set(&self, fraction: f32) {
-        self.bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+        self.bar
+            .set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
     }
 }

@@ -93,7 +93,10 @@ mod tests {
         assert!(!c.is_degenerate());
         let top = c.ray(32.0, 0.0);
         assert!(top.dir.y > 0.0);
-        let looking_up = Camera { look_at: Vec3::new(0.0, 9.0, 5.0), ..c };
+        let looking_up = Camera {
+            look_at: Vec3::new(0.0, 9.0, 5.0),
+            ..c
+        };
         assert!(looking_up.is_degenerate());
     }
 }

@@ -49,7 +49,10 @@ impl Checker {
     /// Records a violation at `key` (empty key = the current table itself).
     pub fn fail(&mut self, key: &str, expected: impl Into<String>) {
         let path = self.path(key);
-        self.found.push(Invalid { path, expected: expected.into() });
+        self.found.push(Invalid {
+            path,
+            expected: expected.into(),
+        });
     }
 
     /// Requires `lo <= v <= hi` (and finite).
@@ -94,7 +97,11 @@ mod tests {
     fn paths_nest() {
         let mut c = Checker::new();
         c.within("render", |c| c.range("threshold", 0.9, 0.3, 0.7));
-        c.within("snowfall", |c| c.within("vortex", |c| c.within(2, |c| c.positive("radius", f64::NAN))));
+        c.within("snowfall", |c| {
+            c.within("vortex", |c| {
+                c.within(2, |c| c.positive("radius", f64::NAN))
+            })
+        });
         assert_eq!(c.found[0].path, "render.threshold");
         assert_eq!(c.found[1].path, "snowfall.vortex.2.radius");
     }

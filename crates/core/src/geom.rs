@@ -14,7 +14,10 @@ pub struct Aabb {
 
 impl Aabb {
     /// The empty box (the identity of [`Aabb::union`]).
-    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
 
     /// A box from its corners.
     pub fn new(min: Vec3, max: Vec3) -> Self {
@@ -28,17 +31,26 @@ impl Aabb {
 
     /// This box grown to hold `p`.
     pub fn grow(self, p: Vec3) -> Self {
-        Self { min: self.min.min(p), max: self.max.max(p) }
+        Self {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
     }
 
     /// The union of two boxes.
     pub fn union(self, o: Aabb) -> Self {
-        Self { min: self.min.min(o.min), max: self.max.max(o.max) }
+        Self {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
     }
 
     /// The intersection of two boxes (possibly empty).
     pub fn intersect(self, o: Aabb) -> Self {
-        Self { min: self.min.max(o.min), max: self.max.min(o.max) }
+        Self {
+            min: self.min.max(o.min),
+            max: self.max.min(o.max),
+        }
     }
 
     /// True when the box holds no point.
@@ -63,7 +75,10 @@ impl Aabb {
 
     /// The box expanded by `d` on every side.
     pub fn expand(self, d: f32) -> Self {
-        Self { min: self.min - Vec3::splat(d), max: self.max + Vec3::splat(d) }
+        Self {
+            min: self.min - Vec3::splat(d),
+            max: self.max + Vec3::splat(d),
+        }
     }
 
     /// Slab test: the parametric interval `(t0, t1)` of `ray` inside the box, clipped to

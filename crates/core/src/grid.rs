@@ -79,7 +79,10 @@ pub struct Grid3<T> {
 impl<T: Clone> Grid3<T> {
     /// A grid filled with `value`.
     pub fn filled(dims: Dims, value: T) -> Self {
-        Self { dims, data: vec![value; dims.len()] }
+        Self {
+            dims,
+            data: vec![value; dims.len()],
+        }
     }
 }
 
@@ -142,7 +145,10 @@ impl<T> Grid3<T> {
 
     /// Applies `f` to every voxel, giving a new grid of the same dims.
     pub fn map<U>(&self, f: impl FnMut(&T) -> U) -> Grid3<U> {
-        Grid3 { dims: self.dims, data: self.data.iter().map(f).collect() }
+        Grid3 {
+            dims: self.dims,
+            data: self.data.iter().map(f).collect(),
+        }
     }
 }
 
@@ -162,7 +168,11 @@ impl GridSpec {
     /// dims = `ceil(size / h)` per axis (design.md section 2).
     pub fn from_domain(origin: Vec3, size: Vec3, h: f32) -> Self {
         let n = |s: f32| ((s / h) - 1e-4).ceil().max(1.0) as usize;
-        Self { origin, voxel: h, dims: Dims::new(n(size.x), n(size.y), n(size.z)) }
+        Self {
+            origin,
+            voxel: h,
+            dims: Dims::new(n(size.x), n(size.y), n(size.z)),
+        }
     }
 
     /// World position of the centre of voxel `(i, j, k)`.
@@ -185,7 +195,12 @@ impl GridSpec {
 
     /// World extent of the whole grid.
     pub fn size(&self) -> Vec3 {
-        self.voxel * Vec3::new(self.dims.nx as f32, self.dims.ny as f32, self.dims.nz as f32)
+        self.voxel
+            * Vec3::new(
+                self.dims.nx as f32,
+                self.dims.ny as f32,
+                self.dims.nz as f32,
+            )
     }
 
     /// World bounding box of the whole grid.

@@ -18,7 +18,8 @@ pub struct Material {
 
 impl Material {
     /// Names of the built-in presets.
-    pub const PRESETS: [&'static str; 7] = ["stone", "wood", "soil", "grass", "roof", "metal", "snow"];
+    pub const PRESETS: [&'static str; 7] =
+        ["stone", "wood", "soil", "grass", "roof", "metal", "snow"];
 
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Option<Material> {
@@ -39,7 +40,12 @@ impl Material {
             "snow" => ([0.90, 0.92, 0.95], 0.90, 0.98),
             _ => return None,
         };
-        Some(Material { name: name.to_string(), albedo, roughness, emissivity })
+        Some(Material {
+            name: name.to_string(),
+            albedo,
+            roughness,
+            emissivity,
+        })
     }
 }
 

@@ -21,7 +21,11 @@ pub struct MemoryEstimate {
 impl MemoryEstimate {
     /// An estimate for `what` of `bytes`, reducible by `reduce_by`.
     pub fn new(what: impl Into<String>, bytes: u64, reduce_by: impl Into<String>) -> Self {
-        Self { what: what.into(), bytes, reduce_by: reduce_by.into() }
+        Self {
+            what: what.into(),
+            bytes,
+            reduce_by: reduce_by.into(),
+        }
     }
 }
 
@@ -53,7 +57,9 @@ impl MemoryBudget {
     /// 75 % of physical memory (or 4 GiB where it cannot be read).
     pub fn default_for_machine() -> Self {
         let phys = physical_memory().unwrap_or(16 << 30);
-        Self { max_bytes: phys / 4 * 3 }
+        Self {
+            max_bytes: phys / 4 * 3,
+        }
     }
 
     /// Checks one estimate against the budget.
@@ -88,13 +94,19 @@ pub fn human_bytes(b: u64) -> String {
         v /= 1024.0;
         u += 1;
     }
-    if u == 0 { format!("{b} B") } else { format!("{v:.1} {}", UNITS[u]) }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
 }
 
 /// Parses a size such as `"12G"`, `"512MiB"`, `"3000000000"`.
 pub fn parse_bytes(s: &str) -> Option<u64> {
     let s = s.trim();
-    let split = s.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(s.len());
+    let split = s
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(s.len());
     let (num, unit) = s.split_at(split);
     let v: f64 = num.parse().ok()?;
     let mult: f64 = match unit.trim().to_ascii_lowercase().as_str() {
@@ -116,9 +128,18 @@ mod tests {
     fn refuses_over_budget_with_figures() {
         let b = MemoryBudget { max_bytes: 1 << 30 };
         assert!(b.check(&MemoryEstimate::new("x", 1 << 29, "y")).is_ok());
-        let e = b.check(&MemoryEstimate::new("voxelize", 3 << 30, "a larger domain.voxel")).unwrap_err();
+        let e = b
+            .check(&MemoryEstimate::new(
+                "voxelize",
+                3 << 30,
+                "a larger domain.voxel",
+            ))
+            .unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("3.0 GiB") && msg.contains("1.0 GiB") && msg.contains("domain.voxel"), "{msg}");
+        assert!(
+            msg.contains("3.0 GiB") && msg.contains("1.0 GiB") && msg.contains("domain.voxel"),
+            "{msg}"
+        );
     }
 
     #[test]

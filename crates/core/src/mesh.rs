@@ -31,7 +31,11 @@ impl TriMesh {
     #[inline]
     pub fn corners(&self, t: usize) -> [Vec3; 3] {
         let [a, b, c] = self.triangles[t];
-        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
     }
 
     /// Bounding box of all vertices.
@@ -70,7 +74,8 @@ impl TriMesh {
         } else {
             self.normals.clear();
         }
-        self.triangles.extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
+        self.triangles
+            .extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
     }
 
     /// Area-weighted vertex normals from the faces (replaces `normals`).
@@ -90,7 +95,11 @@ impl TriMesh {
     pub fn transformed(&self, f: impl Fn(Vec3) -> Vec3, g: impl Fn(Vec3) -> Vec3) -> TriMesh {
         TriMesh {
             positions: self.positions.iter().map(|&p| f(p)).collect(),
-            normals: self.normals.iter().map(|&n| g(n).normalize_or(Vec3::Y)).collect(),
+            normals: self
+                .normals
+                .iter()
+                .map(|&n| g(n).normalize_or(Vec3::Y))
+                .collect(),
             triangles: self.triangles.clone(),
         }
     }

@@ -41,7 +41,8 @@ pub fn stream(seed: u64, stage: &str, index: u64) -> Rng {
 
 /// A uniform hash of `(seed, stage, index)` in `[0, 1)`, for stateless per-item randomness.
 pub fn hash01(seed: u64, stage: &str, index: u64) -> f64 {
-    (mix64(seed ^ mix64(stage_key(stage) ^ mix64(index))) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    (mix64(seed ^ mix64(stage_key(stage) ^ mix64(index))) >> 11) as f64
+        * (1.0 / (1u64 << 53) as f64)
 }
 
 #[cfg(test)]

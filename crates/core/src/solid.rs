@@ -39,6 +39,10 @@ impl SolidGrid {
 
     /// Number of solid voxels.
     pub fn solid_count(&self) -> usize {
-        self.labels.as_slice().iter().filter(|&&l| l != Self::AIR).count()
+        self.labels
+            .as_slice()
+            .iter()
+            .filter(|&&l| l != Self::AIR)
+            .count()
     }
 }

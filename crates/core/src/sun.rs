@@ -24,7 +24,10 @@ impl Sun {
 
     /// A sun from azimuth and elevation in degrees.
     pub fn from_angles(azimuth_deg: f32, elevation_deg: f32, irradiance: f32) -> Self {
-        Self { direction: Self::direction_from_angles(azimuth_deg, elevation_deg), irradiance }
+        Self {
+            direction: Self::direction_from_angles(azimuth_deg, elevation_deg),
+            irradiance,
+        }
     }
 }
 

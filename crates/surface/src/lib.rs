@@ -111,6 +111,9 @@ mod tests {
         let mesh_256 = 2_088_584u64 * 12 + 1_044_296 * 24;
         assert!(e.bytes >= (64 << 20) + mesh_256, "{e:?}");
         let e = estimate_memory(Dims::new(512, 512, 512), 3, 16);
-        assert!(e.bytes < 3 << 30, "a 512³ surface must leave room under 4 GiB: {e:?}");
+        assert!(
+            e.bytes < 3 << 30,
+            "a 512³ surface must leave room under 4 GiB: {e:?}"
+        );
     }
 }
