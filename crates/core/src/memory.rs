@@ -117,7 +117,7 @@ pub fn parse_bytes(s: &str) -> Option<u64> {
         "t" | "tb" | "tib" => 1024.0f64.powi(4),
         _ => return None,
     };
-    (v.is_finite() && v >= 0.0).then(|| (v * mult) as u64)
+    (v.is_finite() && v >= 0.0).then_some((v * mult) as u64)
 }
 
 #[cfg(test)]
