@@ -8,6 +8,7 @@
 //! Promise: [`Bvh::intersect`] returns the nearest hit with `t_min < t < t_max` (ties on a
 //! shared edge may go to either triangle); [`Bvh::occluded`] says whether any exists.
 
+use crate::triangle::Tri;
 use glam::Vec3;
 use snowscape_core::{Aabb, Ray, TriMesh};
 
@@ -51,15 +52,6 @@ impl Node {
     fn axis(&self) -> usize {
         (self.count_axis >> 30) as usize
     }
-}
-
-/// A triangle in leaf order, ready for Möller–Trumbore.
-#[derive(Clone, Copy, Debug)]
-struct Tri {
-    v0: Vec3,
-    e1: Vec3,
-    e2: Vec3,
-    id: u32,
 }
 
 /// A triangle BVH over one mesh.
@@ -164,7 +156,7 @@ impl Bvh {
                 let count = node.count();
                 if count > 0 {
                     for tri in &self.tris[node.offset as usize..(node.offset + count) as usize] {
-                        if let Some((t, u, v)) = moller_trumbore(tri, ray, t_min, t_max) {
+                        if let Some((t, u, v)) = tri.intersect(ray, t_min, t_max) {
                             t_max = t;
                             best = Some(Hit {
                                 t,
@@ -211,29 +203,6 @@ fn slab(n: &Node, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> bool {
     let t_near = t0.min(t1).max_element().max(t_min);
     let t_far = t0.max(t1).min_element().min(t_max);
     t_near <= t_far
-}
-
-/// Möller–Trumbore (1997) with inclusive edges, so a ray through a shared edge hits.
-#[inline(always)]
-fn moller_trumbore(tri: &Tri, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
-    let p = ray.dir.cross(tri.e2);
-    let det = tri.e1.dot(p);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inv_det = 1.0 / det;
-    let s = ray.origin - tri.v0;
-    let u = s.dot(p) * inv_det;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(tri.e1);
-    let v = ray.dir.dot(q) * inv_det;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = tri.e2.dot(q) * inv_det;
-    (t > t_min && t < t_max).then_some((t, u, v))
 }
 
 /// Bounds and centroid bounds of a set of triangle references.
@@ -389,8 +358,7 @@ mod tests {
                 e2: c - a,
                 id: t as u32,
             };
-            if let Some((th, u, v)) = moller_trumbore(&tri, ray, t_min, best.map_or(t_max, |h| h.t))
-            {
+            if let Some((th, u, v)) = tri.intersect(ray, t_min, best.map_or(t_max, |h| h.t)) {
                 best = Some(Hit {
                     t: th,
                     triangle: t as u32,

@@ -15,9 +15,11 @@ pub mod query;
 pub mod shape;
 pub mod tessellate;
 pub mod transform;
+pub mod triangle;
 pub mod winding;
 
 pub use bvh::{Bvh, Hit};
 pub use object::{PreparedObject, PreparedPart, transform_aabb};
 pub use shape::*;
+pub use triangle::Tri;
 pub use winding::MeshInside;

@@ -19,7 +19,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 use snowscape_core::{Ray, TriMesh};
-use snowscape_geometry::Hit;
+use snowscape_geometry::{Hit, Tri};
 
 /// Cells per edge of a macro cell.
 pub const MACRO: i32 = 4;
@@ -30,15 +30,6 @@ const EMPTY: u32 = u32::MAX;
 const MAX_SKIP: u32 = 16;
 /// Most cells per axis (keeps keys in 64 bits and the macro table small).
 const MAX_CELLS_PER_AXIS: i64 = 1 << 16;
-
-/// A triangle ready for Möller–Trumbore.
-#[derive(Clone, Copy, Debug)]
-struct Tri {
-    v0: Vec3,
-    e1: Vec3,
-    e2: Vec3,
-    id: u32,
-}
 
 /// Triangles bucketed by lattice cell, with an occupancy table of macro cells.
 #[derive(Clone, Debug)]
@@ -275,7 +266,7 @@ impl LatticeGrid {
                         self.starts[base + local + 1] as usize,
                     );
                     for tri in &self.tris[a..b] {
-                        if let Some((t, u, v)) = moller_trumbore(tri, ray, t_min, t_best) {
+                        if let Some((t, u, v)) = tri.intersect(ray, t_min, t_best) {
                             t_best = t;
                             best = Some(Hit {
                                 t,
@@ -465,29 +456,6 @@ impl Dda {
     }
 }
 
-/// Möller–Trumbore (1997) with inclusive edges, so a ray through a shared edge hits.
-#[inline(always)]
-fn moller_trumbore(tri: &Tri, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
-    let p = ray.dir.cross(tri.e2);
-    let det = tri.e1.dot(p);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inv_det = 1.0 / det;
-    let s = ray.origin - tri.v0;
-    let u = s.dot(p) * inv_det;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(tri.e1);
-    let v = ray.dir.dot(q) * inv_det;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = tri.e2.dot(q) * inv_det;
-    (t > t_min && t < t_max).then_some((t, u, v))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -504,7 +472,7 @@ mod tests {
                 e2: c - a,
                 id: i as u32,
             };
-            if let Some((t, _, _)) = moller_trumbore(&tri, ray, t_min, best.unwrap_or(t_max)) {
+            if let Some((t, _, _)) = tri.intersect(ray, t_min, best.unwrap_or(t_max)) {
                 best = Some(t);
             }
         }
