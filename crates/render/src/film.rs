@@ -15,8 +15,8 @@ use crate::integrator::{Integrator, Sample};
 use crate::tonemap::filmic;
 
 /// Display step (sRGB, 0..1) between neighbours above which a pixel is supersampled: about
-/// 25 codes of 255, a visible edge rather than the snow's own fine texture.
-const CONTRAST: f32 = 0.1;
+/// 38 codes of 255, a visible edge rather than the snow's own fine texture.
+const CONTRAST: f32 = 0.15;
 
 /// Both pictures and how many camera rays they took.
 pub struct Film {

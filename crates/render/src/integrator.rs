@@ -10,11 +10,12 @@
 //! I_e      = surface + (1 − K_s) volume          (polygon mode: surface only)
 //! ```
 //!
-//! - `V_sun`: a shadow ray toward the sun through snow and obstacles (hard shadows);
-//!   `K_s` and the facet normal that sets `ψ` come from the ice-grain texture. The Phong lobe
-//!   carries the energy normalisation `(n+2)/2` (our change to the seed's plain `cos^n ψ`):
-//!   an ice facet mirrors the sun far brighter than the diffuse snow around it, which is what
-//!   makes a sparkle, and the glints' total energy no longer depends on `n`.
+//! - `V_sun`: a shadow ray toward the sun through snow and obstacles (hard shadows).
+//!   The glint term `K_s (n+2)/2 cos^n ψ` of the seed is evaluated filtered over the pixel
+//!   footprint ([`crate::grain`]): the ice-grain texture's grains are sub-pixel, so instead of
+//!   point-sampling one grain per ray we count the glinting grains a pixel covers (a few
+//!   bright sparkles whose mean radiance is right at any resolution); `K_s` in `(1 − K_s)` is
+//!   the texture's mean specular coverage.
 //! - `h(n) = V_sky (1 + n_y)/2 + 0.4 (1 − n_y)/2`: sky light from above, times the sky
 //!   visibility `V_sky` of [`crate::skyvis`] (ambient occlusion), plus light bounced by the
 //!   snow field below (our addition to the seed's constant `I_a K_d`, so overhangs and the
@@ -129,7 +130,9 @@ impl Integrator<'_> {
     /// Traces one camera ray.
     pub fn trace(&self, ray: &Ray) -> Sample {
         let Some(hit) = self.world.intersect(ray, 0.0, f32::INFINITY) else {
-            let c = self.terms.i_a * self.sky.radiance(ray.dir);
+            // The sky at the scale of the ambient term: a white surface under the whole sky
+            // reads I_a, so the sky's mean radiance is I_a too.
+            let c = self.terms.i_a * self.sky.radiance(ray.dir) / self.sky.mean_luminance;
             return Sample {
                 full: c,
                 polygon: c,

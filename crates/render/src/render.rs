@@ -222,7 +222,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
 
     // Sky visibility near surfaces (ambient occlusion).
     let t0 = Instant::now();
-    let sv_cell = (4.0 * spec.voxel).max(spec.size().max_element() / 64.0);
+    let sv_cell = (6.0 * spec.voxel).max(spec.size().max_element() / 48.0);
     let matter = |i: usize, j: usize, k: usize| {
         *input.snow.get(i, j, k) > 0.5 || input.solid.is_some_and(|s| s.is_solid(i, j, k))
     };
@@ -348,8 +348,9 @@ pub fn estimate_memory(snow_dims: Dims, params: &RenderParams, camera: &Camera) 
         snow_dims.ny as u64,
         snow_dims.nz as u64,
     );
-    // Blurred field and one scratch copy during the passes.
-    let blur = 2 * 4 * n;
+    // Snow ∪ solid field grown at the edges, the blurred snow alone and one blur scratch.
+    let grown = 4 * (snow_dims.nx as u64 + 8) * snow_dims.ny as u64 * (snow_dims.nz as u64 + 8);
+    let blur = 3 * grown;
     // Surface: about 6 triangles per surface voxel, surface ≤ twice the box's face area;
     // per triangle 12 B indices, ~0.5 vertex of 24 B, and ~64 B of BVH (nodes and copies).
     let tris = 6 * 2 * (nx * nz + nx * ny + ny * nz);
@@ -361,11 +362,14 @@ pub fn estimate_memory(snow_dims: Dims, params: &RenderParams, camera: &Camera) 
         let noise = (m / 2 + 1) * m * m * 8 + m * m * m * (4 + 12 + 16);
         noise + 4 * (n.min(MAX_TRANSMITTANCE_CELLS as u64))
     };
+    // Surround (a few ten thousand triangles and their BVH) and the sky-visibility grid.
+    let surround = 8 << 20;
+    let sky = 4 * 64 * 64 * 64;
     let pixels = camera.width as u64 * camera.height as u64;
     let film = pixels * (40 + 24 + 24);
     MemoryEstimate::new(
         "render",
-        blur + mesh + volume + film,
+        blur + mesh + volume + film + surround + sky,
         "a coarser domain.voxel or a smaller camera size",
     )
 }

@@ -61,6 +61,9 @@ pub struct Sky {
     /// Mean sky radiance over the upper hemisphere, normalised to luminance 1: the colour of
     /// the ambient light `I_a`.
     pub ambient: Vec3,
+    /// Luminance of that mean before normalising: [`Sky::radiance`] divided by it is the sky
+    /// seen directly at the scale of the ambient term.
+    pub mean_luminance: f32,
 }
 
 impl Sky {
@@ -82,13 +85,15 @@ impl Sky {
             sum += Self::gradient(zenith, horizon, mu) * mu;
         }
         let mean = sum / (0.5 * n as f32);
-        let ambient = mean / luminance(mean).max(1e-6);
+        let mean_luminance = luminance(mean).max(1e-6);
+        let ambient = mean / mean_luminance;
         Self {
             sun_dir,
             sun,
             zenith,
             horizon,
             ambient,
+            mean_luminance,
         }
     }
 
