@@ -58,12 +58,7 @@ done
 "$bin" run lantern --stages accumulate --out "$work/snow" >/dev/null
 for size in "640 360" "1280 720"; do
   set -- $size
-  "$bin" new lantern | python3 -c "
-import sys,re
-t=sys.stdin.read()
-t=re.sub(r'(?m)^width *= *\d+', 'width = $1', t)
-t=re.sub(r'(?m)^height *= *\d+', 'height = $2', t)
-print(t)" > "$work/lantern-$1.toml"
+  "$bin" new lantern | python3 scripts/camera_size.py "$1" "$2" > "$work/lantern-$1.toml"
   "$bin" render "$work/lantern-$1.toml" --snow "$work/snow/snow.npy" --out "$work/r-$1" --mode full >/dev/null
   python3 -c "
 import json; r=json.load(open('$work/r-$1/report.json'))['stages']['render']
