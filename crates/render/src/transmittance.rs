@@ -124,26 +124,8 @@ impl TransmittanceGrid {
     /// Trilinear transmittance at a world point (corners outside the grid count as 1).
     #[inline]
     pub fn sample(&self, p: Vec3) -> f32 {
-        let d = self.spec.dims;
-        let f = self.spec.to_voxel(p) - Vec3::splat(0.5);
-        if !f.is_finite() {
-            return 1.0;
-        }
-        let (i0, w) = crate::volume::floor_frac(f);
-        let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
-        let get = |x: i64, y: i64, z: i64| -> f32 {
-            if x < 0 || y < 0 || z < 0 || x >= d.nx as i64 || y >= d.ny as i64 || z >= d.nz as i64 {
-                1.0
-            } else {
-                *self.t.get(x as usize, y as usize, z as usize)
-            }
-        };
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = lerp(get(x0, y0, z0), get(x0 + 1, y0, z0), w.x);
-        let c10 = lerp(get(x0, y0 + 1, z0), get(x0 + 1, y0 + 1, z0), w.x);
-        let c01 = lerp(get(x0, y0, z0 + 1), get(x0 + 1, y0, z0 + 1), w.x);
-        let c11 = lerp(get(x0, y0 + 1, z0 + 1), get(x0 + 1, y0 + 1, z0 + 1), w.x);
-        lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+        // Fully transmitting outside the grid.
+        crate::volume::trilinear_or(&self.t, &self.spec, p, 1.0)
     }
 
     /// Bytes held.

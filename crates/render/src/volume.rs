@@ -115,20 +115,27 @@ pub fn floor_frac(f: Vec3) -> ([i32; 3], Vec3) {
 /// grid the field is 0 (no snow).
 #[inline]
 pub fn trilinear(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3) -> f32 {
+    trilinear_or(grid, spec, p, 0.0)
+}
+
+/// Trilinear value of a voxel grid at a world point (voxel centres per `spec`), taking
+/// `outside` for voxels beyond the grid (and for non-finite points).
+#[inline]
+pub fn trilinear_or(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3, outside: f32) -> f32 {
     let d = grid.dims();
     let f = spec.to_voxel(p) - Vec3::splat(0.5);
     if !f.is_finite() {
-        return 0.0;
+        return outside;
     }
     let (i0, w) = floor_frac(f);
     let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
     if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= d.nx as i64 || y0 >= d.ny as i64 || z0 >= d.nz as i64
     {
-        return 0.0;
+        return outside;
     }
     let get = |x: i64, y: i64, z: i64| -> f32 {
         if x < 0 || y < 0 || z < 0 || x >= d.nx as i64 || y >= d.ny as i64 || z >= d.nz as i64 {
-            0.0
+            outside
         } else {
             *grid.get(x as usize, y as usize, z as usize)
         }
