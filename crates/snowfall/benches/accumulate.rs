@@ -4,30 +4,10 @@
 //! (set RAYON_NUM_THREADS=2 for the 2-core figure).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use snowscape_core::{NoProgress, Vec3};
-use snowscape_snowfall::testbed::lantern;
-use snowscape_snowfall::{SnowfallParams, Vortex, accumulate};
+use snowscape_core::NoProgress;
+use snowscape_snowfall::accumulate;
+use snowscape_snowfall::testbed::{bench_weather as weather, lantern};
 use std::time::Instant;
-
-fn weather(windy: bool) -> SnowfallParams {
-    let mut p = SnowfallParams {
-        cloud_temperature: -2.0,
-        ground_temperature: -1.0,
-        depth: 0.25,
-        ..Default::default()
-    };
-    if windy {
-        p.wind = Vec3::new(0.3, 0.0, 0.0);
-        p.vortex = vec![Vortex {
-            center: Vec3::new(0.0, 0.8, 0.0),
-            axis: Vec3::Z,
-            strength: 0.6,
-            radius: 0.3,
-            span: 0.0,
-        }];
-    }
-    p
-}
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("accumulate_lantern_25cm");

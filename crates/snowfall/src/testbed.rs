@@ -85,3 +85,26 @@ pub fn plate_on_post(size: Vec3, h: f32, w: f32, y_top: f32) -> SolidGrid {
     });
     s
 }
+
+/// The weather of the lantern benchmark (issue 4: 25 cm of snow), calm or with a 0.3 m/s
+/// wind and one vortex; shared by the criterion bench and the `acc_timing` example so both
+/// time the same case.
+pub fn bench_weather(windy: bool) -> crate::SnowfallParams {
+    let mut p = crate::SnowfallParams {
+        cloud_temperature: -2.0,
+        ground_temperature: -1.0,
+        depth: 0.25,
+        ..Default::default()
+    };
+    if windy {
+        p.wind = Vec3::new(0.3, 0.0, 0.0);
+        p.vortex = vec![crate::Vortex {
+            center: Vec3::new(0.0, 0.8, 0.0),
+            axis: Vec3::Z,
+            strength: 0.6,
+            radius: 0.3,
+            span: 0.0,
+        }];
+    }
+    p
+}
