@@ -77,6 +77,27 @@ for p in scripts/peers/*.py; do
   "$venv/bin/python" "$p" || echo "(peer $p failed)"
 done
 
+# ---- Mitsuba 3 peer (issue 3: "volpath, 16 spp, about 38 s for a similar 640x360 snow volume") ----
+# Renders the lantern's snow grid, solid grid, camera and sun with Mitsuba's volumetric path
+# tracer and prints its render seconds over our render stage's, both on this machine now.
+# Variant: MITSUBA_VARIANT (default scalar_rgb; llvm_ad_rgb needs a libLLVM newer than 15, named
+# by DRJIT_LIBLLVM_PATH). Minutes of work, so --quick leaves it out.
+if [ "${1:-}" != "--quick" ]; then
+  echo
+  echo "== peer mitsuba (volpath, ${MITSUBA_SPP:-16} spp, 640x360)"
+  if "$venv/bin/pip" install -q mitsuba pillow >/dev/null; then
+    "$bin" render "$work/lantern-640.toml" --snow "$work/snow/snow.npy" --out "$work/r-640-mi" \
+      --mode full >/dev/null
+    "$venv/bin/python" scripts/peers/mitsuba_snow.py --scene "$work/lantern-640.toml" \
+      --snow "$work/snow/snow.npy" --solid "$work/snow/solid.npy" --ours "$work/r-640-mi/report.json" \
+      --bin "$bin" --spp "${MITSUBA_SPP:-16}" --variant "${MITSUBA_VARIANT:-scalar_rgb}" \
+      --out "${MITSUBA_PNG:-$work/mitsuba.png}" || echo "(peer mitsuba failed)"
+  else
+    echo "(could not install mitsuba from PyPI; peer skipped)"
+  fi
+fi
+# ---- end of Mitsuba peer ----
+
 if [ "${1:-}" != "--quick" ]; then
   echo
   echo "== criterion benches (ours; compare with the peers above)"
