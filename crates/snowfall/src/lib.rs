@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod accumulate;
+mod columns;
 pub mod density;
 pub mod error;
 pub mod flake;

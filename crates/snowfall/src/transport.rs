@@ -16,12 +16,13 @@
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
 //! the path to tell whether snow placed meanwhile would have changed the flight.
 
+use crate::columns::Columns;
 use crate::flake::{Flake, normals3};
 use crate::habit::FlakeType;
 use crate::wind_grid::WindGrid;
 use glam::Vec3;
 use rand::RngExt;
-use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
+use snowscape_core::{Dims, GridSpec, rng::Rng};
 
 /// Flag of a path entry that is a brick column (not a voxel).
 pub(crate) const FAR: u32 = 1 << 31;
@@ -94,10 +95,13 @@ pub(crate) enum Landing {
 /// Everything a flight reads.
 pub(crate) struct Tracer<'a> {
     pub spec: GridSpec,
-    pub labels: &'a [u16],
+    /// Voxel indices below are in the column layout.
+    pub cols: Columns,
+    /// Solid flag per voxel.
+    pub solid: &'a [bool],
     pub count: &'a [u8],
     pub clear: &'a ClearMap,
-    /// Brick columns whose clearance is stale (stamped in batch `batch`), if re-tracing.
+    /// Brick columns whose clearance is stale (stamped `since` or later), if re-tracing.
     pub stale: Option<(&'a [u32], u32)>,
     pub wind: Option<&'a WindGrid>,
     pub flake: FlakeType,
@@ -206,7 +210,7 @@ impl Tracer<'_> {
             let col = inside.then(|| {
                 let (i, k) = (q.x as usize, q.z as usize);
                 let b = self.clear.brick_of(i, k);
-                let stale = self.stale.is_some_and(|(s, batch)| s[b] == batch);
+                let stale = self.stale.is_some_and(|(s, since)| s[b] >= since);
                 (
                     b,
                     if stale {
@@ -316,9 +320,10 @@ impl Tracer<'_> {
             first(frac.y, step.y) * inv.y,
             first(frac.z, step.z) * inv.z,
         );
-        let mut prev: Option<u32> = d
-            .contains(cell)
-            .then(|| d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32);
+        let mut prev: Option<u32> = d.contains(cell).then(|| {
+            self.cols
+                .index(cell.x as usize, cell.y as usize, cell.z as usize) as u32
+        });
         let mut guard = 0;
         while cell != end && guard < 100_000 {
             guard += 1;
@@ -347,8 +352,10 @@ impl Tracer<'_> {
                 prev = None;
                 continue;
             }
-            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
-            if self.labels[idx] != SolidGrid::AIR || self.count[idx] >= self.m {
+            let idx = self
+                .cols
+                .index(cell.x as usize, cell.y as usize, cell.z as usize);
+            if self.solid[idx] || self.count[idx] >= self.m {
                 return match prev {
                     Some(p) => Walk::Hit(p),
                     None => self.above_solid(cell),
@@ -370,8 +377,10 @@ impl Tracer<'_> {
     fn above_solid(&self, mut cell: glam::IVec3) -> Walk {
         let d = self.spec.dims;
         while (cell.y as usize) < d.ny {
-            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
-            if self.labels[idx] == SolidGrid::AIR && self.count[idx] < self.m {
+            let idx = self
+                .cols
+                .index(cell.x as usize, cell.y as usize, cell.z as usize);
+            if !self.solid[idx] && self.count[idx] < self.m {
                 return Walk::Hit(idx as u32);
             }
             cell.y += 1;
