@@ -23,6 +23,7 @@
 use crate::columns::Columns;
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
+use crate::flake::OuStep;
 use crate::habit::FlakeType;
 use crate::params::SnowfallParams;
 use crate::report::AccumulateReport;
@@ -63,7 +64,7 @@ pub enum Source {
 type Flights = (u64, Vec<(Landing, u32, u32)>, Vec<u32>);
 
 /// Parcels traced in parallel per batch.
-const BATCH: usize = 8192;
+const BATCH: usize = 2048;
 /// Parcels per parallel work item.
 const CHUNK: usize = 256;
 /// Parcels released per period of the wind.
@@ -189,7 +190,8 @@ pub fn accumulate_from(
         spec,
         wind: wind.as_ref(),
         flake,
-        dt_far: flake.flutter_tau,
+        // Two flutter correlation times: the flutter step is exact at any length.
+        dt_far: 2.0 * flake.flutter_tau,
         t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
         downwind,
         m,
@@ -207,8 +209,9 @@ pub fn accumulate_from(
     };
     let mut view_count = settler.state.count.clone();
     let mut view_top = settler.state.col_top.clone();
-    let n_batches = n_parcels.div_ceil(BATCH as u64);
-    let range = |b: u64| (b * BATCH as u64, ((b + 1) * BATCH as u64).min(n_parcels));
+    let bs = BATCH as u64;
+    let n_batches = n_parcels.div_ceil(bs);
+    let range = |b: u64| (b * bs, ((b + 1) * bs).min(n_parcels));
     // (batch, its clearance map, its flights) waiting to settle.
     let mut pending: Option<(u64, ClearMap, Vec<Flights>)> = None;
     for batch in 0..=n_batches {
@@ -317,6 +320,7 @@ impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
             wind: self.wind,
             flake: self.flake,
             dt_far: self.dt_far,
+            ou_far: OuStep::new(self.dt_far, self.flake.flutter_tau),
             t_max: self.t_max,
             downwind: self.downwind,
             m: self.m,
@@ -449,7 +453,7 @@ fn fall_drift(field: &VortexField, flake: &FlakeType, top: f32, bottom: f32) -> 
         if f.x.y <= ground {
             break;
         }
-        f.step(field.mean_velocity(f.x), &still, dt, Vec3::ZERO);
+        f.step(field.mean_velocity(f.x), &still, dt, Vec3::ZERO, Vec3::ZERO);
     }
     Vec3::new(f.x.x, 0.0, f.x.z)
 }

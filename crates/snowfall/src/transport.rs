@@ -8,16 +8,18 @@
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
 //! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to
-//! the flutter's correlation time, and three wind cells; the wind is read at the step's
-//! predicted midpoint, which keeps such steps second-order accurate). Near surfaces a step
-//! crosses one wind cell (3 voxels in still air) and every voxel on it is tested.
+//! two flutter correlation times, whose statistics the exact flutter step keeps, and six
+//! wind cells; the wind is read at the step's predicted midpoint, which keeps such steps
+//! second-order accurate). A far step that ends below the clearance walks only its part
+//! below it. Near surfaces a step crosses one wind cell (3 voxels in still air) and every
+//! voxel on it is tested.
 //!
 //! The flight records what it relied on ("path"): each voxel it walked through (all empty),
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
 //! the path to tell whether snow placed meanwhile would have changed the flight.
 
 use crate::columns::Columns;
-use crate::flake::{Flake, normals3};
+use crate::flake::{Flake, OuStep, normals3};
 use crate::habit::FlakeType;
 use crate::wind_grid::WindGrid;
 use glam::Vec3;
@@ -31,7 +33,7 @@ pub(crate) const BRICK: usize = 8;
 /// Margin of the clearance above the highest material, voxels.
 const MARGIN: u16 = 2;
 /// Longest far step, in wind cells crossed.
-const FAR_CELLS: f32 = 3.0;
+const FAR_CELLS: f32 = 6.0;
 
 /// Heights above which each brick column's neighbourhood is empty.
 pub(crate) struct ClearMap {
@@ -107,6 +109,8 @@ pub(crate) struct Tracer<'a> {
     pub flake: FlakeType,
     /// Longest step in open air, seconds.
     pub dt_far: f32,
+    /// The flutter coefficients of a step of `dt_far`.
+    pub ou_far: OuStep,
     /// Time after which the wind and flutter are switched off (the parcel falls straight).
     pub t_max: f32,
     /// Per axis x, z (indices 0 and 2): +1 / −1 when the mean wind blows out through the
@@ -245,14 +249,23 @@ impl Tracer<'_> {
             // The wind at the step's predicted midpoint (second order in dt, so a far step
             // may span several wind cells).
             let u = self.wind_at(f.x + 0.5 * dt * f.v, rel.t0 + t + 0.5 * dt);
-            let xi = if ft.flutter_sigma > 0.0 {
-                normals3(rng.random(), rng.random())
+            let (xi, eta) = if ft.flutter_sigma > 0.0 {
+                (
+                    normals3(rng.random(), rng.random()),
+                    normals3(rng.random(), rng.random()),
+                )
             } else {
-                Vec3::ZERO
+                (Vec3::ZERO, Vec3::ZERO)
             };
-            f.step(u, &ft, dt, xi);
+            let ou = if dt == self.dt_far {
+                self.ou_far
+            } else {
+                OuStep::new(dt, ft.flutter_tau)
+            };
+            f.step_with(u, &ft, dt, ou, xi, eta);
             t += dt;
             let q1 = self.spec.to_voxel(f.x);
+            let mut walk_from = self.spec.to_voxel(x0);
             // A far step needs no voxel walk when it ends above the same clearance.
             if far_ok {
                 match col {
@@ -268,19 +281,22 @@ impl Tracer<'_> {
                         // Entered the grid from outside: walk the segment.
                     }
                     Some((b, c)) => {
-                        if q1.y >= c
-                            && (q1.x - q.x).abs() <= BRICK as f32
-                            && (q1.z - q.z).abs() <= BRICK as f32
+                        if (q1.x - q.x).abs() <= BRICK as f32 && (q1.z - q.z).abs() <= BRICK as f32
                         {
                             if path.last() != Some(&(FAR | b as u32)) {
                                 path.push(FAR | b as u32);
                             }
-                            continue;
+                            if q1.y >= c {
+                                continue;
+                            }
+                            // Ends below the clearance: only the part below it is walked.
+                            let s = (q.y - c) / (q.y - q1.y);
+                            walk_from = q + (q1 - q) * s.clamp(0.0, 1.0);
                         }
                     }
                 }
             }
-            match self.walk(self.spec.to_voxel(x0), q1, path) {
+            match self.walk(walk_from, q1, path) {
                 Walk::Free => {}
                 Walk::Hit(v) => return Landing::Voxel(v),
                 Walk::Escaped => return Landing::Escaped,

@@ -30,8 +30,12 @@ pub struct WindGrid {
     pub spec: GridSpec,
     /// Time between frames, seconds.
     pub dt_frame: f32,
-    /// Velocities per frame, C order over `spec.dims`.
-    pub frames: Vec<Vec<Vec3>>,
+    /// Velocities per frame, C order over `spec.dims`, quantised: velocity = `scale` × the
+    /// integers (half the bytes of f32, so more of a period's frames stay in cache; the
+    /// step is below 1e-4 of the fastest wind).
+    pub frames: Vec<Vec<[i16; 3]>>,
+    /// Metres per second per quantisation step.
+    pub scale: f32,
     /// Solid flag per coarse cell.
     pub solid: Vec<bool>,
     /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
@@ -67,7 +71,7 @@ impl WindGridOptions {
     /// Bytes the grid holds.
     pub fn bytes(&self, spec: &GridSpec) -> u64 {
         let d = coarse_spec(spec, self.cell).dims;
-        (d.len() as u64) * (12 * self.frames as u64 + 40)
+        (d.len() as u64) * (6 * self.frames as u64 + 12 * 2 + 40)
     }
 }
 
@@ -140,10 +144,26 @@ impl WindGrid {
                 .collect();
             frames.push(frame);
         }
+        // Quantise with one scale for all frames.
+        let u_max = frames
+            .iter()
+            .flat_map(|f| f.iter())
+            .map(|u| u.abs().max_element())
+            .fold(0.0f32, f32::max);
+        let scale = if u_max > 0.0 { u_max / 32000.0 } else { 1.0 };
+        let frames = frames
+            .into_iter()
+            .map(|f| {
+                f.into_iter()
+                    .map(|u| (u / scale).round().to_array().map(|c| c as i16))
+                    .collect()
+            })
+            .collect();
         WindGrid {
             spec,
             dt_frame: opt.dt_frame,
             frames,
+            scale,
             solid: cells,
             projection_residual,
         }
@@ -172,12 +192,15 @@ impl WindGrid {
         let k0 = (q.z as usize).min(d.nz - 2);
         let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
         let u = &self.frames[f];
-        let at = |i: usize, j: usize, k: usize| u[(i * d.ny + j) * d.nz + k];
+        let at = |i: usize, j: usize, k: usize| {
+            let [a, b, c] = u[(i * d.ny + j) * d.nz + k];
+            Vec3::new(a as f32, b as f32, c as f32)
+        };
         let x00 = at(i0, j0, k0).lerp(at(i0 + 1, j0, k0), t.x);
         let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
         let x10 = at(i0, j0 + 1, k0).lerp(at(i0 + 1, j0 + 1, k0), t.x);
         let x11 = at(i0, j0 + 1, k0 + 1).lerp(at(i0 + 1, j0 + 1, k0 + 1), t.x);
-        x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
+        self.scale * x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
     }
 
     /// Trilinear velocity at `p` and time `t`, linear between frames.
