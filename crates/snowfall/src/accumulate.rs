@@ -23,7 +23,7 @@
 use crate::columns::Columns;
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
-use crate::flake::OuStep;
+use crate::flake::OuTable;
 use crate::habit::FlakeType;
 use crate::params::SnowfallParams;
 use crate::report::AccumulateReport;
@@ -192,6 +192,7 @@ pub fn accumulate_from(
         flake,
         // Two flutter correlation times: the flutter step is exact at any length.
         dt_far: 2.0 * flake.flutter_tau,
+        ou: OuTable::new(2.0 * flake.flutter_tau, flake.flutter_tau),
         t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
         downwind,
         m,
@@ -291,6 +292,8 @@ struct Flying<'a, R> {
     flake: FlakeType,
     /// Longest step in open air, seconds.
     dt_far: f32,
+    /// Flutter coefficients for steps up to `dt_far`.
+    ou: OuTable,
     /// Wind and flutter end after this flight time, seconds.
     t_max: f32,
     downwind: Vec3,
@@ -320,7 +323,7 @@ impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
             wind: self.wind,
             flake: self.flake,
             dt_far: self.dt_far,
-            ou_far: OuStep::new(self.dt_far, self.flake.flutter_tau),
+            ou: &self.ou,
             t_max: self.t_max,
             downwind: self.downwind,
             m: self.m,

@@ -100,6 +100,48 @@ impl OuStep {
     }
 }
 
+/// Steps per octave in [`OuTable`].
+const OU_PER_OCTAVE: usize = 8;
+/// Octaves below the longest step that [`OuTable`] covers.
+const OU_OCTAVES: usize = 12;
+
+/// [`OuStep`]s tabulated for steps dt_max · 2^(−i/8), so a flight picks its step from the
+/// table instead of evaluating exponentials each time (a step is at most 9 % shorter than
+/// asked for).
+#[derive(Clone, Debug)]
+pub struct OuTable {
+    dt: Vec<f32>,
+    ou: Vec<OuStep>,
+    tau_f: f32,
+}
+
+impl OuTable {
+    /// The table for steps up to `dt_max` and correlation time `tau_f`.
+    pub fn new(dt_max: f32, tau_f: f32) -> OuTable {
+        let dt: Vec<f32> = (0..OU_PER_OCTAVE * OU_OCTAVES)
+            .map(|i| dt_max * (-(i as f32) / OU_PER_OCTAVE as f32).exp2())
+            .collect();
+        let ou = dt.iter().map(|&d| OuStep::new(d, tau_f)).collect();
+        OuTable { dt, ou, tau_f }
+    }
+
+    /// The longest tabulated step no longer than `dt` (or `dt` itself below the table) and
+    /// its coefficients.
+    #[inline]
+    pub fn at_most(&self, dt: f32) -> (f32, OuStep) {
+        let dt_max = self.dt[0];
+        if dt >= dt_max {
+            return (dt_max, self.ou[0]);
+        }
+        let i = ((dt_max / dt).log2() * OU_PER_OCTAVE as f32).ceil() as usize;
+        match (self.dt.get(i), self.ou.get(i)) {
+            (Some(&d), Some(&ou)) if d <= dt => (d, ou),
+            (Some(_), Some(_)) if i + 1 < self.dt.len() => (self.dt[i + 1], self.ou[i + 1]),
+            _ => (dt, OuStep::new(dt, self.tau_f)),
+        }
+    }
+}
+
 /// [`OuStep`]'s coefficients as (ρ, k_ξ, k_mean, k_η). Var I = 2x − 3 + 4ρ − ρ² vanishes
 /// like 2x³/3 and would cancel away in f32, so below x = 0.5 it is summed from its series.
 #[inline]
@@ -290,5 +332,16 @@ mod tests {
             (a.3 - b.3).abs() < 0.01 * b.3 && (a.1 - b.1).abs() < 0.01 * b.1,
             "{a:?} {b:?}"
         );
+    }
+
+    #[test]
+    fn ou_table_gives_a_step_no_longer_than_asked_and_close_to_it() {
+        let t = OuTable::new(0.6, 0.3);
+        for dt in [0.6f32, 0.59, 0.3, 0.1234, 0.01, 0.0009, 1e-5] {
+            let (d, ou) = t.at_most(dt);
+            assert!(d <= dt && d > dt / 1.1, "{dt} -> {d}");
+            assert_eq!(ou, OuStep::new(d, 0.3));
+        }
+        assert_eq!(t.at_most(5.0).0, 0.6);
     }
 }

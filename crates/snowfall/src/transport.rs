@@ -19,7 +19,7 @@
 //! the path to tell whether snow placed meanwhile would have changed the flight.
 
 use crate::columns::Columns;
-use crate::flake::{Flake, OuStep, normals3};
+use crate::flake::{Flake, OuTable, normals3};
 use crate::habit::FlakeType;
 use crate::wind_grid::WindGrid;
 use glam::Vec3;
@@ -109,8 +109,8 @@ pub(crate) struct Tracer<'a> {
     pub flake: FlakeType,
     /// Longest step in open air, seconds.
     pub dt_far: f32,
-    /// The flutter coefficients of a step of `dt_far`.
-    pub ou_far: OuStep,
+    /// Flutter coefficients of the steps flights take.
+    pub ou: &'a OuTable,
     /// Time after which the wind and flutter are switched off (the parcel falls straight).
     pub t_max: f32,
     /// Per axis x, z (indices 0 and 2): +1 / −1 when the mean wind blows out through the
@@ -245,6 +245,8 @@ impl Tracer<'_> {
                     3.0 * h / speed
                 }
             };
+            // The step as tabulated (at most 9 % shorter), with its flutter coefficients.
+            let (dt, ou) = self.ou.at_most(dt);
             let x0 = f.x;
             // The wind at the step's predicted midpoint (second order in dt, so a far step
             // may span several wind cells).
@@ -256,11 +258,6 @@ impl Tracer<'_> {
                 )
             } else {
                 (Vec3::ZERO, Vec3::ZERO)
-            };
-            let ou = if dt == self.dt_far {
-                self.ou_far
-            } else {
-                OuStep::new(dt, ft.flutter_tau)
             };
             f.step_with(u, &ft, dt, ou, xi, eta);
             t += dt;
