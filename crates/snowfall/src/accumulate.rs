@@ -190,9 +190,9 @@ pub fn accumulate_from(
         spec,
         wind: wind.as_ref(),
         flake,
-        // Two flutter correlation times: the flutter step is exact at any length.
-        dt_far: 2.0 * flake.flutter_tau,
-        ou: OuTable::new(2.0 * flake.flutter_tau, flake.flutter_tau),
+        // One flutter correlation time (longer steps walk more voxels than they save).
+        dt_far: flake.flutter_tau,
+        ou: OuTable::new(flake.flutter_tau, flake.flutter_tau),
         t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
         downwind,
         m,

@@ -8,8 +8,7 @@
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
 //! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to
-//! two flutter correlation times, whose statistics the exact flutter step keeps, and six
-//! wind cells; the wind is read at the step's predicted midpoint, which keeps such steps
+//! one flutter correlation time, and three wind cells; the wind is read at the step's predicted midpoint, which keeps such steps
 //! second-order accurate). A far step that ends below the clearance walks only its part
 //! below it. Near surfaces a step crosses one wind cell (3 voxels in still air) and every
 //! voxel on it is tested.
@@ -33,7 +32,7 @@ pub(crate) const BRICK: usize = 8;
 /// Margin of the clearance above the highest material, voxels.
 const MARGIN: u16 = 2;
 /// Longest far step, in wind cells crossed.
-const FAR_CELLS: f32 = 6.0;
+const FAR_CELLS: f32 = 3.0;
 
 /// Heights above which each brick column's neighbourhood is empty.
 pub(crate) struct ClearMap {
