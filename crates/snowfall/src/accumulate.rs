@@ -7,23 +7,19 @@
 //! snowfall is even; with a mean wind the release plane is shifted upwind by the wind's drift
 //! over the fall, and parcels enter through the upwind side.
 //!
-//! **Parallel and deterministic.** Parcels go in batches, pipelined: while batch n − 1
-//! settles on one thread (one parcel after another, in index order), the flights of batch n
-//! are traced in parallel against the grid as it was after batch n − 2 (parcel p's randomness
-//! is `rng::stream(seed, "accumulate", p)`). A parcel whose recorded path crossed a voxel
-//! that has received snow since, or used a clearance that such snow invalidated, is traced
-//! again at its turn against the live grid. So a parcel flies through the grid as it is when
-//! it settles, and the grid depends only on the seed, never on the thread count. (One
-//! approximation: a flight that ended on partly filled snow which filled meanwhile settles
-//! on top of it rather than being traced again.)
+//! **Parallel and deterministic.** Parcels go in batches. Within a batch every flight is
+//! traced in parallel against the grid as it was at the batch's start (parcel p's randomness
+//! is `rng::stream(seed, "accumulate", p)`); then the parcels settle one after another in
+//! index order. A parcel whose recorded path crossed a voxel that received snow earlier in
+//! the batch, or used a clearance that such snow invalidated, is traced again at its turn,
+//! against the grid as it then is. So the grid is exactly what a one-parcel-at-a-time run
+//! gives, for any thread count.
 //!
 //! **Mass.** Every parcel is either settled (counted in the grid) or escaped (left through a
 //! side or the bottom): launched = settled + escaped, exactly.
 
-use crate::columns::Columns;
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
-use crate::flake::OuTable;
 use crate::habit::FlakeType;
 use crate::params::SnowfallParams;
 use crate::report::AccumulateReport;
@@ -64,7 +60,7 @@ pub enum Source {
 type Flights = (u64, Vec<(Landing, u32, u32)>, Vec<u32>);
 
 /// Parcels traced in parallel per batch.
-const BATCH: usize = 2048;
+const BATCH: usize = 8192;
 /// Parcels per parallel work item.
 const CHUNK: usize = 256;
 /// Parcels released per period of the wind.
@@ -110,8 +106,7 @@ pub fn accumulate_from(
     let m = p.parcels_per_voxel.clamp(2, 8) as u8;
     let flake = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
     let rules = SnowRules::from_ground(p.ground_temperature);
-    let solid_col = crate::snow::solid_columns(solid);
-    let state = SnowState::new(d, &solid_col, VoxelRules::new(&rules, h, m));
+    let mut state = SnowState::new(solid, VoxelRules::new(&rules, h, m));
 
     // The wind: vortex field sampled on a coarse grid (none in still air).
     let mut field = VortexField::for_solid(&p, solid, seed);
@@ -181,78 +176,111 @@ pub fn accumulate_from(
         }
     };
 
-    // Batches, pipelined: the flights of batch n are traced in parallel while batch n − 1
-    // settles (in index order) on one thread, so the serial settling hides behind tracing.
-    // Batch n is traced against the grid as it was after batch n − 2 (the "view"), and a
-    // flight that snow of batches n − 1 or n would change is traced again at its turn.
-    let n_bricks = d.nx.div_ceil(crate::transport::BRICK) * d.nz.div_ceil(crate::transport::BRICK);
-    let ctx = Flying {
-        spec,
-        wind: wind.as_ref(),
-        flake,
-        // One flutter correlation time (longer steps walk more voxels than they save).
-        dt_far: flake.flutter_tau,
-        ou: OuTable::new(flake.flutter_tau, flake.flutter_tau),
-        t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
-        downwind,
-        m,
-        seed,
-        release: &release,
-    };
-    let mut settler = Settler {
-        state,
-        // Per brick column: the last batch (from 1) whose snow rose above its clearance.
-        stamps: vec![0u32; n_bricks],
-        settled: 0,
-        escaped: 0,
-        retraced: 0,
-        changed: Vec::new(),
-    };
-    let mut view_count = settler.state.count.clone();
-    let mut view_top = settler.state.col_top.clone();
-    let bs = BATCH as u64;
-    let n_batches = n_parcels.div_ceil(bs);
-    let range = |b: u64| (b * bs, ((b + 1) * bs).min(n_parcels));
-    // (batch, its clearance map, its flights) waiting to settle.
-    let mut pending: Option<(u64, ClearMap, Vec<Flights>)> = None;
-    for batch in 0..=n_batches {
-        let clear = ClearMap::build(d, &view_top);
-        let (traced, ()) = rayon::join(
-            || {
-                (batch < n_batches).then(|| {
-                    let tracer = ctx.tracer(&solid_col, &view_count, &view_top, &clear, None);
-                    let (b0, b1) = range(batch);
-                    trace_batch(&ctx, &tracer, b0, b1)
-                })
-            },
-            || {
-                if let Some((b, clear_b, flights)) = pending.take() {
-                    settler.settle_batch(&ctx, b, &clear_b, flights);
+    // Batches: parallel flights, then settling in index order.
+    let mut stamps = vec![
+        u32::MAX;
+        d.nx.div_ceil(crate::transport::BRICK)
+            * d.nz.div_ceil(crate::transport::BRICK)
+    ];
+    let (mut settled, mut escaped, mut retraced) = (0u64, 0u64, 0u64);
+    let t_max = 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period;
+    let dt_far = flake.flutter_tau;
+    let n_batches = n_parcels.div_ceil(BATCH as u64);
+    for batch in 0..n_batches {
+        let b0 = batch * BATCH as u64;
+        let b1 = (b0 + BATCH as u64).min(n_parcels);
+        let clear = ClearMap::build(d, &state.col_top);
+        let tracer = Tracer {
+            spec,
+            labels: solid.labels.as_slice(),
+            count: &state.count,
+            clear: &clear,
+            stale: None,
+            wind: wind.as_ref(),
+            flake,
+            dt_far,
+            t_max,
+            downwind,
+            m,
+            col_top: &state.col_top,
+        };
+        // Flights, in parallel against the grid at the batch's start.
+        let chunks: Vec<Flights> = (b0..b1)
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|c0| {
+                let c1 = (c0 + CHUNK as u64).min(b1);
+                let mut path = Vec::with_capacity(64 * CHUNK);
+                let mut out = Vec::with_capacity((c1 - c0) as usize);
+                for pi in c0..c1 {
+                    let mut r = rng::stream(seed, "accumulate", pi);
+                    let rel = release(pi, &mut r);
+                    let start = path.len() as u32;
+                    let landing = tracer.trace(rel, &mut r, &mut path);
+                    out.push((landing, start, path.len() as u32));
                 }
-            },
-        );
-        // The view catches up with the batch just settled.
-        for &idx in &settler.changed {
-            view_count[idx as usize] = settler.state.count[idx as usize];
-            let col = idx as usize / d.ny;
-            view_top[col] = settler.state.col_top[col];
+                (c0, out, path)
+            })
+            .collect();
+        // Settling, in index order; re-trace flights that snow of this batch would change.
+        let stamp = batch as u32;
+        let mut retrace_path = Vec::new();
+        for (c0, out, path) in chunks {
+            for (n, (landing, s, e)) in out.into_iter().enumerate() {
+                let pi = c0 + n as u64;
+                let stale = path[s as usize..e as usize].iter().any(|&v| {
+                    if v & FAR != 0 {
+                        stamps[(v & !FAR) as usize] == stamp
+                    } else {
+                        Landing::Voxel(v) != landing && state.count[v as usize] > 0
+                    }
+                });
+                let landing = if stale {
+                    retraced += 1;
+                    let tracer = Tracer {
+                        spec,
+                        labels: solid.labels.as_slice(),
+                        count: &state.count,
+                        clear: &clear,
+                        stale: Some((&stamps, stamp)),
+                        wind: wind.as_ref(),
+                        flake,
+                        dt_far,
+                        t_max,
+                        downwind,
+                        m,
+                        col_top: &state.col_top,
+                    };
+                    let mut r = rng::stream(seed, "accumulate", pi);
+                    let rel = release(pi, &mut r);
+                    retrace_path.clear();
+                    tracer.trace(rel, &mut r, &mut retrace_path)
+                } else {
+                    landing
+                };
+                match landing {
+                    Landing::Escaped => escaped += 1,
+                    Landing::Voxel(v) => match state.settle(v as usize, pi, seed) {
+                        Settled::Escaped => escaped += 1,
+                        Settled::Into { idx, first } => {
+                            settled += 1;
+                            if first {
+                                // New snow: stamp the clearances it rises through.
+                                let (i, j, k) = d.coords(idx);
+                                for b in clear.around(i, k) {
+                                    if (j + 1) as u16 > clear.clear[b] {
+                                        stamps[b] = stamp;
+                                    }
+                                }
+                            }
+                        }
+                    },
+                }
+            }
         }
-        settler.changed.clear();
-        if let Some(flights) = traced {
-            pending = Some((batch, clear, flights));
-        }
-        progress.set(
-            (range(batch.min(n_batches.saturating_sub(1))).1 as f32 / n_parcels.max(1) as f32)
-                .min(1.0),
-        );
+        progress.set((b1 as f32 / n_parcels.max(1) as f32).min(1.0));
     }
-    let Settler {
-        state,
-        settled,
-        escaped,
-        retraced,
-        ..
-    } = settler;
 
     let snow = state.fill();
     let report = AccumulateReport::new(
@@ -285,162 +313,6 @@ pub(crate) struct AccumulateCounts {
     pub parcels_per_voxel: u8,
 }
 
-/// What every flight of one accumulation shares.
-struct Flying<'a, R> {
-    spec: GridSpec,
-    wind: Option<&'a WindGrid>,
-    flake: FlakeType,
-    /// Longest step in open air, seconds.
-    dt_far: f32,
-    /// Flutter coefficients for steps up to `dt_far`.
-    ou: OuTable,
-    /// Wind and flutter end after this flight time, seconds.
-    t_max: f32,
-    downwind: Vec3,
-    m: u8,
-    seed: u64,
-    /// Parcel index → its start.
-    release: &'a R,
-}
-
-impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
-    /// A tracer over counts `count` and column tops `col_top` (of `state`'s layout).
-    fn tracer<'t>(
-        &'t self,
-        solid: &'t [bool],
-        count: &'t [u8],
-        col_top: &'t [u16],
-        clear: &'t ClearMap,
-        stale: Option<(&'t [u32], u32)>,
-    ) -> Tracer<'t> {
-        Tracer {
-            spec: self.spec,
-            cols: Columns::new(self.spec.dims),
-            solid,
-            count,
-            clear,
-            stale,
-            wind: self.wind,
-            flake: self.flake,
-            dt_far: self.dt_far,
-            ou: &self.ou,
-            t_max: self.t_max,
-            downwind: self.downwind,
-            m: self.m,
-            col_top,
-        }
-    }
-
-    /// Parcel `pi`'s random stream after its release has been drawn, and the release.
-    fn start(&self, pi: u64) -> (Release, rng::Rng) {
-        let mut r = rng::stream(self.seed, "accumulate", pi);
-        let rel = (self.release)(pi, &mut r);
-        (rel, r)
-    }
-}
-
-/// Flights of parcels b0..b1, traced in parallel work items of [`CHUNK`].
-fn trace_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
-    ctx: &Flying<'_, R>,
-    tracer: &Tracer<'_>,
-    b0: u64,
-    b1: u64,
-) -> Vec<Flights> {
-    (b0..b1)
-        .step_by(CHUNK)
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|c0| {
-            let c1 = (c0 + CHUNK as u64).min(b1);
-            let mut path = Vec::with_capacity(64 * CHUNK);
-            let mut out = Vec::with_capacity((c1 - c0) as usize);
-            for pi in c0..c1 {
-                let (rel, mut r) = ctx.start(pi);
-                let start = path.len() as u32;
-                let landing = tracer.trace(rel, &mut r, &mut path);
-                out.push((landing, start, path.len() as u32));
-            }
-            (c0, out, path)
-        })
-        .collect()
-}
-
-/// The serial half of the pipeline: the live snow grid and its bookkeeping.
-struct Settler<'a> {
-    state: SnowState<'a>,
-    /// Per brick column: the last batch (numbered from 1) whose snow rose above its clearance.
-    stamps: Vec<u32>,
-    settled: u64,
-    escaped: u64,
-    retraced: u64,
-    /// Voxels that received snow since the view was last brought up to date.
-    changed: Vec<u32>,
-}
-
-impl Settler<'_> {
-    /// Settles the flights of batch `batch` (traced with clearance map `clear`, against the
-    /// grid after batch − 2) in parcel order; a flight that snow settled since would have
-    /// changed is traced again against the live grid.
-    fn settle_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
-        &mut self,
-        ctx: &Flying<'_, R>,
-        batch: u64,
-        clear: &ClearMap,
-        flights: Vec<Flights>,
-    ) {
-        let stamp = batch as u32 + 1;
-        // Snow of batches batch − 1 and batch is newer than the view the flights saw.
-        let since = stamp.saturating_sub(1).max(1);
-        let mut retrace_path = Vec::new();
-        for (c0, out, path) in flights {
-            for (n, (landing, s, e)) in out.into_iter().enumerate() {
-                let pi = c0 + n as u64;
-                let stale = path[s as usize..e as usize].iter().any(|&v| {
-                    if v & FAR != 0 {
-                        self.stamps[(v & !FAR) as usize] >= since
-                    } else {
-                        Landing::Voxel(v) != landing && self.state.count[v as usize] > 0
-                    }
-                });
-                let landing = if stale {
-                    self.retraced += 1;
-                    let tracer = ctx.tracer(
-                        self.state.solid,
-                        &self.state.count,
-                        &self.state.col_top,
-                        clear,
-                        Some((&self.stamps, since)),
-                    );
-                    let (rel, mut r) = ctx.start(pi);
-                    retrace_path.clear();
-                    tracer.trace(rel, &mut r, &mut retrace_path)
-                } else {
-                    landing
-                };
-                match landing {
-                    Landing::Escaped => self.escaped += 1,
-                    Landing::Voxel(v) => match self.state.settle(v as usize, pi, ctx.seed) {
-                        Settled::Escaped => self.escaped += 1,
-                        Settled::Into { idx, first } => {
-                            self.settled += 1;
-                            self.changed.push(idx as u32);
-                            if first {
-                                // New snow: stamp the clearances it rises through.
-                                let (i, j, k) = self.state.cols.coords(idx);
-                                for b in clear.around(i, k) {
-                                    if (j + 1) as u16 > clear.clear[b] {
-                                        self.stamps[b] = stamp;
-                                    }
-                                }
-                            }
-                        }
-                    },
-                }
-            }
-        }
-    }
-}
-
 /// Sideways drift of a flake falling in the free-air mean wind from `top` to the ground
 /// (or the domain's bottom): the release plane is shifted upwind by this much.
 fn fall_drift(field: &VortexField, flake: &FlakeType, top: f32, bottom: f32) -> Vec3 {
@@ -456,7 +328,7 @@ fn fall_drift(field: &VortexField, flake: &FlakeType, top: f32, bottom: f32) -> 
         if f.x.y <= ground {
             break;
         }
-        f.step(field.mean_velocity(f.x), &still, dt, Vec3::ZERO, Vec3::ZERO);
+        f.step(field.mean_velocity(f.x), &still, dt, Vec3::ZERO);
     }
     Vec3::new(f.x.x, 0.0, f.x.z)
 }

@@ -9,8 +9,6 @@
 //! - [`flake`]: one flake's equation of motion with implicit drag and flutter;
 //! - [`accumulate`]: parcels released, flown and settled into the snow grid;
 //! - [`snow`]: the stability rules (support, lateral hold, repose, sliding);
-//! - `columns` and `transport` (internal): the accumulator's column-major working layout, and
-//!   one parcel's flight with exact voxel collisions;
 //! - [`report`]: the figures for `report.json`;
 //! - [`testbed`]: solid grids of test and benchmark scenes (plate, roof, wall, lantern).
 //!
@@ -19,7 +17,6 @@
 #![warn(missing_docs)]
 
 pub mod accumulate;
-mod columns;
 pub mod density;
 pub mod error;
 pub mod flake;

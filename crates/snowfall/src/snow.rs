@@ -26,7 +26,6 @@
 //! satisfies, when placed and forever after (snow is never removed): supported below, or held
 //! by `k` side neighbours (solid, or full snow supported from below) with o ≤ o_max ([`stability_violations`] checks this).
 
-use crate::columns::Columns;
 use crate::density::SnowRules;
 use snowscape_core::{Dims, Grid3, SolidGrid, rng};
 
@@ -79,13 +78,10 @@ pub(crate) enum Settled {
     Escaped,
 }
 
-/// The snow being built: parcel counts, overhang distances and column tops, all in the
-/// column layout ([`Columns`]).
+/// The snow being built: parcel counts, overhang distances and column tops.
 pub(crate) struct SnowState<'a> {
+    pub solid: &'a SolidGrid,
     pub dims: Dims,
-    pub cols: Columns,
-    /// Solid flag per voxel.
-    pub solid: &'a [bool],
     pub count: Vec<u8>,
     pub over: Vec<u8>,
     /// Per column (i·nz + k): one above the highest solid or snow voxel (0 = none).
@@ -95,23 +91,23 @@ pub(crate) struct SnowState<'a> {
     pub forced: u64,
 }
 
-/// The solid flags of `solid` in the column layout.
-pub(crate) fn solid_columns(solid: &SolidGrid) -> Vec<bool> {
-    Columns::new(solid.spec.dims).gather(&solid.labels, |&l| l != SolidGrid::AIR)
-}
-
 impl<'a> SnowState<'a> {
-    /// No snow yet over `solid` (the flags of [`solid_columns`]) of size `dims`.
-    pub fn new(dims: Dims, solid: &'a [bool], rules: VoxelRules) -> Self {
-        let cols = Columns::new(dims);
-        let col_top = solid
-            .chunks(dims.ny.max(1))
-            .map(|c| c.iter().rposition(|&s| s).map_or(0, |j| (j + 1) as u16))
-            .collect();
+    pub fn new(solid: &'a SolidGrid, rules: VoxelRules) -> Self {
+        let dims = solid.spec.dims;
+        let mut col_top = vec![0u16; dims.nx * dims.nz];
+        for i in 0..dims.nx {
+            for k in 0..dims.nz {
+                for j in (0..dims.ny).rev() {
+                    if solid.is_solid(i, j, k) {
+                        col_top[i * dims.nz + k] = (j + 1) as u16;
+                        break;
+                    }
+                }
+            }
+        }
         SnowState {
-            dims,
-            cols,
             solid,
+            dims,
             count: vec![0; dims.len()],
             over: vec![0; dims.len()],
             col_top,
@@ -122,12 +118,12 @@ impl<'a> SnowState<'a> {
 
     #[inline(always)]
     fn idx(&self, i: usize, j: usize, k: usize) -> usize {
-        self.cols.index(i, j, k)
+        self.dims.index(i, j, k)
     }
 
     #[inline(always)]
     fn is_solid_idx(&self, idx: usize) -> bool {
-        self.solid[idx]
+        self.solid.labels.as_slice()[idx] != SolidGrid::AIR
     }
 
     /// Solid or full snow.
@@ -208,7 +204,7 @@ impl<'a> SnowState<'a> {
     /// Settles parcel `p` that arrived at voxel `start` (free or holding some snow).
     pub fn settle(&mut self, start: usize, p: u64, seed: u64) -> Settled {
         let m = self.rules.m as f32;
-        let (mut i, mut j, mut k) = self.cols.coords(start);
+        let (mut i, mut j, mut k) = self.dims.coords(start);
         // A full voxel takes no more: start on top of it.
         while self.occupied(self.idx(i, j, k)) {
             if j + 1 >= self.dims.ny {
@@ -368,10 +364,11 @@ impl<'a> SnowState<'a> {
         Settled::Into { idx: c, first }
     }
 
-    /// The fill fraction grid (C order).
+    /// The fill fraction grid.
     pub fn fill(&self) -> Grid3<f32> {
         let inv = 1.0 / self.rules.m as f32;
-        self.cols.scatter(&self.count, |&c| c as f32 * inv)
+        let data = self.count.iter().map(|&c| c as f32 * inv).collect();
+        Grid3::from_vec(self.dims, data).unwrap_or_else(|| Grid3::new(self.dims))
     }
 }
 

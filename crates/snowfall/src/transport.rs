@@ -8,22 +8,20 @@
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
 //! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to
-//! one flutter correlation time, and three wind cells; the wind is read at the step's predicted midpoint, which keeps such steps
-//! second-order accurate). A far step that ends below the clearance walks only its part
-//! below it. Near surfaces a step crosses one wind cell (3 voxels in still air) and every
-//! voxel on it is tested.
+//! the flutter's correlation time, and three wind cells; the wind is read at the step's
+//! predicted midpoint, which keeps such steps second-order accurate). Near surfaces a step
+//! crosses one wind cell (3 voxels in still air) and every voxel on it is tested.
 //!
 //! The flight records what it relied on ("path"): each voxel it walked through (all empty),
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
 //! the path to tell whether snow placed meanwhile would have changed the flight.
 
-use crate::columns::Columns;
-use crate::flake::{Flake, OuTable, normals3};
+use crate::flake::{Flake, normals3};
 use crate::habit::FlakeType;
 use crate::wind_grid::WindGrid;
 use glam::Vec3;
 use rand::RngExt;
-use snowscape_core::{Dims, GridSpec, rng::Rng};
+use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
 
 /// Flag of a path entry that is a brick column (not a voxel).
 pub(crate) const FAR: u32 = 1 << 31;
@@ -96,20 +94,15 @@ pub(crate) enum Landing {
 /// Everything a flight reads.
 pub(crate) struct Tracer<'a> {
     pub spec: GridSpec,
-    /// Voxel indices below are in the column layout.
-    pub cols: Columns,
-    /// Solid flag per voxel.
-    pub solid: &'a [bool],
+    pub labels: &'a [u16],
     pub count: &'a [u8],
     pub clear: &'a ClearMap,
-    /// Brick columns whose clearance is stale (stamped `since` or later), if re-tracing.
+    /// Brick columns whose clearance is stale (stamped in batch `batch`), if re-tracing.
     pub stale: Option<(&'a [u32], u32)>,
     pub wind: Option<&'a WindGrid>,
     pub flake: FlakeType,
     /// Longest step in open air, seconds.
     pub dt_far: f32,
-    /// Flutter coefficients of the steps flights take.
-    pub ou: &'a OuTable,
     /// Time after which the wind and flutter are switched off (the parcel falls straight).
     pub t_max: f32,
     /// Per axis x, z (indices 0 and 2): +1 / −1 when the mean wind blows out through the
@@ -213,7 +206,7 @@ impl Tracer<'_> {
             let col = inside.then(|| {
                 let (i, k) = (q.x as usize, q.z as usize);
                 let b = self.clear.brick_of(i, k);
-                let stale = self.stale.is_some_and(|(s, since)| s[b] >= since);
+                let stale = self.stale.is_some_and(|(s, batch)| s[b] == batch);
                 (
                     b,
                     if stale {
@@ -244,24 +237,18 @@ impl Tracer<'_> {
                     3.0 * h / speed
                 }
             };
-            // The step as tabulated (at most 9 % shorter), with its flutter coefficients.
-            let (dt, ou) = self.ou.at_most(dt);
             let x0 = f.x;
             // The wind at the step's predicted midpoint (second order in dt, so a far step
             // may span several wind cells).
             let u = self.wind_at(f.x + 0.5 * dt * f.v, rel.t0 + t + 0.5 * dt);
-            let (xi, eta) = if ft.flutter_sigma > 0.0 {
-                (
-                    normals3(rng.random(), rng.random()),
-                    normals3(rng.random(), rng.random()),
-                )
+            let xi = if ft.flutter_sigma > 0.0 {
+                normals3(rng.random(), rng.random())
             } else {
-                (Vec3::ZERO, Vec3::ZERO)
+                Vec3::ZERO
             };
-            f.step_with(u, &ft, dt, ou, xi, eta);
+            f.step(u, &ft, dt, xi);
             t += dt;
             let q1 = self.spec.to_voxel(f.x);
-            let mut walk_from = self.spec.to_voxel(x0);
             // A far step needs no voxel walk when it ends above the same clearance.
             if far_ok {
                 match col {
@@ -277,22 +264,19 @@ impl Tracer<'_> {
                         // Entered the grid from outside: walk the segment.
                     }
                     Some((b, c)) => {
-                        if (q1.x - q.x).abs() <= BRICK as f32 && (q1.z - q.z).abs() <= BRICK as f32
+                        if q1.y >= c
+                            && (q1.x - q.x).abs() <= BRICK as f32
+                            && (q1.z - q.z).abs() <= BRICK as f32
                         {
                             if path.last() != Some(&(FAR | b as u32)) {
                                 path.push(FAR | b as u32);
                             }
-                            if q1.y >= c {
-                                continue;
-                            }
-                            // Ends below the clearance: only the part below it is walked.
-                            let s = (q.y - c) / (q.y - q1.y);
-                            walk_from = q + (q1 - q) * s.clamp(0.0, 1.0);
+                            continue;
                         }
                     }
                 }
             }
-            match self.walk(walk_from, q1, path) {
+            match self.walk(self.spec.to_voxel(x0), q1, path) {
                 Walk::Free => {}
                 Walk::Hit(v) => return Landing::Voxel(v),
                 Walk::Escaped => return Landing::Escaped,
@@ -332,10 +316,9 @@ impl Tracer<'_> {
             first(frac.y, step.y) * inv.y,
             first(frac.z, step.z) * inv.z,
         );
-        let mut prev: Option<u32> = d.contains(cell).then(|| {
-            self.cols
-                .index(cell.x as usize, cell.y as usize, cell.z as usize) as u32
-        });
+        let mut prev: Option<u32> = d
+            .contains(cell)
+            .then(|| d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32);
         let mut guard = 0;
         while cell != end && guard < 100_000 {
             guard += 1;
@@ -364,10 +347,8 @@ impl Tracer<'_> {
                 prev = None;
                 continue;
             }
-            let idx = self
-                .cols
-                .index(cell.x as usize, cell.y as usize, cell.z as usize);
-            if self.solid[idx] || self.count[idx] >= self.m {
+            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
+            if self.labels[idx] != SolidGrid::AIR || self.count[idx] >= self.m {
                 return match prev {
                     Some(p) => Walk::Hit(p),
                     None => self.above_solid(cell),
@@ -389,10 +370,8 @@ impl Tracer<'_> {
     fn above_solid(&self, mut cell: glam::IVec3) -> Walk {
         let d = self.spec.dims;
         while (cell.y as usize) < d.ny {
-            let idx = self
-                .cols
-                .index(cell.x as usize, cell.y as usize, cell.z as usize);
-            if !self.solid[idx] && self.count[idx] < self.m {
+            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
+            if self.labels[idx] == SolidGrid::AIR && self.count[idx] < self.m {
                 return Walk::Hit(idx as u32);
             }
             cell.y += 1;

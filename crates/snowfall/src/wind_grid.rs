@@ -31,8 +31,7 @@ pub struct WindGrid {
     /// Time between frames, seconds.
     pub dt_frame: f32,
     /// Velocities per frame, C order over `spec.dims`, quantised: velocity = `scale` × the
-    /// integers (half the bytes of f32, so more of a period's frames stay in cache; the
-    /// step is below 1e-4 of the fastest wind).
+    /// integers (half the bytes of f32; the step is below 1e-4 of the fastest wind).
     pub frames: Vec<Vec<[i16; 3]>>,
     /// Metres per second per quantisation step.
     pub scale: f32,
