@@ -30,11 +30,11 @@ pub struct WindGrid {
     pub spec: GridSpec,
     /// Time between frames, seconds.
     pub dt_frame: f32,
-    /// Velocities per frame, C order over `spec.dims`, quantised: velocity = `scale` × the
-    /// integers (half the bytes of f32; the step is below 1e-4 of the fastest wind).
+    /// Velocities per frame, C order over `spec.dims`, quantised: velocity = `scales[f]` ×
+    /// the integers (half the bytes of f32; the step is below 1e-4 of the frame's fastest wind).
     pub frames: Vec<Vec<[i16; 3]>>,
-    /// Metres per second per quantisation step.
-    pub scale: f32,
+    /// Metres per second per quantisation step, per frame.
+    pub scales: Vec<f32>,
     /// Solid flag per coarse cell.
     pub solid: Vec<bool>,
     /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
@@ -70,6 +70,7 @@ impl WindGridOptions {
     /// Bytes the grid holds.
     pub fn bytes(&self, spec: &GridSpec) -> u64 {
         let d = coarse_spec(spec, self.cell).dims;
+        // i16 frames, plus the f32 frame being sampled and the projected mean, flags.
         (d.len() as u64) * (6 * self.frames as u64 + 12 * 2 + 40)
     }
 }
@@ -100,7 +101,8 @@ impl WindGrid {
                 field.step(opt.dt_frame);
             }
         }
-        let mut frames = Vec::with_capacity(n_frames);
+        let mut frames: Vec<Vec<[i16; 3]>> = Vec::with_capacity(n_frames);
+        let mut scales = Vec::with_capacity(n_frames);
         for f in 0..n_frames {
             if f > 0 {
                 field.step(opt.dt_frame);
@@ -141,28 +143,25 @@ impl WindGrid {
                     mean[c] + u
                 })
                 .collect();
-            frames.push(frame);
-        }
-        // Quantise with one scale for all frames.
-        let u_max = frames
-            .iter()
-            .flat_map(|f| f.iter())
-            .map(|u| u.abs().max_element())
-            .fold(0.0f32, f32::max);
-        let scale = if u_max > 0.0 { u_max / 32000.0 } else { 1.0 };
-        let frames = frames
-            .into_iter()
-            .map(|f| {
-                f.into_iter()
+            // Quantised as it is made, so only one f32 frame is ever held.
+            let u_max = frame
+                .iter()
+                .map(|u| u.abs().max_element())
+                .fold(0.0f32, f32::max);
+            let scale = if u_max > 0.0 { u_max / 32000.0 } else { 1.0 };
+            frames.push(
+                frame
+                    .into_iter()
                     .map(|u| (u / scale).round().to_array().map(|c| c as i16))
-                    .collect()
-            })
-            .collect();
+                    .collect(),
+            );
+            scales.push(scale);
+        }
         WindGrid {
             spec,
             dt_frame: opt.dt_frame,
             frames,
-            scale,
+            scales,
             solid: cells,
             projection_residual,
         }
@@ -199,7 +198,7 @@ impl WindGrid {
         let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
         let x10 = at(i0, j0 + 1, k0).lerp(at(i0 + 1, j0 + 1, k0), t.x);
         let x11 = at(i0, j0 + 1, k0 + 1).lerp(at(i0 + 1, j0 + 1, k0 + 1), t.x);
-        self.scale * x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
+        self.scales[f] * x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
     }
 
     /// Trilinear velocity at `p` and time `t`, linear between frames.
