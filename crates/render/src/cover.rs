@@ -18,10 +18,10 @@
 
 use glam::Vec3;
 use rayon::prelude::*;
-use snowscape_core::{Dims, Grid3, GridSpec, SolidGrid, TriMesh};
+use snowscape_core::{Aabb, Dims, Grid3, GridSpec, SolidGrid, TriMesh};
 
 use crate::error::RenderError;
-use crate::volume::trilinear;
+use crate::volume::{Cell8, trilinear};
 
 /// Least share of blurred snow in the blurred field at a kept triangle.
 pub const SNOW_SHARE: f32 = 0.3;
@@ -51,26 +51,87 @@ fn grown(
     let d = snow.dims();
     let g = Dims::new(d.nx + 2 * m, d.ny, d.nz + 2 * m);
     let mut out = Grid3::new(g);
+    let (src, labels) = (snow.as_slice(), solid.map(|s| s.labels.as_slice()));
+    let clean = |s: f32| {
+        if s.is_finite() {
+            s.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    };
     out.as_mut_slice()
         .par_chunks_mut(g.ny * g.nz)
         .enumerate()
         .for_each(|(gi, plane)| {
             let i = gi.saturating_sub(m).min(d.nx - 1);
-            for j in 0..g.ny {
-                for gk in 0..g.nz {
-                    let k = gk.saturating_sub(m).min(d.nz - 1);
-                    let s = *snow.get(i, j, k);
-                    let s = if s.is_finite() {
-                        s.clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
-                    let o = solid.is_some_and(|sg| sg.is_solid(i, j, k));
-                    plane[j * g.nz + gk] = value(s, o);
+            for (j, row) in plane.chunks_exact_mut(g.nz).enumerate() {
+                let at = (i * d.ny + j) * d.nz;
+                let s_row = &src[at..at + d.nz];
+                let inner = &mut row[m..m + d.nz];
+                match labels {
+                    Some(l) => {
+                        for ((o, &s), &lab) in inner.iter_mut().zip(s_row).zip(&l[at..at + d.nz]) {
+                            *o = value(clean(s), lab != SolidGrid::AIR);
+                        }
+                    }
+                    None => {
+                        for (o, &s) in inner.iter_mut().zip(s_row) {
+                            *o = value(clean(s), false);
+                        }
+                    }
                 }
+                // The border columns repeated outward.
+                let (first, last) = (row[m], row[m + d.nz - 1]);
+                row[..m].fill(first);
+                row[m + d.nz..].fill(last);
             }
         });
     out
+}
+
+/// The cover before the snow's part is cut out of the surface: see [`snow_cover_raw`].
+pub struct RawCover {
+    /// Blurred snow ∪ solid field on `spec`.
+    pub field: Grid3<f32>,
+    /// The grown grid the field lives on.
+    pub spec: GridSpec,
+    /// The whole iso-surface of the field, world coordinates.
+    pub mesh: TriMesh,
+    /// Which triangles of `mesh` are the snow's (all of them when there is no solid).
+    pub keep: Option<Vec<bool>>,
+}
+
+impl RawCover {
+    /// Bounds of the snow's part of the surface (the bounds of [`RawCover::finish`]'s mesh).
+    pub fn kept_bounds(&self) -> Aabb {
+        let Some(keep) = &self.keep else {
+            return self.mesh.bounds();
+        };
+        let m = &self.mesh;
+        m.triangles
+            .par_iter()
+            .zip(keep.par_iter())
+            .filter(|(_, k)| **k)
+            .map(|(t, _)| Aabb::from_points(t.iter().map(|&v| m.positions[v as usize])))
+            .reduce(|| Aabb::EMPTY, Aabb::union)
+    }
+
+    /// The cover: the snow's part of the surface, with the vertices it uses.
+    pub fn finish(self) -> Cover {
+        Cover {
+            field: self.field,
+            spec: self.spec,
+            mesh: snow_part(self.mesh, self.keep.as_deref()),
+        }
+    }
+}
+
+/// The triangles of `mesh` marked in `keep` (all without a mask), with the vertices they use.
+pub fn snow_part(mesh: TriMesh, keep: Option<&[bool]>) -> TriMesh {
+    match keep {
+        Some(keep) => keep_triangles(&mesh, keep),
+        None => mesh,
+    }
 }
 
 /// The cover of `snow` (fill fractions on `spec`) resting on `solid` (same grid, if given).
@@ -81,6 +142,18 @@ pub fn snow_cover(
     blur_passes: u32,
     threshold: f32,
 ) -> Result<Cover, RenderError> {
+    Ok(snow_cover_raw(snow, solid, spec, blur_passes, threshold)?.finish())
+}
+
+/// [`snow_cover`] up to the choice of the snow's triangles, not yet cut out (so the caller
+/// can overlap the cut, which is serial, with other work).
+pub fn snow_cover_raw(
+    snow: &Grid3<f32>,
+    solid: Option<&SolidGrid>,
+    spec: &GridSpec,
+    blur_passes: u32,
+    threshold: f32,
+) -> Result<RawCover, RenderError> {
     let d = spec.dims;
     if let Some(s) = solid
         && s.labels.dims() != d
@@ -97,63 +170,132 @@ pub fn snow_cover(
         dims: Dims::new(d.nx + 2 * m, d.ny, d.nz + 2 * m),
     };
     if d.is_empty() {
-        return Ok(Cover {
+        return Ok(RawCover {
             field: Grid3::new(g_spec.dims),
             spec: g_spec,
             mesh: TriMesh::default(),
+            keep: None,
         });
     }
     // c = max(snow, solid), blurred; the surface of snow ∪ solid.
     let mut field = grown(snow, solid, m, |s, o| if o { 1.0 } else { s });
     snowscape_surface::blur_box3(&mut field, blur_passes);
-    let mesh = snowscape_surface::marching_tetrahedra(&field, &g_spec, threshold)
+    // On a solid grid the domain's floor is ground: no cap there (it would all be dropped
+    // below as bare solid, and is never seen from above the ground).
+    let opts = snowscape_surface::TetraOptions {
+        open_bottom: solid.is_some(),
+        ..Default::default()
+    };
+    let mesh = snowscape_surface::marching_tetrahedra_with(&field, &g_spec, threshold, &opts)
         .map_err(|e| RenderError::Surface(e.to_string()))?;
-    let mesh = if solid.is_some() {
+    let keep = solid.map(|_| {
         // The snow's part: blurred snow alone, compared with the blurred union.
         let mut snow_b = grown(snow, None, m, |s, _| s);
         snowscape_surface::blur_box3(&mut snow_b, blur_passes);
-        let keep: Vec<bool> = mesh
-            .triangles
+        mesh.triangles
             .par_iter()
             .map(|t| {
                 let c = t.iter().map(|&v| mesh.positions[v as usize]).sum::<Vec3>() / 3.0;
-                let s_b = trilinear(&snow_b, &g_spec, c);
-                let c_b = trilinear(&field, &g_spec, c);
+                let (s_b, c_b) = match Cell8::at(g_spec.dims, &g_spec, c) {
+                    Some(cell) => (cell.lerp(snow_b.as_slice()), cell.lerp(field.as_slice())),
+                    None => (
+                        trilinear(&snow_b, &g_spec, c),
+                        trilinear(&field, &g_spec, c),
+                    ),
+                };
                 s_b >= SNOW_SHARE * c_b.max(1e-6) && s_b > 0.0
             })
-            .collect();
-        drop(snow_b);
-        keep_triangles(&mesh, &keep)
-    } else {
-        mesh
-    };
-    Ok(Cover {
+            .collect()
+    });
+    Ok(RawCover {
         field,
         spec: g_spec,
         mesh,
+        keep,
     })
 }
 
-/// The triangles of `mesh` marked in `keep`, with the vertices they use (order kept).
+/// The triangles of `mesh` marked in `keep`, with the vertices they use (order kept: the
+/// vertices in the order the kept triangles first use them).
+///
+/// In parallel over fixed runs of triangles: each run lists the vertices it uses in order
+/// of first use (marks over just the range of vertex numbers it touches, which for a
+/// marching-tetrahedra mesh is its own slab's); a short serial pass keeps each vertex in the
+/// first run that uses it and numbers the runs' new vertices one after another, which is
+/// exactly the order of a single pass.
 pub fn keep_triangles(mesh: &TriMesh, keep: &[bool]) -> TriMesh {
-    let mut remap = vec![u32::MAX; mesh.positions.len()];
-    let mut out = TriMesh::default();
+    keep_triangles_in_runs(mesh, keep, 1 << 16)
+}
+
+/// [`keep_triangles`] with runs of `run` triangles.
+fn keep_triangles_in_runs(mesh: &TriMesh, keep: &[bool], run: usize) -> TriMesh {
+    let run = run.max(1);
     let has_normals = mesh.normals.len() == mesh.positions.len();
-    for (t, _) in mesh.triangles.iter().zip(keep).filter(|(_, k)| **k) {
-        let tri = t.map(|v| {
-            let v = v as usize;
-            if remap[v] == u32::MAX {
-                remap[v] = out.positions.len() as u32;
-                out.positions.push(mesh.positions[v]);
-                if has_normals {
-                    out.normals.push(mesh.normals[v]);
+    let tris = &mesh.triangles[..keep.len().min(mesh.triangles.len())];
+    // Per run: the vertices it uses, in order of first use.
+    let firsts: Vec<Vec<u32>> = tris
+        .par_chunks(run)
+        .zip(keep.par_chunks(run))
+        .map(|(ts, ks)| {
+            let kept = || ts.iter().zip(ks).filter(|(_, k)| **k).map(|(t, _)| t);
+            let Some((lo, hi)) = kept()
+                .flat_map(|t| t.iter().copied())
+                .fold(None, |r: Option<(u32, u32)>, v| {
+                    Some(r.map_or((v, v), |(a, b)| (a.min(v), b.max(v))))
+                })
+            else {
+                return Vec::new();
+            };
+            let mut seen = vec![false; (hi - lo) as usize + 1];
+            let mut out = Vec::new();
+            for t in kept() {
+                for &v in t {
+                    let s = &mut seen[(v - lo) as usize];
+                    if !*s {
+                        *s = true;
+                        out.push(v);
+                    }
                 }
             }
-            remap[v]
-        });
-        out.triangles.push(tri);
+            out
+        })
+        .collect();
+    // Each vertex belongs to the first run that uses it; numbered in run order.
+    let mut remap = vec![u32::MAX; mesh.positions.len()];
+    let mut order: Vec<u32> = Vec::new();
+    for list in &firsts {
+        for &v in list {
+            let r = &mut remap[v as usize];
+            if *r == u32::MAX {
+                *r = order.len() as u32;
+                order.push(v);
+            }
+        }
     }
-    out
+    drop(firsts);
+    let positions = order
+        .par_iter()
+        .map(|&v| mesh.positions[v as usize])
+        .collect();
+    let normals = if has_normals {
+        order
+            .par_iter()
+            .map(|&v| mesh.normals[v as usize])
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let triangles = tris
+        .par_iter()
+        .zip(keep.par_iter())
+        .filter(|(_, k)| **k)
+        .map(|(t, _)| t.map(|v| remap[v as usize]))
+        .collect();
+    TriMesh {
+        positions,
+        normals,
+        triangles,
+    }
 }
 
 #[cfg(test)]
@@ -226,6 +368,46 @@ mod tests {
             }
             assert!(over_snow > 50);
         }
+    }
+
+    /// The parallel cut equals the single pass: vertices in order of first use.
+    #[test]
+    fn keep_triangles_matches_a_single_pass() {
+        let (snow, solid, spec) = slab(2.0);
+        let raw = snow_cover_raw(&snow, Some(&solid), &spec, 2, 0.5).unwrap();
+        let mesh = &raw.mesh;
+        // A mixed mask: the snow's triangles, and every third of the rest.
+        let keep: Vec<bool> = raw
+            .keep
+            .as_ref()
+            .unwrap()
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| k || i % 3 == 0)
+            .collect();
+        let mut remap = vec![u32::MAX; mesh.positions.len()];
+        let mut want = TriMesh::default();
+        for (t, _) in mesh.triangles.iter().zip(&keep).filter(|(_, k)| **k) {
+            let tri = t.map(|v| {
+                let v = v as usize;
+                if remap[v] == u32::MAX {
+                    remap[v] = want.positions.len() as u32;
+                    want.positions.push(mesh.positions[v]);
+                    want.normals.push(mesh.normals[v]);
+                }
+                remap[v]
+            });
+            want.triangles.push(tri);
+        }
+        assert!(want.len() > 100);
+        for run in [1, 7, 100, 1 << 16] {
+            assert_eq!(
+                keep_triangles_in_runs(mesh, &keep, run),
+                want,
+                "runs of {run}"
+            );
+        }
+        assert_eq!(raw.kept_bounds(), raw.finish().mesh.bounds());
     }
 
     /// Without a solid, the domain's edge is not rounded off: a full layer reaches the

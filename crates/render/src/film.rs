@@ -47,26 +47,54 @@ pub fn render_film(
     progress: &dyn Progress,
 ) -> Film {
     let (w, h) = (camera.width as usize, camera.height as usize);
+    // Pass 1 walks tiles of TILE × TILE pixels: neighbouring rays read the same cells of the
+    // snow lattice, field, noise and transmittance grids while they are in cache.
+    const TILE: usize = 16;
+    let (tile_w, tile_h) = (TILE, TILE);
+    let (tiles_x, tiles_y) = (w.div_ceil(tile_w), h.div_ceil(tile_h));
     let done = AtomicUsize::new(0);
-    let total_rows = 2 * h;
+    let total_units = tiles_x * tiles_y + h;
     let tick = || {
         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-        progress.set(d as f32 / total_rows as f32);
+        progress.set(d as f32 / total_units as f32);
     };
 
-    // Pass 1: one sample at each pixel centre.
+    // Pass 1: one sample at each pixel centre; the snow's first hits found by projection
+    // where the camera allows it (crate::primary), else by walking each ray.
+    let rays = crate::primary::pixel_rays(camera);
+    let hits = integ.world.primary_hits(camera, &rays);
+    let tiles: Vec<Vec<Sample>> = (0..tiles_x * tiles_y)
+        .into_par_iter()
+        .map(|t| {
+            let (x0, y0) = ((t % tiles_x) * tile_w, (t / tiles_x) * tile_h);
+            let mut out = Vec::with_capacity(tile_w * tile_h);
+            for y in y0..(y0 + tile_h).min(h) {
+                for x in x0..(x0 + tile_w).min(w) {
+                    out.push(integ.trace_primary(&rays[y * w + x], &hits, y * w + x));
+                }
+            }
+            tick();
+            out
+        })
+        .collect();
     let mut first = vec![Sample::default(); w * h];
-    first.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, s) in row.iter_mut().enumerate() {
-            *s = integ.trace(&camera.ray(x as f32 + 0.5, y as f32 + 0.5));
+    for (t, samples) in tiles.into_iter().enumerate() {
+        let (x0, y0) = ((t % tiles_x) * tile_w, (t / tiles_x) * tile_h);
+        let tw = (x0 + tile_w).min(w) - x0;
+        for (r, row) in samples.chunks(tw).enumerate() {
+            first[(y0 + r) * w + x0..][..tw].copy_from_slice(row);
         }
-        tick();
-    });
+    }
 
     // Pass 2: supersample pixels whose 8-neighbourhood changes surface or contrast.
+    // Display values of both pictures, once per pixel.
+    let disp: Vec<(f32, f32)> = first
+        .par_iter()
+        .map(|c| (display(c.full, exposure), display(c.polygon, exposure)))
+        .collect();
     let needs = |x: usize, y: usize| -> bool {
         let c = &first[y * w + x];
-        let (dc, dp) = (display(c.full, exposure), display(c.polygon, exposure));
+        let (dc, dp) = disp[y * w + x];
         for (ox, oy) in [
             (-1i64, -1i64),
             (0, -1),
@@ -81,11 +109,9 @@ pub fn render_film(
             if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
                 continue;
             }
-            let o = &first[ny as usize * w + nx as usize];
-            if o.id != c.id
-                || (display(o.full, exposure) - dc).abs() > CONTRAST
-                || (display(o.polygon, exposure) - dp).abs() > CONTRAST
-            {
+            let at = ny as usize * w + nx as usize;
+            let (o, (df, dq)) = (&first[at], disp[at]);
+            if o.id != c.id || (df - dc).abs() > CONTRAST || (dq - dp).abs() > CONTRAST {
                 return true;
             }
         }

@@ -129,7 +129,18 @@ fn hemi(n: Vec3, v_sky: f32) -> f32 {
 impl Integrator<'_> {
     /// Traces one camera ray.
     pub fn trace(&self, ray: &Ray) -> Sample {
-        let Some(hit) = self.world.intersect(ray, 0.0, f32::INFINITY) else {
+        self.shade(ray, self.world.intersect(ray, 0.0, f32::INFINITY))
+    }
+
+    /// Traces the `i`-th pixel-centre ray with its first hits found by projection (see
+    /// [`crate::primary`]).
+    pub fn trace_primary(&self, ray: &Ray, hits: &crate::world::PrimaryHits, i: usize) -> Sample {
+        self.shade(ray, self.world.intersect_primary(ray, hits, i))
+    }
+
+    /// The radiance of what a camera ray hit (or of the sky).
+    fn shade(&self, ray: &Ray, hit: Option<SurfaceHit>) -> Sample {
+        let Some(hit) = hit else {
             // The sky at the scale of the ambient term: a white surface under the whole sky
             // reads I_a, so the sky's mean radiance is I_a too.
             let c = self.terms.i_a * self.sky.radiance(ray.dir) / self.sky.mean_luminance;
@@ -156,7 +167,11 @@ impl Integrator<'_> {
     /// Fraction of the sky seen from a surface point (1 without a grid).
     #[inline]
     fn sky_visibility(&self, hit: &SurfaceHit) -> f32 {
-        self.sky_vis.map_or(1.0, |s| s.sample(hit.p, hit.n))
+        self.sky_vis.map_or(1.0, |s| {
+            s.sample(hit.p, hit.n, |o, w, t_max| {
+                self.world.occluded(&Ray::new(o, w), 0.0, t_max)
+            })
+        })
     }
 
     /// Sun visibility from a surface point (1 lit, 0 shadowed or facing away).
@@ -265,22 +280,37 @@ impl Integrator<'_> {
         let ds = depth / steps as f32;
         let mut t_view = 1.0f32;
         let mut sum = Vec3::ZERO;
+        // Successive steps mostly stay in one cell of each grid: their corners are read once.
+        let (mut field_c, mut trans_c, mut noise_c) = Default::default();
+        let field_at = |x: Vec3, cache: &mut volume::CornerCache| match volume::Cell8::at(
+            field.dims(),
+            &spec,
+            x,
+        ) {
+            Some(cell) => cache.blend(&cell, |at| field.as_slice()[at]),
+            None => volume::trilinear(field, &spec, x),
+        };
         for i in 0..steps {
             let x = inside.at((i as f32 + 0.5) * ds);
             // Past the first step, stop where the ray has left the snow (thin caps, edges).
-            if surround.is_none()
-                && i > 0
-                && volume::trilinear(field, &spec, x) < self.threshold_level()
-            {
+            if surround.is_none() && i > 0 && field_at(x, &mut field_c) < self.threshold_level() {
                 break;
             }
-            let (rho, grad) = noise.sample(x);
+            let (rho, grad) = noise.sample_cached(x, &mut noise_c);
             let alpha = 1.0 - (-t.gamma * rho.max(0.0) * ds).exp();
             if alpha > 0.0 {
                 // Iso-density normal (either orientation serves the two-sided facet).
                 let n_rho = grad.normalize_or(hit.n);
                 let t_sun = match surround {
-                    None => trans.sample(x),
+                    None => trans.sample_cached(
+                        x,
+                        |y| {
+                            !self
+                                .world
+                                .occluded_by_objects(&Ray::new(y, l), 0.0, f32::INFINITY)
+                        },
+                        &mut trans_c,
+                    ),
                     Some(vis) => {
                         let d = (i as f32 + 0.5) * ds * v.dot(hit.n).abs();
                         vis * (-t.gamma * rho_mean * d / hit.n.dot(l).max(0.05)).exp()
@@ -288,7 +318,7 @@ impl Integrator<'_> {
                 };
                 // π f(n_ρ, l, v) |n_ρ·l| with the half vector fixed along the ray.
                 let cos_h = n_rho.dot(half).abs().min(1.0);
-                let f = k_d_pi + spec_norm_k_s * cos_h.powf(t.scatter.n_s);
+                let f = k_d_pi + spec_norm_k_s * t.scatter.lobe(cos_h);
                 let lit = t.sun * (t_sun * std::f32::consts::PI * f * n_rho.dot(l).abs());
                 sum += t_view * alpha * (lit + ambient * t_view);
                 t_view *= 1.0 - alpha;

@@ -68,7 +68,11 @@ impl LatticeGrid {
             starts: Vec::new(),
             tris: Vec::new(),
         };
-        let b = mesh.bounds();
+        let b = mesh
+            .positions
+            .par_chunks(1 << 14)
+            .map(|c| snowscape_core::Aabb::from_points(c.iter().copied()))
+            .reduce(|| snowscape_core::Aabb::EMPTY, snowscape_core::Aabb::union);
         if mesh.triangles.is_empty() || b.is_empty() || !(h.is_finite() && h > 0.0) {
             return empty;
         }
@@ -85,21 +89,21 @@ impl LatticeGrid {
         let inv_h = 1.0 / h;
         let clampc = |c: Vec3| -> [i32; 3] {
             [
-                (c.x as i32).clamp(0, dims[0] - 1),
-                (c.y as i32).clamp(0, dims[1] - 1),
-                (c.z as i32).clamp(0, dims[2] - 1),
+                floor_i(c.x).clamp(0, dims[0] - 1),
+                floor_i(c.y).clamp(0, dims[1] - 1),
+                floor_i(c.z).clamp(0, dims[2] - 1),
             ]
         };
+        // Cell coordinates are ≥ 0, so the macro / local split is a shift and a mask.
+        const _: () = assert!(MACRO == 4);
         let key = |c: [i32; 3]| -> u64 {
-            let m = c.map(|v| v / MACRO);
-            let l = c.map(|v| v % MACRO);
-            let macro_id =
-                ((m[0] as u64 * mdims[1] as u64) + m[1] as u64) * mdims[2] as u64 + m[2] as u64;
-            let local = ((l[0] * MACRO + l[1]) * MACRO + l[2]) as u64;
-            macro_id * MACRO_CELLS as u64 + local
+            let m = c.map(|v| (v >> 2) as u64);
+            let l = c.map(|v| (v & 3) as u64);
+            let macro_id = (m[0] * mdims[1] as u64 + m[1]) * mdims[2] as u64 + m[2];
+            macro_id * MACRO_CELLS as u64 + ((l[0] * 4 + l[1]) * 4 + l[2])
         };
         // (cell key, triangle) for every cell a triangle's box overlaps (shrunk by a hair so
-        // a triangle on a cell face stays in one cell).
+        // a triangle on a cell face stays in one cell), in triangle order.
         let eps = 1e-4;
         let per_tri: Vec<Vec<(u64, u32)>> = mesh
             .triangles
@@ -115,8 +119,12 @@ impl LatticeGrid {
                     if !(tmin.is_finite() && tmax.is_finite()) {
                         continue;
                     }
-                    let c0 = clampc(tmin.min(tmax).floor());
-                    let c1 = clampc(tmax.max(tmin).floor());
+                    let c0 = clampc(tmin.min(tmax));
+                    let c1 = clampc(tmax.max(tmin));
+                    if c0 == c1 {
+                        out.push((key(c0), id));
+                        continue;
+                    }
                     for x in c0[0]..=c1[0] {
                         for y in c0[1]..=c1[1] {
                             for z in c0[2]..=c1[2] {
@@ -128,34 +136,75 @@ impl LatticeGrid {
                 out
             })
             .collect();
-        let mut refs: Vec<(u64, u32)> = per_tri.into_iter().flatten().collect();
-        refs.par_sort_unstable();
-        // Macro table and per-macro cell offsets.
+        let refs: Vec<(u64, u32)> = per_tri.concat();
+        // A stable counting sort by macro cell, then by cell within each macro cell: the
+        // references end in (cell key, triangle) order, as a full sort would leave them.
         let n_macro = mdims.iter().map(|&d| d as usize).product::<usize>();
-        let mut slot = vec![EMPTY; n_macro];
-        let mut starts: Vec<u32> = Vec::new();
-        let mut i = 0usize;
-        while i < refs.len() {
-            let m = (refs[i].0 / MACRO_CELLS as u64) as usize;
-            let block = (starts.len() / (MACRO_CELLS + 1)) as u32;
-            slot[m] = block;
-            let base = starts.len();
-            starts.resize(base + MACRO_CELLS + 1, 0);
-            let mut j = i;
-            for local in 0..MACRO_CELLS {
-                starts[base + local] = j as u32;
-                let k = (m * MACRO_CELLS + local) as u64;
-                while j < refs.len() && refs[j].0 == k {
-                    j += 1;
-                }
-            }
-            starts[base + MACRO_CELLS] = j as u32;
-            i = j;
+        let mut m_start = vec![0u32; n_macro + 1];
+        for r in &refs {
+            m_start[(r.0 / MACRO_CELLS as u64) as usize + 1] += 1;
         }
+        for m in 0..n_macro {
+            m_start[m + 1] += m_start[m];
+        }
+        let mut by_macro = vec![(0u8, 0u32); refs.len()];
+        {
+            let mut fill = m_start.clone();
+            for &(k, id) in &refs {
+                let m = (k / MACRO_CELLS as u64) as usize;
+                by_macro[fill[m] as usize] = ((k % MACRO_CELLS as u64) as u8, id);
+                fill[m] += 1;
+            }
+        }
+        drop(refs);
+        // Macro table and per-macro cell offsets; each occupied macro cell's references are
+        // then counted into its cells (in triangle order), independently of the others.
+        let mut slot = vec![EMPTY; n_macro];
+        let mut blocks: Vec<(usize, usize)> = Vec::new();
+        for m in 0..n_macro {
+            let (a, b) = (m_start[m] as usize, m_start[m + 1] as usize);
+            if a < b {
+                slot[m] = blocks.len() as u32;
+                blocks.push((a, b));
+            }
+        }
+        let mut starts = vec![0u32; blocks.len() * (MACRO_CELLS + 1)];
+        let mut order = vec![0u32; by_macro.len()];
+        let mut parts: Vec<&mut [u32]> = Vec::with_capacity(blocks.len());
+        {
+            let mut rest = order.as_mut_slice();
+            for &(a, b) in &blocks {
+                let (part, tail) = rest.split_at_mut(b - a);
+                parts.push(part);
+                rest = tail;
+            }
+        }
+        starts
+            .par_chunks_mut(MACRO_CELLS + 1)
+            .zip(parts.into_par_iter())
+            .zip(blocks.par_iter())
+            .for_each(|((cells, part), &(a, b))| {
+                for &(local, _) in &by_macro[a..b] {
+                    cells[local as usize + 1] += 1;
+                }
+                cells[0] = a as u32;
+                for l in 0..MACRO_CELLS {
+                    cells[l + 1] += cells[l];
+                }
+                let mut fill = [0u32; MACRO_CELLS];
+                for (f, &c) in fill.iter_mut().zip(cells.iter()) {
+                    *f = c - a as u32;
+                }
+                for &(local, id) in &by_macro[a..b] {
+                    part[fill[local as usize] as usize] = id;
+                    fill[local as usize] += 1;
+                }
+            });
+        drop(by_macro);
         let skip = chebyshev_distance(&slot, mdims);
-        let tris = refs
+        let tris = order
             .par_iter()
-            .map(|&(_, id)| {
+            .map(|&id| {
                 let [a, b, c] = mesh.corners(id as usize);
                 Tri {
                     v0: a,
@@ -324,44 +373,63 @@ fn cube_exit(origin: Vec3, h: f32, c: [i32; 3], r: i32, ray: &Ray, inv: Vec3) ->
 /// separates; each pass looks [`MAX_SKIP`] cells either way, O(cells).
 fn chebyshev_distance(slot: &[u32], mdims: [i32; 3]) -> Vec<u8> {
     let [nx, ny, nz] = mdims.map(|v| v as usize);
-    let far = MAX_SKIP;
-    let mut d: Vec<u32> = slot
-        .iter()
+    let far = MAX_SKIP as u8;
+    let w = MAX_SKIP as usize;
+    let plane = ny * nz;
+    let d: Vec<u8> = slot
+        .par_iter()
         .map(|&s| if s == EMPTY { far } else { 0 })
         .collect();
-    let idx = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
-    // One pass along an axis: d'(x) = min over x' of max(|x − x'|, d(x')).
-    let pass = |d: &mut Vec<u32>,
-                n: usize,
-                at: &dyn Fn(usize, usize, usize) -> usize,
-                m1: usize,
-                m2: usize| {
-        let mut line = vec![0u32; n];
-        for a in 0..m1 {
-            for b in 0..m2 {
-                for (x, v) in line.iter_mut().enumerate() {
-                    *v = d[at(a, b, x)];
-                }
-                for x in 0..n {
-                    let mut best = line[x];
-                    let w = far as usize;
-                    for (y, &v) in line
-                        .iter()
-                        .enumerate()
-                        .take((x + w + 1).min(n))
-                        .skip(x.saturating_sub(w))
-                    {
-                        best = best.min(v.max(x.abs_diff(y) as u32));
-                    }
-                    d[at(a, b, x)] = best.min(far);
+    if d.is_empty() {
+        return d;
+    }
+    // out(x) = min over offsets o (|o| ≤ w) of max(|o|, in(x + o)), for whole rows at once.
+    let fold_row = |out: &mut [u8], src: &[u8], o: usize| {
+        for (a, &b) in out.iter_mut().zip(src) {
+            *a = (*a).min(b.max(o as u8));
+        }
+    };
+    // Along z and then y, within each x-plane.
+    let mut d = d;
+    d.par_chunks_mut(plane).for_each(|p| {
+        let mut tmp = vec![0u8; plane];
+        for (src, out) in p.chunks(nz).zip(tmp.chunks_mut(nz)) {
+            out.copy_from_slice(src);
+            for o in 1..=w.min(nz - 1) {
+                fold_row(&mut out[..nz - o], &src[o..], o);
+                fold_row(&mut out[o..], &src[..nz - o], o);
+            }
+        }
+        p.copy_from_slice(&tmp);
+        for j in 0..ny {
+            let out = &mut tmp[j * nz..][..nz];
+            out.copy_from_slice(&p[j * nz..][..nz]);
+            for o in 1..=w {
+                for q in [j.checked_sub(o), (j + o < ny).then_some(j + o)]
+                    .into_iter()
+                    .flatten()
+                {
+                    fold_row(out, &p[q * nz..][..nz], o);
                 }
             }
         }
-    };
-    pass(&mut d, nz, &|i, j, k| idx(i, j, k), nx, ny);
-    pass(&mut d, ny, &|i, k, j| idx(i, j, k), nx, nz);
-    pass(&mut d, nx, &|j, k, i| idx(i, j, k), ny, nz);
-    d.into_iter().map(|v| v.min(far) as u8).collect()
+        p.copy_from_slice(&tmp);
+    });
+    // Along x, plane by plane from the planes either side.
+    let mut out = d.clone();
+    out.par_chunks_mut(plane)
+        .enumerate()
+        .for_each(|(i, o_plane)| {
+            for o in 1..=w {
+                for q in [i.checked_sub(o), (i + o < nx).then_some(i + o)]
+                    .into_iter()
+                    .flatten()
+                {
+                    fold_row(o_plane, &d[q * plane..][..plane], o);
+                }
+            }
+        });
+    out
 }
 
 /// `floor` as an integer without a libm call (x86-64 baseline has no rounding instruction).

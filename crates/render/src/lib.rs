@@ -17,6 +17,7 @@ pub mod grain;
 pub mod integrator;
 pub mod lattice;
 pub mod params;
+pub mod primary;
 pub mod render;
 pub mod scatter;
 pub mod sky;

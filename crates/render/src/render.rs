@@ -7,10 +7,11 @@
 //! the 1/f noise, the ice grains and the sun-transmittance grid; trace the film; scale by the
 //! exposure.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 use serde::Serialize;
 use snowscape_core::{
-    Camera, Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, Ray, Sun, TriMesh,
+    Camera, Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, Sun, TriMesh,
 };
 use std::time::Instant;
 
@@ -18,11 +19,12 @@ use crate::error::RenderError;
 use crate::film::render_film;
 use crate::grain::Grains;
 use crate::integrator::{Integrator, Terms};
+use crate::lattice::LatticeGrid;
 use crate::scatter::FacetShading;
 use crate::sky::Sky;
 use crate::transmittance::TransmittanceGrid;
 use crate::volume::{NoiseVolume, snow_fraction, trilinear};
-use crate::world::World;
+use crate::world::{Obstacles, World};
 use crate::{LinearImage, RenderMode, RenderParams};
 
 /// An obstacle or the ground, in world coordinates, with its material.
@@ -103,6 +105,21 @@ pub struct RenderOutput {
     pub stats: RenderStats,
 }
 
+/// What the second branch of the first stage builds (see [`render`]).
+struct Side<'a> {
+    surround_triangles: usize,
+    surround_depth: f32,
+    surround_seconds: f64,
+    obstacles: Obstacles<'a>,
+    obstacle_seconds: f64,
+    sky_vis: crate::skyvis::SkyVisibility,
+    cells_seconds: f64,
+    grains: Result<Grains, RenderError>,
+    noise: Option<Result<NoiseVolume, RenderError>>,
+    snow_near: SnowNear,
+    texture_seconds: f64,
+}
+
 /// Most cells of the transmittance grid (64 MiB of f32); larger snow grids get coarser cells.
 const MAX_TRANSMITTANCE_CELLS: usize = 1 << 24;
 
@@ -143,17 +160,77 @@ fn transmittance_spec(mesh_bounds: snowscape_core::Aabb, spec: &GridSpec, margin
     }
 }
 
-/// True when the voxel holding `x` or one of its 26 neighbours holds snow.
-fn near_snow(snow: &Grid3<f32>, spec: &GridSpec, x: Vec3) -> bool {
-    let c = spec.voxel_of(x);
-    (-1..=1).any(|dx| {
-        (-1..=1).any(|dy| {
-            (-1..=1).any(|dz| {
-                snow.get_checked(c + glam::IVec3::new(dx, dy, dz))
-                    .is_some_and(|&v| v > 0.01)
-            })
-        })
-    })
+/// Where there is snow nearby: per voxel, whether it or one of its 26 neighbours holds snow
+/// (fill over 1 %), on the grid padded by one voxel on every side.
+struct SnowNear {
+    /// Padded dims.
+    n: [usize; 3],
+    near: Vec<bool>,
+}
+
+impl SnowNear {
+    /// The 3×3×3 dilation of `snow > 0.01`, one separable pass per axis.
+    fn new(snow: &Grid3<f32>) -> Self {
+        let d = snow.dims();
+        let n = [d.nx + 2, d.ny + 2, d.nz + 2];
+        let plane = n[1] * n[2];
+        let mut a = vec![false; n[0] * plane];
+        // Along z, then along y, within each padded plane.
+        a.par_chunks_mut(plane).enumerate().for_each(|(pi, out)| {
+            if pi == 0 || pi > d.nx {
+                return;
+            }
+            let mut zs = vec![false; plane];
+            let mut raw = vec![false; n[2] + 2];
+            for j in 0..d.ny {
+                let src = &snow.as_slice()[((pi - 1) * d.ny + j) * d.nz..][..d.nz];
+                // raw[k + 2] is voxel k; padded voxel p reads raw[p .. p + 3].
+                for (r, &v) in raw[2..2 + d.nz].iter_mut().zip(src) {
+                    *r = v > 0.01;
+                }
+                let row = &mut zs[(j + 1) * n[2]..][..n[2]];
+                for (p, o) in row.iter_mut().enumerate() {
+                    *o = raw[p] | raw[p + 1] | raw[p + 2];
+                }
+            }
+            for pj in 0..n[1] {
+                let row = &mut out[pj * n[2]..][..n[2]];
+                for q in pj.saturating_sub(1)..(pj + 2).min(n[1]) {
+                    for (o, &z) in row.iter_mut().zip(&zs[q * n[2]..][..n[2]]) {
+                        *o |= z;
+                    }
+                }
+            }
+        });
+        // Along x.
+        let mut near = vec![false; a.len()];
+        near.par_chunks_mut(plane)
+            .enumerate()
+            .for_each(|(pi, out)| {
+                for q in pi.saturating_sub(1)..(pi + 2).min(n[0]) {
+                    for (o, &v) in out.iter_mut().zip(&a[q * plane..][..plane]) {
+                        *o |= v;
+                    }
+                }
+            });
+        Self { n, near }
+    }
+
+    /// True when the voxel holding `x` (on `spec`, the snow's grid) or one of its 26
+    /// neighbours holds snow.
+    #[inline]
+    fn at(&self, spec: &GridSpec, x: Vec3) -> bool {
+        let f = spec.to_voxel(x);
+        if !f.is_finite() {
+            return false;
+        }
+        let (c, _) = crate::volume::floor_frac(f);
+        let p = [c[0] + 1, c[1] + 1, c[2] + 1];
+        if (0..3).any(|a| p[a] < 0 || p[a] as usize >= self.n[a]) {
+            return false;
+        }
+        self.near[(p[0] as usize * self.n[1] + p[1] as usize) * self.n[2] + p[2] as usize]
+    }
 }
 
 /// Renders the snow scene by equation (26) (see the crate documentation).
@@ -190,86 +267,169 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         ..Default::default()
     };
 
-    // Snow ∪ solid field, blur and the snow's surface (seed 6.2 steps 1-4); the surround.
-    let t0 = Instant::now();
-    let cover =
-        crate::cover::snow_cover(input.snow, input.solid, &spec, p.blur_passes, p.threshold)?;
-    let (blurred, f_spec, snow_mesh) = (cover.field, cover.spec, cover.mesh);
-    stats.triangles = snow_mesh.len();
-    let surround = match input.ground {
-        Some(g) => {
-            let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
-            let d = crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
-            stats.surround_depth = d;
-            let reach = 50.0 * spec.size().max_element();
-            crate::surround::surround_mesh(g, &spec, &depths, d, reach)
-        }
-        None => TriMesh::default(),
-    };
-    stats.surround_triangles = surround.len();
-    stats.surface_seconds = t0.elapsed().as_secs_f64();
-
-    // The snow mesh in its lattice grid, the obstacles' and the surround's BVHs.
-    let t0 = Instant::now();
-    let world = World::new(
-        &snow_mesh,
-        f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
-        f_spec.voxel,
-        input.objects,
-        surround,
-    );
-    stats.bvh_seconds = t0.elapsed().as_secs_f64();
-
-    // Sky visibility near surfaces (ambient occlusion).
-    let t0 = Instant::now();
+    // Two branches at once (one is mostly serial, so the other fills the idle core):
+    // (a) the snow ∪ solid field, blur and the snow's surface (seed 6.2 steps 1-4);
+    // (b) what does not depend on that surface: the surround, the obstacles' and surround's
+    //     BVHs, the sky-visibility cells, the ice grains and the 1/f noise.
     let sv_cell = (6.0 * spec.voxel).max(spec.size().max_element() / 48.0);
-    let matter = |i: usize, j: usize, k: usize| {
-        *input.snow.get(i, j, k) > 0.5 || input.solid.is_some_and(|s| s.is_solid(i, j, k))
-    };
-    let cells = crate::skyvis::surface_cells(&spec, sv_cell, matter);
-    let sky_vis = crate::skyvis::SkyVisibility::compute(
-        &spec,
-        sv_cell,
-        16.0 * sv_cell,
-        |_, i, j, k| *cells.get(i, j, k),
-        |o, w, t_max| world.occluded(&Ray::new(o, w), 0.0, t_max),
+    let noise_wanted = p.mode != RenderMode::Polygon;
+    let (cover, side) = rayon::join(
+        || {
+            let t0 = Instant::now();
+            let c = crate::cover::snow_cover_raw(
+                input.snow,
+                input.solid,
+                &spec,
+                p.blur_passes,
+                p.threshold,
+            );
+            (c, t0.elapsed().as_secs_f64())
+        },
+        || {
+            let t0 = Instant::now();
+            let (surround, depth) = match input.ground {
+                Some(g) => {
+                    let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
+                    let d =
+                        crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
+                    let reach = 50.0 * spec.size().max_element();
+                    (
+                        crate::surround::surround_mesh(g, &spec, &depths, d, reach),
+                        d,
+                    )
+                }
+                None => (TriMesh::default(), 0.0),
+            };
+            let surround_triangles = surround.len();
+            let surround_seconds = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let b = spec.bounds();
+            let hole = (Vec2::new(b.min.x, b.min.z), Vec2::new(b.max.x, b.max.z));
+            let settled = crate::surround::blend_length(&spec) + 4.0 * spec.voxel;
+            let obstacles = Obstacles::new(input.objects, surround, Some((hole, settled)));
+            let obstacle_seconds = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            // Cells near a surface: matter (snow over half full, or solid) beside air.
+            let d = spec.dims;
+            let matter_row = |i: usize, j: usize, row: &mut [u8]| {
+                let at = (i * d.ny + j) * d.nz;
+                let snow = &input.snow.as_slice()[at..at + d.nz];
+                match input.solid {
+                    Some(s) => {
+                        let lab = &s.labels.as_slice()[at..at + d.nz];
+                        for ((m, &v), &l) in row.iter_mut().zip(snow).zip(lab) {
+                            *m = u8::from(v > 0.5) | u8::from(l != snowscape_core::SolidGrid::AIR);
+                        }
+                    }
+                    None => {
+                        for (m, &v) in row.iter_mut().zip(snow) {
+                            *m = u8::from(v > 0.5);
+                        }
+                    }
+                }
+            };
+            let cells = crate::skyvis::surface_cells(&spec, sv_cell, matter_row);
+            let sky_vis =
+                crate::skyvis::SkyVisibility::new(&spec, sv_cell, 16.0 * sv_cell, |i, j, k| {
+                    *cells.get(i, j, k)
+                });
+            let cells_seconds = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let grains =
+                Grains::new(p, input.seed).map_err(|e| RenderError::Texture(e.to_string()));
+            let noise = noise_wanted.then(|| {
+                let tex = snowscape_texture::NoiseTexture::generate(
+                    p.noise_size as usize,
+                    p.beta,
+                    snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
+                )
+                .map_err(|e| RenderError::Texture(e.to_string()))?;
+                let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)
+                    .map_err(|e| RenderError::Texture(e.to_string()))?;
+                Ok::<_, RenderError>(NoiseVolume::from_tiled(&tiled))
+            });
+            let snow_near = SnowNear::new(input.snow);
+            Side {
+                surround_triangles,
+                surround_depth: depth,
+                surround_seconds,
+                obstacles,
+                obstacle_seconds,
+                sky_vis,
+                cells_seconds,
+                grains,
+                noise,
+                snow_near,
+                texture_seconds: t0.elapsed().as_secs_f64(),
+            }
+        },
     );
-    drop(cells);
-    stats.sky_visibility_seconds = t0.elapsed().as_secs_f64();
+    let (cover, cover_seconds) = cover;
+    let cover = cover?;
+    let mesh_bounds = cover.kept_bounds();
+    let has_mesh = mesh_bounds.min.x <= mesh_bounds.max.x;
+    stats.surround_triangles = side.surround_triangles;
+    stats.surround_depth = side.surround_depth;
+    let grains = side.grains?;
+    let noise = side.noise.transpose()?;
+    let want_volume = noise.is_some() && has_mesh;
+    let noise = noise.filter(|_| want_volume);
 
-    // Volume: noise, grains, transmittance toward the sun.
-    let t0 = Instant::now();
-    let want_volume = p.mode != RenderMode::Polygon && !snow_mesh.is_empty();
-    let grains = Grains::new(p, input.seed).map_err(|e| RenderError::Texture(e.to_string()))?;
-    let (noise, trans) = if want_volume {
-        let tex = snowscape_texture::NoiseTexture::generate(
-            p.noise_size as usize,
-            p.beta,
-            snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
-        )
-        .map_err(|e| RenderError::Texture(e.to_string()))?;
-        let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)
-            .map_err(|e| RenderError::Texture(e.to_string()))?;
-        let noise = NoiseVolume::from_tiled(&tiled);
-        drop(tiled);
-        let t_spec = transmittance_spec(snow_mesh.bounds(), &f_spec, p.max_depth);
-        let (gamma, thr) = (p.gamma, p.threshold);
-        let sigma_t = |x: Vec3| {
-            gamma * snow_fraction(trilinear(&blurred, &f_spec, x), thr) * noise.sample(x).0.max(0.0)
-        };
-        let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
-        // Obstacle shadows, where light can still reach and there is snow nearby.
-        let (sn, sp) = (input.snow, &spec);
-        trans.apply_visibility(
-            |t, x| t > 1e-3 && near_snow(sn, sp, x),
-            |x| !world.occluded_by_objects(&Ray::new(x, sun_dir), 0.0, f32::INFINITY),
-        );
-        stats.transmittance_cells = t_spec.dims.len();
-        (Some(noise), Some(trans))
-    } else {
-        (None, None)
-    };
-    stats.volume_setup_seconds = t0.elapsed().as_secs_f64();
+    // Two more at once: (a) the snow's part cut out of the surface, and the snow mesh in its
+    // lattice grid; (b) the transmittance toward the sun (the obstacles' shadows in it are
+    // found as the trace reads its cells).
+    let obstacles = side.obstacles;
+    let snow_near = &side.snow_near;
+    let f_spec = cover.spec;
+    let blurred = &cover.field;
+    let ((cover_out, snow_grid, cut_seconds, lattice_seconds), trans) = rayon::join(
+        || {
+            let t0 = Instant::now();
+            let mesh = crate::cover::snow_part(cover.mesh, cover.keep.as_deref());
+            let cut_seconds = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let g = LatticeGrid::build(
+                &mesh,
+                f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
+                f_spec.voxel,
+            );
+            (mesh, g, cut_seconds, t0.elapsed().as_secs_f64())
+        },
+        || {
+            let t0 = Instant::now();
+            let noise = noise.as_ref()?;
+            let t_spec = transmittance_spec(mesh_bounds, &f_spec, p.max_depth);
+            let (gamma, thr) = (p.gamma, p.threshold);
+            let sigma_t = |x: Vec3| {
+                let snow = snow_fraction(trilinear(blurred, &f_spec, x), thr);
+                if snow > 0.0 {
+                    gamma * snow * noise.sample(x).0.max(0.0)
+                } else {
+                    0.0
+                }
+            };
+            let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
+            // Obstacle shadows, where light can still reach and there is snow nearby.
+            // (Their shadow rays are cast as the trace reads the cells.)
+            trans.defer_visibility(|t, x| t > 1e-3 && snow_near.at(&spec, x));
+            Some((trans, t0.elapsed().as_secs_f64()))
+        },
+    );
+    let snow_mesh = cover_out;
+    stats.triangles = snow_mesh.len();
+    stats.surface_seconds = cover_seconds + cut_seconds + side.surround_seconds;
+    stats.bvh_seconds = lattice_seconds + side.obstacle_seconds;
+    let trans = trans.map(|(t, secs)| {
+        stats.transmittance_cells = t.spec.dims.len();
+        stats.volume_setup_seconds = side.texture_seconds + secs;
+        t
+    });
+    let world = World::from_parts(&snow_mesh, snow_grid, obstacles);
+
+    // Sky visibility near surfaces (ambient occlusion): its cells are computed as the trace
+    // reads them.
+    let sky_vis = side.sky_vis;
+    stats.sky_visibility_seconds = side.cells_seconds;
 
     // Trace.
     let t0 = Instant::now();
@@ -293,7 +453,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         volume: want_volume,
         threshold: p.threshold,
     };
-    let field = want_volume.then_some((&blurred, f_spec));
+    let field = want_volume.then_some((blurred, f_spec));
     let integ = Integrator {
         world: &world,
         sky,
@@ -317,7 +477,6 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
     stats.trace_seconds = t0.elapsed().as_secs_f64();
 
     drop(world);
-    drop(blurred);
 
     // Exposure.
     let (w, h) = (input.camera.width, input.camera.height);

@@ -67,6 +67,18 @@ impl FacetShading {
         f * n.dot(l).abs()
     }
 
+    /// `x^n_s` for `x` in 0..=1: by repeated squaring when the exponent is a whole number up
+    /// to 64 (the usual case; a few ulps from `powf`, several times faster), else `powf`.
+    #[inline]
+    pub fn lobe(&self, x: f32) -> f32 {
+        let n = self.n_s;
+        if (0.0..=64.0).contains(&n) && n.fract() == 0.0 {
+            x.powi(n as i32)
+        } else {
+            x.powf(n)
+        }
+    }
+
     /// Light scattered toward `v` per unit light arriving from `l`: `f(l, v) |n·l|`.
     #[inline]
     pub fn shade(&self, n: Vec3, l: Vec3, v: Vec3) -> f32 {

@@ -13,6 +13,7 @@
 //! Promises: no surround (empty mesh) without ground or when `D` and every border depth is 0.
 
 use glam::Vec3;
+use rayon::prelude::*;
 use snowscape_core::{Grid3, GridSpec, SolidGrid, TriMesh};
 use snowscape_geometry::Ground;
 
@@ -20,29 +21,57 @@ use snowscape_geometry::Ground;
 pub fn column_depths(snow: &Grid3<f32>, solid: Option<&SolidGrid>, spec: &GridSpec) -> Vec<f32> {
     let d = spec.dims;
     let mut out = vec![0.0f32; d.nx * d.nz];
-    for i in 0..d.nx {
-        for k in 0..d.nz {
-            let mut sum = 0.0f32;
-            let mut j = 0;
-            // Skip the ground (solid at the bottom of the column).
-            if let Some(s) = solid {
-                while j < d.ny && s.is_solid(i, j, k) {
-                    j += 1;
-                }
-            }
-            while j < d.ny {
-                if solid.is_some_and(|s| s.is_solid(i, j, k)) {
-                    break;
-                }
-                let v = *snow.get(i, j, k);
-                if v.is_finite() {
-                    sum += v.clamp(0.0, 1.0);
-                }
-                j += 1;
-            }
-            out[i * d.nz + k] = sum * spec.voxel;
-        }
+    if d.is_empty() {
+        return out;
     }
+    // Per column, bottom up: 0 in the ground, 1 in the snow above it, 2 past the first
+    // obstacle voxel. Rows of a plane are visited in order (z fastest), each column's sum in
+    // the order j = 0, 1, ...
+    const GROUND: u8 = 0;
+    const SNOW: u8 = 1;
+    const DONE: u8 = 2;
+    out.par_chunks_mut(d.nz).enumerate().for_each(|(i, sums)| {
+        let mut phase = vec![if solid.is_some() { GROUND } else { SNOW }; d.nz];
+        for j in 0..d.ny {
+            let at = (i * d.ny + j) * d.nz;
+            let row = &snow.as_slice()[at..at + d.nz];
+            match solid {
+                Some(s) => {
+                    let labels = &s.labels.as_slice()[at..at + d.nz];
+                    for (((ph, sum), &v), &l) in
+                        phase.iter_mut().zip(sums.iter_mut()).zip(row).zip(labels)
+                    {
+                        // Ground → snow at the first air or snow voxel, snow → done at the
+                        // first solid one; only voxels in the snow phase count.
+                        let is_solid = l != SolidGrid::AIR;
+                        *ph = match (*ph, is_solid) {
+                            (GROUND, false) => SNOW,
+                            (SNOW, true) => DONE,
+                            (p, _) => p,
+                        };
+                        let v = if v.is_finite() {
+                            v.clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        };
+                        *sum += if *ph == SNOW { v } else { 0.0 };
+                    }
+                }
+                None => {
+                    for (sum, &v) in sums.iter_mut().zip(row) {
+                        *sum += if v.is_finite() {
+                            v.clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        };
+                    }
+                }
+            }
+        }
+        for v in sums.iter_mut() {
+            *v *= spec.voxel;
+        }
+    });
     out
 }
 

@@ -9,23 +9,54 @@
 //! sweep). Cost O(cells), no ray marching per cell. Light entering through the side faces of
 //! the grid is unattenuated.
 //!
-//! Shadows of obstacles are multiplied in afterwards ([`TransmittanceGrid::apply_visibility`])
-//! with one shadow ray per cell where it matters. Lookups ([`TransmittanceGrid::sample`]) are
+//! Shadows of obstacles are multiplied in afterwards with one shadow ray per cell where it
+//! matters: for every such cell at once ([`TransmittanceGrid::apply_visibility`]), or for each
+//! the first time a lookup reads it ([`TransmittanceGrid::defer_visibility`] and
+//! [`TransmittanceGrid::sample_with`]; the same values, but only the cells the camera's rays
+//! reach cost a ray). Lookups ([`TransmittanceGrid::sample`]) are
 //! trilinear; points outside the grid see `T = 1`. Rows of a slice are filled in parallel and
 //! each cell is a pure function of the previous slice, so the result does not depend on the
 //! number of threads.
 
 use glam::Vec3;
 use rayon::prelude::*;
-use snowscape_core::{Grid3, GridSpec};
+use snowscape_core::GridSpec;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// Deferred visibility of a cell: nothing to do (or lit), still to find, blocked.
+const LIT: u8 = 0;
+const PENDING: u8 = 1;
+const BLOCKED: u8 = 2;
 
 /// Transmittance toward the sun at cell centres.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct TransmittanceGrid {
     /// Placement of the cells (cell `(i, j, k)` centred at `spec.center(i, j, k)`).
     pub spec: GridSpec,
-    /// `T` per cell, 0..1.
-    pub t: Grid3<f32>,
+    /// The sweep's axes: slices along `axes[0]`, rows along `axes[1]`, `axes[2]` fastest.
+    axes: [usize; 3],
+    /// Cells per stored axis (`n[axes[0]]`, ...).
+    dims: [usize; 3],
+    /// `T` per cell, 0..1, slice by slice in the sweep's axis order (no transpose needed).
+    t: Vec<f32>,
+    /// Per cell, when visibility is deferred: [`LIT`], [`PENDING`] or [`BLOCKED`].
+    deferred: Vec<AtomicU8>,
+}
+
+impl Clone for TransmittanceGrid {
+    fn clone(&self) -> Self {
+        Self {
+            spec: self.spec,
+            axes: self.axes,
+            dims: self.dims,
+            t: self.t.clone(),
+            deferred: self
+                .deferred
+                .iter()
+                .map(|s| AtomicU8::new(s.load(Ordering::Relaxed)))
+                .collect(),
+        }
+    }
 }
 
 impl TransmittanceGrid {
@@ -51,50 +82,105 @@ impl TransmittanceGrid {
         let (ub, uc) = (l_arr[b] / la[a], l_arr[c] / la[a]);
         let toward_sun_is_up = l_arr[a] > 0.0;
         let (nb, nc) = (n[b], n[c]);
+        let plane = nb * nc;
 
-        let mut t = Grid3::filled(d, 1.0f32);
-        let mut prev = vec![1.0f32; nb * nc];
-        let mut cur = vec![0.0f32; nb * nc];
+        // Per axis, the midpoint coordinate of each cell (world units) and, across the slice,
+        // the upstream point's bilinear corner and weight: the same arithmetic for every cell
+        // of a row or column, done once.
+        let origin = spec.origin.to_array();
+        let mid_a: Vec<f32> = (0..n[a])
+            .map(|s| origin[a] + spec.voxel * ((s as f32 + 0.5) + 0.5 * l_arr[a].signum()))
+            .collect();
+        let mid_b: Vec<f32> = (0..nb)
+            .map(|ib| origin[b] + spec.voxel * ((ib as f32 + 0.5) + 0.5 * ub))
+            .collect();
+        let mid_c: Vec<f32> = (0..nc)
+            .map(|ic| origin[c] + spec.voxel * ((ic as f32 + 0.5) + 0.5 * uc))
+            .collect();
+        let corner = |i: usize, u: f32| {
+            let f = i as f32 + u;
+            let f0 = {
+                let k = f as i64;
+                k - i64::from(f < k as f32)
+            };
+            (f0, f - f0 as f32)
+        };
+        // The previous slice padded with 1 (light entering through the sides): corner k of
+        // the slice is padded index k + 1, and k lies in -1 ..= n.
+        let (pb, pc) = (nb + 3, nc + 3);
+        let up_b: Vec<(usize, f32)> = (0..nb)
+            .map(|ib| {
+                let (k, w) = corner(ib, ub);
+                ((k + 1) as usize, w)
+            })
+            .collect();
+        let up_c: Vec<(usize, f32)> = (0..nc)
+            .map(|ic| {
+                let (k, w) = corner(ic, uc);
+                ((k + 1) as usize, w)
+            })
+            .collect();
+        let mut padded = vec![1.0f32; pb * pc];
+
+        let mut t = vec![1.0f32; n[a] * plane];
         for step in 0..n[a] {
             let s = if toward_sun_is_up {
                 n[a] - 1 - step
             } else {
                 step
             };
-            let first = step == 0;
-            // Fill slice s from the previous one (rows along b in parallel).
-            cur.par_chunks_mut(nc).enumerate().for_each(|(ib, row)| {
-                for (ic, out) in row.iter_mut().enumerate() {
-                    let mut cv = [0.0f32; 3];
-                    cv[a] = s as f32 + 0.5;
-                    cv[b] = ib as f32 + 0.5;
-                    cv[c] = ic as f32 + 0.5;
-                    let mut mid = cv;
-                    mid[a] += 0.5 * l_arr[a].signum();
-                    mid[b] += 0.5 * ub;
-                    mid[c] += 0.5 * uc;
-                    let x_mid = spec.origin + spec.voxel * Vec3::from_array(mid);
-                    let t_up = if first {
-                        1.0
-                    } else {
-                        bilinear(&prev, nb, nc, ib as f32 + ub, ic as f32 + uc)
-                    };
-                    *out = t_up * (-sigma_t(x_mid).max(0.0) * delta_s).exp();
-                }
-            });
-            // Scatter the slice into the grid (C order, z fastest).
-            for ib in 0..nb {
-                for ic in 0..nc {
-                    let mut idx = [0usize; 3];
-                    idx[a] = s;
-                    idx[b] = ib;
-                    idx[c] = ic;
-                    *t.get_mut(idx[0], idx[1], idx[2]) = cur[ib * nc + ic];
+            // The previous slice (toward the sun), padded, and this one.
+            if step > 0 {
+                let q = if toward_sun_is_up { s + 1 } else { s - 1 };
+                for ib in 0..nb {
+                    padded[(ib + 1) * pc + 1..][..nc]
+                        .copy_from_slice(&t[(q * nb + ib) * nc..][..nc]);
                 }
             }
-            std::mem::swap(&mut prev, &mut cur);
+            let prev = &padded;
+            let cur = &mut t[s * plane..(s + 1) * plane];
+            let xa = mid_a[s];
+            // Fill slice s from the previous one (rows along b in parallel).
+            cur.par_chunks_mut(nc).enumerate().for_each(|(ib, row)| {
+                let (b0, wb) = up_b[ib];
+                let mut m = [0.0f32; 3];
+                m[a] = xa;
+                m[b] = mid_b[ib];
+                for (ic, out) in row.iter_mut().enumerate() {
+                    m[c] = mid_c[ic];
+                    let x_mid = Vec3::from_array(m);
+                    let t_up = if step == 0 {
+                        1.0
+                    } else {
+                        // Bilinear in the previous slice (corners outside count as 1).
+                        let (c0, wc) = up_c[ic];
+                        let g = |bb: usize, cc: usize| prev[bb * pc + cc];
+                        let top = g(b0, c0) * (1.0 - wc) + g(b0, c0 + 1) * wc;
+                        let bot = g(b0 + 1, c0) * (1.0 - wc) + g(b0 + 1, c0 + 1) * wc;
+                        top * (1.0 - wb) + bot * wb
+                    };
+                    let sigma = sigma_t(x_mid).max(0.0);
+                    // exp(0) = 1: clear air passes the light on unchanged.
+                    *out = if sigma > 0.0 {
+                        t_up * (-sigma * delta_s).exp()
+                    } else {
+                        t_up
+                    };
+                }
+            });
         }
-        Self { spec, t }
+        Self {
+            spec,
+            axes: [a, b, c],
+            dims: [n[a], nb, nc],
+            t,
+            deferred: Vec::new(),
+        }
+    }
+
+    /// `T` of cell `(i, j, k)` (grid axes x, y, z).
+    pub fn value(&self, i: usize, j: usize, k: usize) -> f32 {
+        self.t[self.index(i, j, k)]
     }
 
     /// Multiplies in the visibility of the sun from each cell centre where `needed(T, x)`
@@ -104,53 +190,145 @@ impl TransmittanceGrid {
         needed: impl Fn(f32, Vec3) -> bool + Sync,
         visible: impl Fn(Vec3) -> bool + Sync,
     ) {
-        let spec = self.spec;
-        let d = spec.dims;
-        self.t
-            .as_mut_slice()
-            .par_chunks_mut(d.nz)
-            .enumerate()
-            .for_each(|(row, ts)| {
-                let (i, j) = (row / d.ny, row % d.ny);
-                for (k, t) in ts.iter_mut().enumerate() {
-                    let x = spec.center(i, j, k);
-                    if *t > 0.0 && needed(*t, x) && !visible(x) {
-                        *t = 0.0;
-                    }
-                }
-            });
+        let blocked = self.cells_where(|v, x| needed(v, x) && !visible(x));
+        for at in blocked {
+            self.t[at] = 0.0;
+        }
     }
 
-    /// Trilinear transmittance at a world point (corners outside the grid count as 1).
+    /// As [`TransmittanceGrid::apply_visibility`], but the shadow ray of a cell is cast the
+    /// first time [`TransmittanceGrid::sample_with`] reads it.
+    pub fn defer_visibility(&mut self, needed: impl Fn(f32, Vec3) -> bool + Sync) {
+        let pending = self.cells_where(needed);
+        let mut deferred: Vec<AtomicU8> = (0..self.t.len()).map(|_| AtomicU8::new(LIT)).collect();
+        for at in pending {
+            *deferred[at].get_mut() = PENDING;
+        }
+        self.deferred = deferred;
+    }
+
+    /// Storage indices of the cells with `T > 0` where `pred(T, x)` holds, visited in grid
+    /// order (x, y, z), which is the order the predicates read the world in.
+    fn cells_where(&self, pred: impl Fn(f32, Vec3) -> bool + Sync) -> Vec<usize> {
+        let spec = self.spec;
+        let d = spec.dims;
+        let t = &self.t;
+        let found: Vec<Vec<usize>> = (0..d.nx)
+            .into_par_iter()
+            .map(|i| {
+                let mut out = Vec::new();
+                for j in 0..d.ny {
+                    for k in 0..d.nz {
+                        let at = self.index(i, j, k);
+                        let v = t[at];
+                        if v > 0.0 && pred(v, spec.center(i, j, k)) {
+                            out.push(at);
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        found.concat()
+    }
+
+    /// `T` of storage cell `at`, its deferred visibility found now with `visible` if needed.
+    #[inline(always)]
+    fn resolved(&self, at: usize, visible: &impl Fn(Vec3) -> bool) -> f32 {
+        let v = self.t[at];
+        match self.deferred.get(at).map(|s| s.load(Ordering::Relaxed)) {
+            Some(BLOCKED) => 0.0,
+            Some(PENDING) => {
+                let mut c = [0usize; 3];
+                let [a, b, cc] = self.axes;
+                c[a] = at / (self.dims[1] * self.dims[2]);
+                c[b] = (at / self.dims[2]) % self.dims[1];
+                c[cc] = at % self.dims[2];
+                let lit = visible(self.spec.center(c[0], c[1], c[2]));
+                self.deferred[at].store(if lit { LIT } else { BLOCKED }, Ordering::Relaxed);
+                if lit { v } else { 0.0 }
+            }
+            _ => v,
+        }
+    }
+
+    /// Storage index of cell `(i, j, k)`.
+    #[inline]
+    fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        let c = [i, j, k];
+        let [a, b, cc] = self.axes;
+        (c[a] * self.dims[1] + c[b]) * self.dims[2] + c[cc]
+    }
+
+    /// Trilinear transmittance at a world point (corners outside the grid count as 1); cells
+    /// whose visibility is deferred count as lit (see [`TransmittanceGrid::sample_with`]).
     #[inline]
     pub fn sample(&self, p: Vec3) -> f32 {
         // Fully transmitting outside the grid.
-        crate::volume::trilinear_or(&self.t, &self.spec, p, 1.0)
+        crate::volume::trilinear_coords_or(&self.t, self.dims, self.coords(p), 1.0)
+    }
+
+    /// [`TransmittanceGrid::sample`] with deferred visibility: a cell read for the first time
+    /// gets its shadow ray now, `visible(x)` being false where an obstacle blocks the sun.
+    #[inline]
+    pub fn sample_with(&self, p: Vec3, visible: impl Fn(Vec3) -> bool) -> f32 {
+        self.sample_cached(p, visible, &mut crate::volume::CornerCache::default())
+    }
+
+    /// [`TransmittanceGrid::sample_with`] reusing `cache`'s corners while successive points
+    /// stay in one cell (a march along a ray); the same values.
+    #[inline]
+    pub fn sample_cached(
+        &self,
+        p: Vec3,
+        visible: impl Fn(Vec3) -> bool,
+        cache: &mut crate::volume::CornerCache,
+    ) -> f32 {
+        let f = self.coords(p);
+        if let Some(cell) = crate::volume::Cell8::at_coords(self.dims, f) {
+            return if self.deferred.is_empty() {
+                cache.blend(&cell, |at| self.t[at])
+            } else {
+                cache.blend(&cell, |at| self.resolved(at, &visible))
+            };
+        }
+        if self.deferred.is_empty() {
+            return crate::volume::trilinear_coords_or(&self.t, self.dims, f, 1.0);
+        }
+        // At the grid's faces: corners outside count as 1.
+        if !f.is_finite() {
+            return 1.0;
+        }
+        let (i0, w) = crate::volume::floor_frac(f);
+        let n = self.dims.map(|v| v as i64);
+        let get = |x: i64, y: i64, z: i64| -> f32 {
+            if x < 0 || y < 0 || z < 0 || x >= n[0] || y >= n[1] || z >= n[2] {
+                1.0
+            } else {
+                self.resolved(((x * n[1] + y) * n[2] + z) as usize, &visible)
+            }
+        };
+        let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = lerp(get(x0, y0, z0), get(x0 + 1, y0, z0), w.x);
+        let c10 = lerp(get(x0, y0 + 1, z0), get(x0 + 1, y0 + 1, z0), w.x);
+        let c01 = lerp(get(x0, y0, z0 + 1), get(x0 + 1, y0, z0 + 1), w.x);
+        let c11 = lerp(get(x0, y0 + 1, z0 + 1), get(x0 + 1, y0 + 1, z0 + 1), w.x);
+        lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+    }
+
+    /// Continuous cell coordinates of `p` in storage order (cell centres at integers).
+    #[inline]
+    fn coords(&self, p: Vec3) -> Vec3 {
+        let f = (self.spec.to_voxel(p) - Vec3::splat(0.5)).to_array();
+        let [a, b, c] = self.axes;
+        Vec3::new(f[a], f[b], f[c])
     }
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.t.as_slice().len() * 4
+        self.t.len() * 4
     }
-}
-
-/// Bilinear value of a `nb × nc` slice at cell coordinates `(fb, fc)` (cell centres at integer
-/// coordinates here); corners outside the slice count as 1.
-#[inline]
-fn bilinear(slice: &[f32], nb: usize, nc: usize, fb: f32, fc: f32) -> f32 {
-    let (b0, c0) = (fb.floor(), fc.floor());
-    let (wb, wc) = (fb - b0, fc - c0);
-    let (b0, c0) = (b0 as i64, c0 as i64);
-    let get = |b: i64, c: i64| -> f32 {
-        if b < 0 || c < 0 || b >= nb as i64 || c >= nc as i64 {
-            1.0
-        } else {
-            slice[b as usize * nc + c as usize]
-        }
-    };
-    let top = get(b0, c0) * (1.0 - wc) + get(b0, c0 + 1) * wc;
-    let bot = get(b0 + 1, c0) * (1.0 - wc) + get(b0 + 1, c0 + 1) * wc;
-    top * (1.0 - wb) + bot * wb
 }
 
 #[cfg(test)]
@@ -223,9 +401,24 @@ mod tests {
             dims: Dims::new(8, 8, 8),
         };
         let mut g = TransmittanceGrid::sweep(spec, Vec3::Y, |_| 0.0);
-        assert!(g.t.as_slice().iter().all(|&t| (t - 1.0).abs() < 1e-6));
+        assert!(g.t.iter().all(|&t| (t - 1.0).abs() < 1e-6));
+        let mut lazy = g.clone();
         g.apply_visibility(|_, _| true, |x| x.x > 0.4);
         assert_eq!(g.sample(Vec3::new(0.15, 0.45, 0.45)), 0.0);
         assert_eq!(g.sample(Vec3::new(0.65, 0.45, 0.45)), 1.0);
+        // Deferred: the same values, each cell's ray cast once, only where a lookup reads.
+        lazy.defer_visibility(|_, _| true);
+        let rays = std::sync::atomic::AtomicUsize::new(0);
+        let visible = |x: Vec3| {
+            rays.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            x.x > 0.4
+        };
+        for p in [Vec3::new(0.15, 0.45, 0.45), Vec3::new(0.65, 0.45, 0.45)] {
+            assert_eq!(lazy.sample_with(p, visible), g.sample(p));
+            assert_eq!(lazy.sample_with(p, visible), g.sample(p));
+        }
+        assert_eq!(rays.into_inner(), 16, "8 cells per lookup, each cast once");
+        let p = Vec3::new(0.41, 0.33, 0.52);
+        assert_eq!(lazy.sample_with(p, |x| x.x > 0.4), g.sample(p));
     }
 }

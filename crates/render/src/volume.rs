@@ -9,7 +9,7 @@
 
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
-use snowscape_core::{Grid3, GridSpec};
+use snowscape_core::{Dims, Grid3, GridSpec};
 
 /// The tiled noise density and gradient, world-space lookups.
 #[derive(Clone, Debug)]
@@ -58,25 +58,46 @@ impl NoiseVolume {
     /// Density `ρ` and its gradient (1/m) at a world point, trilinear, periodic.
     #[inline]
     pub fn sample(&self, p: Vec3) -> (f32, Vec3) {
+        self.sample_cached(p, &mut NoiseCorners::default())
+    }
+
+    /// [`NoiseVolume::sample`] reusing `cache`'s corner texels while successive points stay
+    /// between the same texels (a march along a ray); the same values.
+    #[inline]
+    pub fn sample_cached(&self, p: Vec3, cache: &mut NoiseCorners) -> (f32, Vec3) {
         let n = self.n;
         let f = p * (n as f32 / self.tile_m);
         let (i0, w) = floor_frac(f);
-        // n is a power of two (the texture's contract), so wrapping is a mask; the
-        // rem_euclid keeps any other n correct.
-        let wrap = |x: i32| -> usize {
-            if n.is_power_of_two() {
-                (x as usize) & (n - 1)
-            } else {
-                (x as i64).rem_euclid(n as i64) as usize
-            }
-        };
-        let (x0, y0, z0) = (wrap(i0[0]), wrap(i0[1]), wrap(i0[2]));
-        let (x1, y1, z1) = (wrap(i0[0] + 1), wrap(i0[1] + 1), wrap(i0[2] + 1));
-        let t = |x: usize, y: usize, z: usize| self.texels[(x * n + y) * n + z];
-        let c00 = t(x0, y0, z0).lerp(t(x1, y0, z0), w.x);
-        let c10 = t(x0, y1, z0).lerp(t(x1, y1, z0), w.x);
-        let c01 = t(x0, y0, z1).lerp(t(x1, y0, z1), w.x);
-        let c11 = t(x0, y1, z1).lerp(t(x1, y1, z1), w.x);
+        if cache.at != Some(i0) {
+            // n is a power of two (the texture's contract), so wrapping is a mask; the
+            // rem_euclid keeps any other n correct.
+            let wrap = |x: i32| -> usize {
+                if n.is_power_of_two() {
+                    (x as usize) & (n - 1)
+                } else {
+                    (x as i64).rem_euclid(n as i64) as usize
+                }
+            };
+            let (x0, y0, z0) = (wrap(i0[0]), wrap(i0[1]), wrap(i0[2]));
+            let (x1, y1, z1) = (wrap(i0[0] + 1), wrap(i0[1] + 1), wrap(i0[2] + 1));
+            let t = |x: usize, y: usize, z: usize| self.texels[(x * n + y) * n + z];
+            cache.c = [
+                t(x0, y0, z0),
+                t(x1, y0, z0),
+                t(x0, y1, z0),
+                t(x1, y1, z0),
+                t(x0, y0, z1),
+                t(x1, y0, z1),
+                t(x0, y1, z1),
+                t(x1, y1, z1),
+            ];
+            cache.at = Some(i0);
+        }
+        let c = &cache.c;
+        let c00 = c[0].lerp(c[1], w.x);
+        let c10 = c[2].lerp(c[3], w.x);
+        let c01 = c[4].lerp(c[5], w.x);
+        let c11 = c[6].lerp(c[7], w.x);
         let v = c00.lerp(c10, w.y).lerp(c01.lerp(c11, w.y), w.z);
         (v.x, Vec3::new(v.y, v.z, v.w))
     }
@@ -94,6 +115,43 @@ impl NoiseVolume {
             let idx = (i * n + j) * n + k;
             (data[idx], grad[idx])
         })
+    }
+}
+
+/// The eight texels last read by [`NoiseVolume::sample_cached`] and where they were.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoiseCorners {
+    at: Option<[i32; 3]>,
+    c: [Vec4; 8],
+}
+
+/// The eight corner values last read through a [`Cell8`] and the cell they belong to, so a
+/// march whose successive points stay in one cell reads the grid once per cell.
+#[derive(Clone, Copy, Debug)]
+pub struct CornerCache {
+    base: usize,
+    c: [f32; 8],
+}
+
+impl Default for CornerCache {
+    fn default() -> Self {
+        Self {
+            base: usize::MAX,
+            c: [0.0; 8],
+        }
+    }
+}
+
+impl CornerCache {
+    /// The trilinear value at `cell`, its corners taken from `corner(index)` when the cell
+    /// is not the one cached. The same arithmetic as [`Cell8::lerp`].
+    #[inline(always)]
+    pub fn blend(&mut self, cell: &Cell8, corner: impl Fn(usize) -> f32) -> f32 {
+        if cell.base != self.base {
+            self.c = cell.corners().map(corner);
+            self.base = cell.base;
+        }
+        cell.blend(self.c)
     }
 }
 
@@ -118,26 +176,133 @@ pub fn trilinear(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3) -> f32 {
     trilinear_or(grid, spec, p, 0.0)
 }
 
+/// The eight voxels around a point and its weights, for a grid whose eight corners all lie
+/// inside: `base` is the flat index of the lower corner, `w` the fractions along x, y, z.
+#[derive(Clone, Copy, Debug)]
+pub struct Cell8 {
+    base: usize,
+    sx: usize,
+    sy: usize,
+    w: Vec3,
+}
+
+impl Cell8 {
+    /// The cell of world point `p` on a grid of `dims` placed by `spec` (voxel centres), or
+    /// `None` when a corner falls outside the grid (or `p` is not finite).
+    #[inline(always)]
+    pub fn at(dims: Dims, spec: &GridSpec, p: Vec3) -> Option<Self> {
+        Self::at_coords(
+            [dims.nx, dims.ny, dims.nz],
+            spec.to_voxel(p) - Vec3::splat(0.5),
+        )
+    }
+
+    /// The cell at continuous coordinates `f` (voxel centres at integers) on a grid of `n`
+    /// voxels per axis, C order, or `None` when a corner falls outside (or `f` is not finite).
+    #[inline(always)]
+    pub fn at_coords(n: [usize; 3], f: Vec3) -> Option<Self> {
+        if !f.is_finite() {
+            return None;
+        }
+        let (i0, w) = floor_frac(f);
+        let inside = |c: i32, n: usize| c >= 0 && (c as usize) + 1 < n;
+        if !(inside(i0[0], n[0]) && inside(i0[1], n[1]) && inside(i0[2], n[2])) {
+            return None;
+        }
+        let (sy, sx) = (n[2], n[1] * n[2]);
+        Some(Self {
+            base: i0[0] as usize * sx + i0[1] as usize * sy + i0[2] as usize,
+            sx,
+            sy,
+            w,
+        })
+    }
+
+    /// The trilinear value of `data` (a grid of the cell's dims, C order) at the point.
+    #[inline(always)]
+    pub fn lerp(&self, data: &[f32]) -> f32 {
+        let (b, sx, sy, w) = (self.base, self.sx, self.sy, self.w);
+        let c = &data[b..b + sx + sy + 2];
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = lerp(c[0], c[sx], w.x);
+        let c10 = lerp(c[sy], c[sx + sy], w.x);
+        let c01 = lerp(c[1], c[sx + 1], w.x);
+        let c11 = lerp(c[sy + 1], c[sx + sy + 1], w.x);
+        lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+    }
+
+    /// Flat indices of the eight corners, in the order [`Cell8::blend`] takes their values:
+    /// `(dx, dy, dz)` = 000, 100, 010, 110, 001, 101, 011, 111.
+    #[inline(always)]
+    pub fn corners(&self) -> [usize; 8] {
+        let (b, sx, sy) = (self.base, self.sx, self.sy);
+        [
+            b,
+            b + sx,
+            b + sy,
+            b + sx + sy,
+            b + 1,
+            b + sx + 1,
+            b + sy + 1,
+            b + sx + sy + 1,
+        ]
+    }
+
+    /// The trilinear blend of the corner values `c` (order of [`Cell8::corners`]); the same
+    /// arithmetic as [`Cell8::lerp`].
+    #[inline(always)]
+    pub fn blend(&self, c: [f32; 8]) -> f32 {
+        let w = self.w;
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = lerp(c[0], c[1], w.x);
+        let c10 = lerp(c[2], c[3], w.x);
+        let c01 = lerp(c[4], c[5], w.x);
+        let c11 = lerp(c[6], c[7], w.x);
+        lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+    }
+}
+
 /// Trilinear value of a voxel grid at a world point (voxel centres per `spec`), taking
 /// `outside` for voxels beyond the grid (and for non-finite points).
 #[inline]
 pub fn trilinear_or(grid: &Grid3<f32>, spec: &GridSpec, p: Vec3, outside: f32) -> f32 {
     let d = grid.dims();
-    let f = spec.to_voxel(p) - Vec3::splat(0.5);
+    trilinear_coords_or(
+        grid.as_slice(),
+        [d.nx, d.ny, d.nz],
+        spec.to_voxel(p) - Vec3::splat(0.5),
+        outside,
+    )
+}
+
+/// Trilinear value of `data` (`n` voxels per axis, C order) at continuous coordinates `f`
+/// (voxel centres at integers), taking `outside` for voxels beyond the grid (and for
+/// non-finite coordinates).
+#[inline]
+pub fn trilinear_coords_or(data: &[f32], n: [usize; 3], f: Vec3, outside: f32) -> f32 {
+    if let Some(c) = Cell8::at_coords(n, f) {
+        return c.lerp(data);
+    }
+    trilinear_edge(data, n, f, outside)
+}
+
+/// [`trilinear_coords_or`] where some corner lies outside the grid (the slow path).
+#[inline(never)]
+fn trilinear_edge(data: &[f32], n: [usize; 3], f: Vec3, outside: f32) -> f32 {
     if !f.is_finite() {
         return outside;
     }
     let (i0, w) = floor_frac(f);
     let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
-    if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= d.nx as i64 || y0 >= d.ny as i64 || z0 >= d.nz as i64
-    {
+    let [nx, ny, nz] = n.map(|v| v as i64);
+    if x0 < -1 || y0 < -1 || z0 < -1 || x0 >= nx || y0 >= ny || z0 >= nz {
         return outside;
     }
     let get = |x: i64, y: i64, z: i64| -> f32 {
-        if x < 0 || y < 0 || z < 0 || x >= d.nx as i64 || y >= d.ny as i64 || z >= d.nz as i64 {
+        if x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz {
             outside
         } else {
-            *grid.get(x as usize, y as usize, z as usize)
+            data[((x * ny + y) * nz + z) as usize]
         }
     };
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;

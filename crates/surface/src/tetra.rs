@@ -22,6 +22,10 @@
 //!   into fixed slabs of x-layers, each slab keeps edge-vertex caches for two planes, and the
 //!   slabs are joined in order; results are bit-identical for any number of threads.
 //! - Extra memory beyond the mesh: a few planes of the padded grid per running slab.
+//! - With [`TetraOptions::open_bottom`] the padding layer below the grid (`y` below the first
+//!   voxel layer) repeats that layer instead of holding zeros, so a body standing on the
+//!   grid's floor gets no cap there: the surface is closed everywhere else and open only
+//!   along the floor (for a field of snow on solid ground, whose floor is never seen).
 
 use crate::SurfaceError;
 use crate::kuhn::{CASES, CUBE_EDGES, DIRS, NEIGHBOURS, SIMPLE};
@@ -38,12 +42,16 @@ pub struct TetraOptions {
     /// Snap a lattice point when every vertex on its edges lies within this fraction of the
     /// edge from it (`0 ..= 0.45`); `None` keeps every vertex exactly on the iso-level.
     pub snap: Option<f32>,
+    /// Leave the floor open: below the grid the field repeats its bottom layer (not zeros),
+    /// so no cap is built along `y = 0` (see the module documentation).
+    pub open_bottom: bool,
 }
 
 impl Default for TetraOptions {
     fn default() -> Self {
         Self {
             snap: Some(DEFAULT_SNAP),
+            open_bottom: false,
         }
     }
 }
@@ -53,9 +61,16 @@ const LAYERS_PER_SLAB: usize = 8;
 /// Marks a cache entry as an index into the slab's pending (next-plane) vertices.
 const TAG: u32 = 1 << 31;
 /// Planes kept by the value ring: the snap test of plane `p` reads planes `p-2 ..= p+2`.
-const VALUE_RING: usize = 6;
+/// Ring sizes are powers of two, so a plane's slot is its number masked.
+const VALUE_RING: usize = 8;
 const CAND_RING: usize = 4;
-const SNAP_RING: usize = 3;
+const SNAP_RING: usize = 4;
+
+/// The ring slot of plane `p` (any sign) in a ring of `n` (a power of two) entries.
+#[inline(always)]
+fn slot(p: i64, n: usize) -> usize {
+    (p & (n as i64 - 1)) as usize
+}
 
 /// The iso-surface `field = threshold` with default options ([`TetraOptions::default`]).
 pub fn marching_tetrahedra(
@@ -115,6 +130,7 @@ pub fn marching_tetrahedra_with(
         t: threshold,
         snap,
         range: hi - lo,
+        open_bottom: opts.open_bottom,
         origin: spec.origin,
         h: spec.voxel,
     };
@@ -122,7 +138,13 @@ pub fn marching_tetrahedra_with(
     let starts: Vec<usize> = (0..layers).step_by(LAYERS_PER_SLAB).collect();
     let slabs: Vec<SlabOut> = starts
         .par_iter()
-        .map(|&a| Slab::new(&lat).run(a, (a + LAYERS_PER_SLAB).min(layers)))
+        // One working state per rayon job, reused from slab to slab: its rings and caches
+        // hold only pure functions of a plane (checked by plane number) or entries written
+        // before they are read, so reuse changes no result.
+        .map_init(
+            || Slab::new(&lat),
+            |slab, &a| slab.run(a, (a + LAYERS_PER_SLAB).min(layers)),
+        )
         .collect::<Result<_, _>>()?;
     // Join the slabs in order: slab s's local index x becomes offset(s) + x (references past
     // its own vertices land on the next slab's first plane, which it shares).
@@ -162,6 +184,8 @@ struct Lattice<'a> {
     t: f32,
     snap: f32,
     range: f32,
+    /// The padding row below the grid repeats the grid's bottom row.
+    open_bottom: bool,
     origin: Vec3,
     h: f32,
 }
@@ -247,6 +271,12 @@ struct Slab<'a> {
     snaps: Vec<Snapped>,
     /// Per cube edge: cache, point offset within the plane, slot.
     edge_map: Vec<(Cache, usize, usize)>,
+    /// Edge-vertex caches (4 slots per point) of the cube layer's lower and upper planes and
+    /// of the edges between them; an entry is always written before it is read.
+    cur: Vec<u32>,
+    next: Vec<u32>,
+    cross: Vec<u32>,
+    mixed: Vec<(u32, u8)>,
 }
 
 impl<'a> Slab<'a> {
@@ -293,6 +323,10 @@ impl<'a> Slab<'a> {
             cands,
             snaps,
             edge_map,
+            cur: vec![0; np * 4],
+            next: vec![0; np * 4],
+            cross: vec![0; np * 4],
+            mixed: Vec::new(),
         }
     }
 
@@ -300,7 +334,7 @@ impl<'a> Slab<'a> {
 
     /// Loads plane `p` (zeros outside the field) into the value ring.
     fn ensure_values(&mut self, p: i64) {
-        let slot = p.rem_euclid(VALUE_RING as i64) as usize;
+        let slot = slot(p, VALUE_RING);
         if self.vals[slot].id == p {
             return;
         }
@@ -320,6 +354,10 @@ impl<'a> Slab<'a> {
                 for (o, &s) in dst.iter_mut().zip(src) {
                     *o = clean(s);
                 }
+            }
+            if lat.open_bottom {
+                // Lattice row 0 (below the grid) repeats row 1 (the bottom voxel layer).
+                pl.v.copy_within(nz1 + 1..nz1 + 1 + dz, 1);
             }
         }
         let t = lat.t;
@@ -341,15 +379,17 @@ impl<'a> Slab<'a> {
 
     #[inline]
     fn plane(&self, p: i64) -> &Plane {
-        let pl = &self.vals[p.rem_euclid(VALUE_RING as i64) as usize];
+        let pl = &self.vals[slot(p, VALUE_RING)];
         debug_assert_eq!(pl.id, p);
         pl
     }
 
-    /// Value at lattice point `(p, j, k)`, zero off the lattice in `j`/`k`.
+    /// Value at lattice point `(p, j, k)`, zero off the lattice in `j`/`k` (below it, the
+    /// bottom row when the floor is open).
     #[inline(always)]
     fn val(&self, p: i64, j: i64, k: i64) -> f32 {
         let [_, ny1, nz1] = self.lat.n;
+        let j = if self.lat.open_bottom { j.max(0) } else { j };
         if (j as u64) < ny1 as u64 && (k as u64) < nz1 as u64 {
             self.plane(p).v[j as usize * nz1 + k as usize]
         } else {
@@ -359,7 +399,7 @@ impl<'a> Slab<'a> {
 
     /// Snap candidates of plane `p` (needs values `p-1 ..= p+1`).
     fn ensure_cand(&mut self, p: i64) {
-        let slot = p.rem_euclid(CAND_RING as i64) as usize;
+        let slot = slot(p, CAND_RING);
         if self.cands[slot].id == p || self.lat.snap < 0.0 {
             self.cands[slot].id = p;
             return;
@@ -447,7 +487,7 @@ impl<'a> Slab<'a> {
     }
 
     fn cand(&self, p: i64) -> &Cand {
-        let c = &self.cands[p.rem_euclid(CAND_RING as i64) as usize];
+        let c = &self.cands[slot(p, CAND_RING)];
         debug_assert_eq!(c.id, p);
         c
     }
@@ -455,7 +495,7 @@ impl<'a> Slab<'a> {
     /// Snapped points of plane `p`: candidates that beat every candidate neighbour (smaller
     /// key, then smaller lattice index), so no two snapped points are neighbours.
     fn ensure_snapped(&mut self, p: i64) {
-        let slot = p.rem_euclid(SNAP_RING as i64) as usize;
+        let slot = slot(p, SNAP_RING);
         if self.snaps[slot].id == p {
             return;
         }
@@ -505,7 +545,7 @@ impl<'a> Slab<'a> {
     }
 
     fn snapped(&self, p: i64) -> &Snapped {
-        let s = &self.snaps[p.rem_euclid(SNAP_RING as i64) as usize];
+        let s = &self.snaps[slot(p, SNAP_RING)];
         debug_assert_eq!(s.id, p);
         s
     }
@@ -641,17 +681,16 @@ impl<'a> Slab<'a> {
     }
 
     /// Runs layers `a..b`, owning planes `a..b` (and the last plane when `b` is the end).
-    fn run(mut self, a: usize, b: usize) -> Result<SlabOut, SurfaceError> {
+    fn run(&mut self, a: usize, b: usize) -> Result<SlabOut, SurfaceError> {
         let lat = self.lat;
-        let [n0, ny1, nz1] = lat.n;
-        let np = ny1 * nz1;
+        let [n0, _, nz1] = lat.n;
         let mut main = Verts::default();
         let mut pend = Verts::default();
         let mut tris: Vec<[u32; 3]> = Vec::new();
-        let mut cur = vec![0u32; np * 4];
-        let mut next = vec![0u32; np * 4];
-        let mut cross = vec![0u32; np * 4];
-        let mut mixed = Vec::new();
+        let mut cur = std::mem::take(&mut self.cur);
+        let mut next = std::mem::take(&mut self.next);
+        let mut cross = std::mem::take(&mut self.cross);
+        let mut mixed = std::mem::take(&mut self.mixed);
         // The slab's first plane.
         let a64 = a as i64;
         self.ensure_snapped(a64);
@@ -696,6 +735,7 @@ impl<'a> Slab<'a> {
                 }
             }
             if main.positions.len() + pend.positions.len() >= TAG as usize {
+                (self.cur, self.next, self.cross, self.mixed) = (cur, next, cross, mixed);
                 return Err(SurfaceError::TooLarge {
                     vertices: (main.positions.len() + pend.positions.len()) as u64,
                 });
@@ -753,6 +793,7 @@ impl<'a> Slab<'a> {
             }
             std::mem::swap(&mut cur, &mut next);
         }
+        (self.cur, self.next, self.cross, self.mixed) = (cur, next, cross, mixed);
         Ok(SlabOut {
             positions: main.positions,
             normals: main.normals,

@@ -1,6 +1,7 @@
 //! Marching tetrahedra, checked as geometry: closed oriented manifolds on random fields,
 //! vertices on the iso-level, Euler characteristic and volume of a sphere and a torus,
-//! snapping that removes slivers without holes, determinism across thread counts.
+//! snapping that removes slivers without holes, determinism across thread counts, an open
+//! floor.
 
 use glam::Vec3;
 use proptest::prelude::*;
@@ -109,7 +110,7 @@ proptest! {
         f in grid_strategy(20, 7), t in 0.15f32..0.85, snap in prop_oneof![Just(None), Just(Some(0.02f32)), Just(Some(0.3f32))],
     ) {
         let spec = unit_spec(f.dims());
-        let m = marching_tetrahedra_with(&f, &spec, t, &TetraOptions { snap }).unwrap();
+        let m = marching_tetrahedra_with(&f, &spec, t, &TetraOptions { snap, ..Default::default() }).unwrap();
         check_closed(&m);
         // Every vertex on the level of the PL field; snapped ones within snap * |Δf| ≤ snap.
         for &p in &m.positions {
@@ -261,6 +262,79 @@ fn full_grid_closes_at_the_domain_boundary_and_sits_in_world_coordinates() {
     );
 }
 
+/// A noisy mound on a full bottom layer: with the floor open, the cap under the grid is gone,
+/// the surface is open only along the floor, and everything above the bottom layers is the
+/// closed surface's.
+#[test]
+fn open_bottom_drops_the_floor_cap_only() {
+    let d = Dims::new(14, 9, 11);
+    let mut g = noisy(d, 7);
+    for v in g.as_mut_slice().iter_mut() {
+        *v *= 0.8;
+    }
+    for i in 0..d.nx {
+        for k in 0..d.nz {
+            for j in 0..2 {
+                *g.get_mut(i, j, k) = 1.0;
+            }
+        }
+    }
+    blur_box3(&mut g, 1);
+    let spec = unit_spec(d);
+    let closed = marching_tetrahedra(&g, &spec, 0.5).unwrap();
+    let open = marching_tetrahedra_with(
+        &g,
+        &spec,
+        0.5,
+        &TetraOptions {
+            open_bottom: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // The floor cap: level triangles below the first voxel centres (y = 0.5).
+    let floor = |m: &TriMesh| {
+        (0..m.len())
+            .filter(|&t| {
+                let [a, b, c] = m.corners(t);
+                let n = (b - a).cross(c - a).normalize_or_zero();
+                [a, b, c].iter().all(|p| p.y < 0.5) && n.y.abs() > 0.9
+            })
+            .count()
+    };
+    assert!(floor(&closed) > 100, "a floor cap: {}", floor(&closed));
+    assert_eq!(floor(&open), 0, "no floor cap");
+    // Edges used once lie on the floor of the lattice (y = -0.5); all others twice.
+    let mut uses = std::collections::HashMap::new();
+    for t in &open.triangles {
+        for e in 0..3 {
+            let (a, b) = (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]));
+            *uses.entry((a, b)).or_insert(0) += 1;
+        }
+    }
+    for (&(a, b), &n) in &uses {
+        let on_floor = [a, b].iter().all(|&v| open.positions[v as usize].y < -0.49);
+        assert!(
+            n == 2 || (n == 1 && on_floor),
+            "edge {a}-{b} used {n} times"
+        );
+    }
+    // Above the two bottom layers the two surfaces are the same triangles.
+    let high = |m: &TriMesh| {
+        let mut v: Vec<[[i64; 3]; 3]> = (0..m.len())
+            .filter(|&t| m.corners(t).iter().all(|p| p.y > 2.5))
+            .map(|t| {
+                m.corners(t)
+                    .map(|p| (p * 1e4).round().as_i64vec3().to_array())
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    assert!(!high(&open).is_empty());
+    assert_eq!(high(&open), high(&closed));
+}
+
 #[test]
 fn single_voxel_is_an_octahedron_like_closed_blob_around_its_centre() {
     let d = Dims::new(1, 1, 1);
@@ -324,7 +398,10 @@ fn bad_inputs_are_errors_not_panics() {
         marching_tetrahedra(&g, &bad, 0.5),
         Err(SurfaceError::Voxel(_))
     ));
-    let o = TetraOptions { snap: Some(0.7) };
+    let o = TetraOptions {
+        snap: Some(0.7),
+        ..Default::default()
+    };
     assert!(matches!(
         marching_tetrahedra_with(&g, &spec, 0.5, &o),
         Err(SurfaceError::Snap(_))
@@ -375,7 +452,16 @@ fn snapping_removes_slivers_without_holes() {
         }
     }
     let spec = unit_spec(f.dims());
-    let raw = marching_tetrahedra_with(&f, &spec, t, &TetraOptions { snap: None }).unwrap();
+    let raw = marching_tetrahedra_with(
+        &f,
+        &spec,
+        t,
+        &TetraOptions {
+            snap: None,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let snapped = marching_tetrahedra(&f, &spec, t).unwrap();
     let (sr, ss) = (check_closed(&raw), check_closed(&snapped));
     let tiny = |m: &TriMesh| {
@@ -418,7 +504,16 @@ fn exact_hits_of_a_blurred_binary_field_are_merged() {
     blur_box3(&mut f, 1);
     let t = 9.0f32 / 27.0;
     let spec = unit_spec(f.dims());
-    let raw = marching_tetrahedra_with(&f, &spec, t, &TetraOptions { snap: None }).unwrap();
+    let raw = marching_tetrahedra_with(
+        &f,
+        &spec,
+        t,
+        &TetraOptions {
+            snap: None,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let snapped = marching_tetrahedra(&f, &spec, t).unwrap();
     let (sr, ss) = (check_closed(&raw), check_closed(&snapped));
     eprintln!(
