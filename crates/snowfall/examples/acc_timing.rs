@@ -1,5 +1,5 @@
 //! Times one accumulation of 25 cm of snow on the stone lantern per case (the bench's
-//! weather): `cargo run --release -p snowscape-snowfall --example acc_timing -- [2cm|1cm|all]`.
+//! weather): `cargo run --release -p snowscape-snowfall --example acc_timing -- [2cm|1cm|all] [calm|wind|both]`.
 
 use snowscape_core::NoProgress;
 use snowscape_snowfall::accumulate;
@@ -8,12 +8,16 @@ use std::time::Instant;
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "all".into());
+    let cases = std::env::args().nth(2).unwrap_or_else(|| "both".into());
     for (name, h) in [("2cm", 0.02f32), ("1cm", 0.01)] {
         if which != "all" && which != name {
             continue;
         }
         let solid = lantern(h);
         for windy in [false, true] {
+            if cases != "both" && (cases == "wind") != windy {
+                continue;
+            }
             let p = weather(windy);
             let t = Instant::now();
             let acc = accumulate(&solid, &p, 1, &NoProgress).expect("accumulate");

@@ -7,13 +7,15 @@
 //! snowfall is even; with a mean wind the release plane is shifted upwind by the wind's drift
 //! over the fall, and parcels enter through the upwind side.
 //!
-//! **Parallel and deterministic.** Parcels go in batches. Within a batch every flight is
-//! traced in parallel against the grid as it was at the batch's start (parcel p's randomness
-//! is `rng::stream(seed, "accumulate", p)`); then the parcels settle one after another in
-//! index order. A parcel whose recorded path crossed a voxel that received snow earlier in
-//! the batch, or used a clearance that such snow invalidated, is traced again at its turn,
-//! against the grid as it then is. So the grid is exactly what a one-parcel-at-a-time run
-//! gives, for any thread count.
+//! **Parallel and deterministic.** Parcels go in batches, pipelined: while batch n − 1
+//! settles on one thread (one parcel after another, in index order), the flights of batch n
+//! are traced in parallel against the grid as it was after batch n − 2 (parcel p's randomness
+//! is `rng::stream(seed, "accumulate", p)`). A parcel whose recorded path crossed a voxel
+//! that has received snow since, or used a clearance that such snow invalidated, is traced
+//! again at its turn against the live grid. So a parcel flies through the grid as it is when
+//! it settles, and the grid depends only on the seed, never on the thread count. (One
+//! approximation: a flight that ended on partly filled snow which filled meanwhile settles
+//! on top of it rather than being traced again.)
 //!
 //! **Mass.** Every parcel is either settled (counted in the grid) or escaped (left through a
 //! side or the bottom): launched = settled + escaped, exactly.
@@ -106,7 +108,7 @@ pub fn accumulate_from(
     let m = p.parcels_per_voxel.clamp(2, 8) as u8;
     let flake = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
     let rules = SnowRules::from_ground(p.ground_temperature);
-    let mut state = SnowState::new(solid, VoxelRules::new(&rules, h, m));
+    let state = SnowState::new(solid, VoxelRules::new(&rules, h, m));
 
     // The wind: vortex field sampled on a coarse grid (none in still air).
     let mut field = VortexField::for_solid(&p, solid, seed);
@@ -176,111 +178,73 @@ pub fn accumulate_from(
         }
     };
 
-    // Batches: parallel flights, then settling in index order.
-    let mut stamps = vec![
-        u32::MAX;
-        d.nx.div_ceil(crate::transport::BRICK)
-            * d.nz.div_ceil(crate::transport::BRICK)
-    ];
-    let (mut settled, mut escaped, mut retraced) = (0u64, 0u64, 0u64);
-    let t_max = 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period;
-    let dt_far = flake.flutter_tau;
+    // Batches, pipelined: the flights of batch n are traced in parallel while batch n − 1
+    // settles (in index order) on one thread, so the serial settling hides behind tracing.
+    // Batch n is traced against the grid as it was after batch n − 2 (the view), and a
+    // flight that snow of batches n − 1 or n would change is traced again at its turn.
+    let n_bricks = d.nx.div_ceil(crate::transport::BRICK) * d.nz.div_ceil(crate::transport::BRICK);
+    let ctx = Flying {
+        spec,
+        wind: wind.as_ref(),
+        flake,
+        dt_far: flake.flutter_tau,
+        t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
+        downwind,
+        m,
+        seed,
+        release: &release,
+    };
+    let mut settler = Settler {
+        occ: crate::transport::occupancy(solid.labels.as_slice(), &state.count),
+        state,
+        stamps: vec![0u32; n_bricks],
+        settled: 0,
+        escaped: 0,
+        retraced: 0,
+        changed: Vec::new(),
+    };
+    let mut view_occ = settler.occ.clone();
+    let mut view_top = settler.state.col_top.clone();
     let n_batches = n_parcels.div_ceil(BATCH as u64);
-    for batch in 0..n_batches {
-        let b0 = batch * BATCH as u64;
-        let b1 = (b0 + BATCH as u64).min(n_parcels);
-        let clear = ClearMap::build(d, &state.col_top);
-        let tracer = Tracer {
-            spec,
-            labels: solid.labels.as_slice(),
-            count: &state.count,
-            clear: &clear,
-            stale: None,
-            wind: wind.as_ref(),
-            flake,
-            dt_far,
-            t_max,
-            downwind,
-            m,
-            col_top: &state.col_top,
-        };
-        // Flights, in parallel against the grid at the batch's start.
-        let chunks: Vec<Flights> = (b0..b1)
-            .step_by(CHUNK)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|c0| {
-                let c1 = (c0 + CHUNK as u64).min(b1);
-                let mut path = Vec::with_capacity(64 * CHUNK);
-                let mut out = Vec::with_capacity((c1 - c0) as usize);
-                for pi in c0..c1 {
-                    let mut r = rng::stream(seed, "accumulate", pi);
-                    let rel = release(pi, &mut r);
-                    let start = path.len() as u32;
-                    let landing = tracer.trace(rel, &mut r, &mut path);
-                    out.push((landing, start, path.len() as u32));
+    let range = |b: u64| (b * BATCH as u64, ((b + 1) * BATCH as u64).min(n_parcels));
+    // (batch, its clearance map, its flights) waiting to settle.
+    let mut pending: Option<(u64, ClearMap, Vec<Flights>)> = None;
+    for batch in 0..=n_batches {
+        let clear = ClearMap::build(d, &view_top);
+        let (traced, ()) = rayon::join(
+            || {
+                (batch < n_batches).then(|| {
+                    let tracer = ctx.tracer(&view_occ, &view_top, &clear, None);
+                    let (b0, b1) = range(batch);
+                    trace_batch(&ctx, &tracer, b0, b1)
+                })
+            },
+            || {
+                if let Some((b, clear_b, flights)) = pending.take() {
+                    settler.settle_batch(&ctx, b, &clear_b, flights);
                 }
-                (c0, out, path)
-            })
-            .collect();
-        // Settling, in index order; re-trace flights that snow of this batch would change.
-        let stamp = batch as u32;
-        let mut retrace_path = Vec::new();
-        for (c0, out, path) in chunks {
-            for (n, (landing, s, e)) in out.into_iter().enumerate() {
-                let pi = c0 + n as u64;
-                let stale = path[s as usize..e as usize].iter().any(|&v| {
-                    if v & FAR != 0 {
-                        stamps[(v & !FAR) as usize] == stamp
-                    } else {
-                        Landing::Voxel(v) != landing && state.count[v as usize] > 0
-                    }
-                });
-                let landing = if stale {
-                    retraced += 1;
-                    let tracer = Tracer {
-                        spec,
-                        labels: solid.labels.as_slice(),
-                        count: &state.count,
-                        clear: &clear,
-                        stale: Some((&stamps, stamp)),
-                        wind: wind.as_ref(),
-                        flake,
-                        dt_far,
-                        t_max,
-                        downwind,
-                        m,
-                        col_top: &state.col_top,
-                    };
-                    let mut r = rng::stream(seed, "accumulate", pi);
-                    let rel = release(pi, &mut r);
-                    retrace_path.clear();
-                    tracer.trace(rel, &mut r, &mut retrace_path)
-                } else {
-                    landing
-                };
-                match landing {
-                    Landing::Escaped => escaped += 1,
-                    Landing::Voxel(v) => match state.settle(v as usize, pi, seed) {
-                        Settled::Escaped => escaped += 1,
-                        Settled::Into { idx, first } => {
-                            settled += 1;
-                            if first {
-                                // New snow: stamp the clearances it rises through.
-                                let (i, j, k) = d.coords(idx);
-                                for b in clear.around(i, k) {
-                                    if (j + 1) as u16 > clear.clear[b] {
-                                        stamps[b] = stamp;
-                                    }
-                                }
-                            }
-                        }
-                    },
-                }
-            }
+            },
+        );
+        // The view catches up with the batch just settled.
+        for &idx in &settler.changed {
+            view_occ[idx as usize] = settler.occ[idx as usize];
+            let col = (idx as usize / (d.ny * d.nz)) * d.nz + idx as usize % d.nz;
+            view_top[col] = settler.state.col_top[col];
         }
-        progress.set((b1 as f32 / n_parcels.max(1) as f32).min(1.0));
+        settler.changed.clear();
+        if let Some(flights) = traced {
+            pending = Some((batch, clear, flights));
+        }
+        let done = range(batch.min(n_batches.saturating_sub(1))).1;
+        progress.set((done as f32 / n_parcels.max(1) as f32).min(1.0));
     }
+    let Settler {
+        state,
+        settled,
+        escaped,
+        retraced,
+        ..
+    } = settler;
 
     let snow = state.fill();
     let report = AccumulateReport::new(
@@ -311,6 +275,159 @@ pub(crate) struct AccumulateCounts {
     pub retraced: u64,
     pub forced: u64,
     pub parcels_per_voxel: u8,
+}
+
+/// What every flight of one accumulation shares.
+struct Flying<'a, R> {
+    spec: GridSpec,
+    wind: Option<&'a WindGrid>,
+    flake: FlakeType,
+    /// Longest step in open air, seconds.
+    dt_far: f32,
+    /// Wind and flutter end after this flight time, seconds.
+    t_max: f32,
+    downwind: Vec3,
+    m: u8,
+    seed: u64,
+    /// Parcel index → its start.
+    release: &'a R,
+}
+
+impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
+    /// A tracer over occupancy `occ` (see [`Tracer::occ`]) and column tops `col_top`.
+    fn tracer<'t>(
+        &'t self,
+        occ: &'t [u8],
+        col_top: &'t [u16],
+        clear: &'t ClearMap,
+        stale: Option<(&'t [u32], u32)>,
+    ) -> Tracer<'t> {
+        Tracer {
+            spec: self.spec,
+            occ,
+            clear,
+            stale,
+            wind: self.wind,
+            flake: self.flake,
+            dt_far: self.dt_far,
+            t_max: self.t_max,
+            downwind: self.downwind,
+            m: self.m,
+            col_top,
+        }
+    }
+
+    /// Parcel `pi`'s release, and its random stream after the release has been drawn.
+    fn start(&self, pi: u64) -> (Release, rng::Rng) {
+        let mut r = rng::stream(self.seed, "accumulate", pi);
+        let rel = (self.release)(pi, &mut r);
+        (rel, r)
+    }
+}
+
+/// Flights of parcels b0..b1, traced in parallel work items of [`CHUNK`] parcels.
+fn trace_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
+    ctx: &Flying<'_, R>,
+    tracer: &Tracer<'_>,
+    b0: u64,
+    b1: u64,
+) -> Vec<Flights> {
+    (b0..b1)
+        .step_by(CHUNK)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|c0| {
+            let c1 = (c0 + CHUNK as u64).min(b1);
+            let mut path = Vec::with_capacity(64 * CHUNK);
+            let mut out = Vec::with_capacity((c1 - c0) as usize);
+            for pi in c0..c1 {
+                let (rel, mut r) = ctx.start(pi);
+                let start = path.len() as u32;
+                let landing = tracer.trace(rel, &mut r, &mut path);
+                out.push((landing, start, path.len() as u32));
+            }
+            (c0, out, path)
+        })
+        .collect()
+}
+
+/// The serial half of the pipeline: the live snow grid and its bookkeeping.
+struct Settler<'a> {
+    state: SnowState<'a>,
+    /// The live grid's occupancy (see [`Tracer::occ`]).
+    occ: Vec<u8>,
+    /// Per brick column: the last batch (numbered from 1) whose snow rose above its clearance.
+    stamps: Vec<u32>,
+    settled: u64,
+    escaped: u64,
+    retraced: u64,
+    /// Voxels that received snow since the view was last brought up to date.
+    changed: Vec<u32>,
+}
+
+impl Settler<'_> {
+    /// Settles the flights of batch `batch` (traced with clearance map `clear` against the
+    /// grid after batch − 2) in parcel order; a flight that snow settled since would have
+    /// changed is traced again against the live grid.
+    fn settle_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
+        &mut self,
+        ctx: &Flying<'_, R>,
+        batch: u64,
+        clear: &ClearMap,
+        flights: Vec<Flights>,
+    ) {
+        let d = ctx.spec.dims;
+        let stamp = batch as u32 + 1;
+        // Snow of batches batch − 1 and batch is newer than the view the flights saw.
+        let since = stamp.saturating_sub(1).max(1);
+        let mut retrace_path = Vec::new();
+        for (c0, out, path) in flights {
+            for (n, (landing, s, e)) in out.into_iter().enumerate() {
+                let pi = c0 + n as u64;
+                let stale = path[s as usize..e as usize].iter().any(|&v| {
+                    if v & FAR != 0 {
+                        self.stamps[(v & !FAR) as usize] >= since
+                    } else {
+                        Landing::Voxel(v) != landing && self.state.count[v as usize] > 0
+                    }
+                });
+                let landing = if stale {
+                    self.retraced += 1;
+                    let tracer = ctx.tracer(
+                        &self.occ,
+                        &self.state.col_top,
+                        clear,
+                        Some((&self.stamps, since)),
+                    );
+                    let (rel, mut r) = ctx.start(pi);
+                    retrace_path.clear();
+                    tracer.trace(rel, &mut r, &mut retrace_path)
+                } else {
+                    landing
+                };
+                match landing {
+                    Landing::Escaped => self.escaped += 1,
+                    Landing::Voxel(v) => match self.state.settle(v as usize, pi, ctx.seed) {
+                        Settled::Escaped => self.escaped += 1,
+                        Settled::Into { idx, first } => {
+                            self.settled += 1;
+                            self.occ[idx] = self.state.count[idx];
+                            self.changed.push(idx as u32);
+                            if first {
+                                // New snow: stamp the clearances it rises through.
+                                let (i, j, k) = d.coords(idx);
+                                for b in clear.around(i, k) {
+                                    if (j + 1) as u16 > clear.clear[b] {
+                                        self.stamps[b] = stamp;
+                                    }
+                                }
+                            }
+                        }
+                    },
+                }
+            }
+        }
+    }
 }
 
 /// Sideways drift of a flake falling in the free-air mean wind from `top` to the ground
@@ -355,8 +472,9 @@ fn scramble_stride(n: u64) -> u64 {
 pub fn estimate_memory(spec: &GridSpec, params: &SnowfallParams) -> MemoryEstimate {
     let n = spec.dims.len() as u64;
     let cols = (spec.dims.nx * spec.dims.nz) as u64;
-    // Parcel counts and overhangs (1 + 1 B), the f32 snow grid (4 B), column tops.
-    let grids = n * 6 + cols * 2;
+    // Parcel counts and overhangs (1 + 1 B), the f32 snow grid (4 B), the flights' live and
+    // viewed occupancy (1 + 1 B), column tops live and viewed.
+    let grids = n * 8 + cols * 4;
     let p = params.effective();
     let wind = if p.wind.length() > 0.0 || !p.vortex.is_empty() || p.turbulence > 0.0 {
         WindGridOptions::for_domain(spec).bytes(spec)

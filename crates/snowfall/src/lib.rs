@@ -13,7 +13,8 @@
 //! - [`testbed`]: solid grids of test and benchmark scenes (plate, roof, wall, lantern).
 //!
 //! Entry points: [`accumulate()`] and [`estimate_memory`].
-#![forbid(unsafe_code)]
+// Unsafe code only in `wind_grid::prefetch_line`, a cache hint that reads nothing.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod accumulate;

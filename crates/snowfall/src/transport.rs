@@ -21,6 +21,7 @@ use crate::habit::FlakeType;
 use crate::wind_grid::WindGrid;
 use glam::Vec3;
 use rand::RngExt;
+use rayon::prelude::*;
 use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
 
 /// Flag of a path entry that is a brick column (not a voxel).
@@ -91,13 +92,27 @@ pub(crate) enum Landing {
     Escaped,
 }
 
+/// [`Tracer::occ`] of a solid voxel.
+pub(crate) const SOLID: u8 = u8::MAX;
+
+/// [`Tracer::occ`] for the grid of `labels` holding `count` parcels per voxel.
+pub(crate) fn occupancy(labels: &[u16], count: &[u8]) -> Vec<u8> {
+    labels
+        .par_iter()
+        .zip(count)
+        .map(|(&l, &c)| if l != SolidGrid::AIR { SOLID } else { c })
+        .collect()
+}
+
 /// Everything a flight reads.
 pub(crate) struct Tracer<'a> {
     pub spec: GridSpec,
-    pub labels: &'a [u16],
-    pub count: &'a [u8],
+    /// Per voxel (C order): [`SOLID`] for a solid voxel, else the parcels it holds (one
+    /// array, so a walk reads one byte per voxel).
+    pub occ: &'a [u8],
     pub clear: &'a ClearMap,
-    /// Brick columns whose clearance is stale (stamped in batch `batch`), if re-tracing.
+    /// Brick columns whose clearance is stale (stamped in batch `since` or later), if
+    /// re-tracing.
     pub stale: Option<(&'a [u32], u32)>,
     pub wind: Option<&'a WindGrid>,
     pub flake: FlakeType,
@@ -206,7 +221,7 @@ impl Tracer<'_> {
             let col = inside.then(|| {
                 let (i, k) = (q.x as usize, q.z as usize);
                 let b = self.clear.brick_of(i, k);
-                let stale = self.stale.is_some_and(|(s, batch)| s[b] == batch);
+                let stale = self.stale.is_some_and(|(s, since)| s[b] >= since);
                 (
                     b,
                     if stale {
@@ -248,6 +263,12 @@ impl Tracer<'_> {
             };
             f.step(u, &ft, dt, xi);
             t += dt;
+            // The next step's wind, most likely about as far on: ask for it now, so its
+            // cells arrive while this step's voxels are walked.
+            let t_next = rel.t0 + t + 0.5 * dt;
+            if let Some(w) = self.wind.filter(|_| t_next < self.t_max) {
+                w.prefetch(f.x + 0.5 * dt * f.v, w.frame_at(t_next));
+            }
             let q1 = self.spec.to_voxel(f.x);
             // A far step needs no voxel walk when it ends above the same clearance.
             if far_ok {
@@ -347,14 +368,17 @@ impl Tracer<'_> {
                 prev = None;
                 continue;
             }
-            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
-            if self.labels[idx] != SolidGrid::AIR || self.count[idx] >= self.m {
+            let (x, y, z) = (cell.x as usize, cell.y as usize, cell.z as usize);
+            let idx = d.index(x, y, z);
+            let occ = self.occ[idx];
+            if occ >= self.m {
+                // Solid (SOLID > m) or full of snow.
                 return match prev {
                     Some(p) => Walk::Hit(p),
                     None => self.above_solid(cell),
                 };
             }
-            if self.count[idx] > 0 {
+            if occ > 0 {
                 return Walk::Hit(idx as u32);
             }
             if path.last() != Some(&(idx as u32)) {
@@ -370,8 +394,9 @@ impl Tracer<'_> {
     fn above_solid(&self, mut cell: glam::IVec3) -> Walk {
         let d = self.spec.dims;
         while (cell.y as usize) < d.ny {
-            let idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize);
-            if self.labels[idx] == SolidGrid::AIR && self.count[idx] < self.m {
+            let (x, y, z) = (cell.x as usize, cell.y as usize, cell.z as usize);
+            let idx = d.index(x, y, z);
+            if self.occ[idx] < self.m {
                 return Walk::Hit(idx as u32);
             }
             cell.y += 1;

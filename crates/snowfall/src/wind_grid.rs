@@ -30,11 +30,13 @@ pub struct WindGrid {
     pub spec: GridSpec,
     /// Time between frames, seconds.
     pub dt_frame: f32,
-    /// Velocities per frame, C order over `spec.dims`, quantised: velocity = `scales[f]` ×
-    /// the integers (half the bytes of f32; the step is below 1e-4 of the frame's fastest wind).
-    pub frames: Vec<Vec<[i16; 3]>>,
-    /// Metres per second per quantisation step, per frame.
-    pub scales: Vec<f32>,
+    /// Velocities per frame, C order over `spec.dims`, quantised to one byte per component:
+    /// velocity = `scales[f]` × the integers, component by component (a quarter of the bytes
+    /// of f32, so the frames a flight reads stay in cache; the step is 1/127 of the frame's
+    /// fastest wind along that axis, rounding errs by at most half of it).
+    pub frames: Vec<Vec<[i8; 3]>>,
+    /// Metres per second per quantisation step, per frame and axis.
+    pub scales: Vec<Vec3>,
     /// Solid flag per coarse cell.
     pub solid: Vec<bool>,
     /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
@@ -70,8 +72,8 @@ impl WindGridOptions {
     /// Bytes the grid holds.
     pub fn bytes(&self, spec: &GridSpec) -> u64 {
         let d = coarse_spec(spec, self.cell).dims;
-        // i16 frames, plus the f32 frame being sampled and the projected mean, flags.
-        (d.len() as u64) * (6 * self.frames as u64 + 12 * 2 + 40)
+        // i8 frames, plus the f32 frame being sampled and the projected mean, flags.
+        (d.len() as u64) * (3 * self.frames as u64 + 12 * 2 + 40)
     }
 }
 
@@ -101,7 +103,7 @@ impl WindGrid {
                 field.step(opt.dt_frame);
             }
         }
-        let mut frames: Vec<Vec<[i16; 3]>> = Vec::with_capacity(n_frames);
+        let mut frames: Vec<Vec<[i8; 3]>> = Vec::with_capacity(n_frames);
         let mut scales = Vec::with_capacity(n_frames);
         for f in 0..n_frames {
             if f > 0 {
@@ -144,15 +146,12 @@ impl WindGrid {
                 })
                 .collect();
             // Quantised as it is made, so only one f32 frame is ever held.
-            let u_max = frame
-                .iter()
-                .map(|u| u.abs().max_element())
-                .fold(0.0f32, f32::max);
-            let scale = if u_max > 0.0 { u_max / 32000.0 } else { 1.0 };
+            let u_max = frame.iter().fold(Vec3::ZERO, |m, u| m.max(u.abs()));
+            let scale = Vec3::select(u_max.cmpgt(Vec3::ZERO), u_max / 127.0, Vec3::ONE);
             frames.push(
                 frame
                     .into_iter()
-                    .map(|u| (u / scale).round().to_array().map(|c| c as i16))
+                    .map(|u| (u / scale).round().to_array().map(|c| c as i8))
                     .collect(),
             );
             scales.push(scale);
@@ -175,6 +174,22 @@ impl WindGrid {
             0
         } else {
             ((t / self.dt_frame).floor() as i64).rem_euclid(n as i64) as usize
+        }
+    }
+
+    /// Asks the memory system for the cells [`WindGrid::sample_frame`] would read at `p` in
+    /// frame `f` (a hint only: no effect on any value).
+    #[inline]
+    pub fn prefetch(&self, p: Vec3, f: usize) {
+        let d = self.spec.dims;
+        let q = (p - self.spec.origin) / self.spec.voxel - Vec3::splat(0.5);
+        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
+        let i0 = (clamp(q.x, d.nx) as usize).min(d.nx - 2);
+        let j0 = (clamp(q.y, d.ny) as usize).min(d.ny - 2);
+        let k0 = (clamp(q.z, d.nz) as usize).min(d.nz - 2);
+        let u = &self.frames[f];
+        for (di, dj) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            prefetch_line(&u[((i0 + di) * d.ny + j0 + dj) * d.nz + k0]);
         }
     }
 
@@ -212,6 +227,19 @@ impl WindGrid {
         let w = s - s.floor();
         self.sample_frame(p, f0)
             .lerp(self.sample_frame(p, (f0 + 1) % n), w)
+    }
+}
+
+/// Prefetches the cache line holding `x` (a hint; never faults).
+#[inline(always)]
+#[allow(unsafe_code)]
+fn prefetch_line<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch of a valid reference's address has no effect but on caches.
+    unsafe {
+        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
+            (x as *const T).cast::<i8>(),
+        );
     }
 }
 
