@@ -26,7 +26,7 @@ use crate::habit::FlakeType;
 use crate::params::SnowfallParams;
 use crate::report::AccumulateReport;
 use crate::snow::{Settled, SnowState, VoxelRules};
-use crate::transport::{ClearMap, FAR, Landing, Release, Tracer};
+use crate::transport::{ClearMap, FAR, Landing, Occupancy, Release, Tracer};
 use crate::wind::VortexField;
 use crate::wind_grid::{WindGrid, WindGridOptions};
 use glam::Vec3;
@@ -113,8 +113,13 @@ pub fn accumulate_from(
     // The wind: vortex field sampled on a coarse grid (none in still air).
     let mut field = VortexField::for_solid(&p, solid, seed);
     let still = p.wind.length() < 1e-6 && !field.is_unsteady();
-    let wind =
-        (!still).then(|| WindGrid::build(&mut field, solid, &WindGridOptions::for_domain(&spec)));
+    // Frames as far apart as the mean wind at the top, which carries the eddies, allows.
+    let u_carry = {
+        let u = field.mean_velocity(spec.origin + spec.size() * Vec3::new(0.5, 1.0, 0.5));
+        Vec3::new(u.x, 0.0, u.z).length()
+    };
+    let wind_opt = WindGridOptions::for_wind(&spec, u_carry);
+    let wind = (!still).then(|| WindGrid::build(&mut field, solid, &wind_opt));
     let period = wind
         .as_ref()
         .map(|w| w.dt_frame * w.frames.len() as f32)
@@ -195,7 +200,7 @@ pub fn accumulate_from(
         release: &release,
     };
     let mut settler = Settler {
-        occ: crate::transport::occupancy(solid.labels.as_slice(), &state.count),
+        occ: Occupancy::new(solid.labels.as_slice(), &state.count),
         state,
         stamps: vec![0u32; n_bricks],
         settled: 0,
@@ -227,7 +232,7 @@ pub fn accumulate_from(
         );
         // The view catches up with the batch just settled.
         for &idx in &settler.changed {
-            view_occ[idx as usize] = settler.occ[idx as usize];
+            view_occ.copy_from(&settler.occ, idx as usize);
             let col = (idx as usize / (d.ny * d.nz)) * d.nz + idx as usize % d.nz;
             view_top[col] = settler.state.col_top[col];
         }
@@ -294,10 +299,10 @@ struct Flying<'a, R> {
 }
 
 impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
-    /// A tracer over occupancy `occ` (see [`Tracer::occ`]) and column tops `col_top`.
+    /// A tracer over occupancy `occ` and column tops `col_top`.
     fn tracer<'t>(
         &'t self,
-        occ: &'t [u8],
+        occ: &'t Occupancy,
         col_top: &'t [u16],
         clear: &'t ClearMap,
         stale: Option<(&'t [u32], u32)>,
@@ -354,8 +359,8 @@ fn trace_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
 /// The serial half of the pipeline: the live snow grid and its bookkeeping.
 struct Settler<'a> {
     state: SnowState<'a>,
-    /// The live grid's occupancy (see [`Tracer::occ`]).
-    occ: Vec<u8>,
+    /// The live grid's occupancy.
+    occ: Occupancy,
     /// Per brick column: the last batch (numbered from 1) whose snow rose above its clearance.
     stamps: Vec<u32>,
     settled: u64,
@@ -411,7 +416,7 @@ impl Settler<'_> {
                         Settled::Escaped => self.escaped += 1,
                         Settled::Into { idx, first } => {
                             self.settled += 1;
-                            self.occ[idx] = self.state.count[idx];
+                            self.occ.set(idx, self.state.count[idx]);
                             self.changed.push(idx as u32);
                             if first {
                                 // New snow: stamp the clearances it rises through.
@@ -473,8 +478,8 @@ pub fn estimate_memory(spec: &GridSpec, params: &SnowfallParams) -> MemoryEstima
     let n = spec.dims.len() as u64;
     let cols = (spec.dims.nx * spec.dims.nz) as u64;
     // Parcel counts and overhangs (1 + 1 B), the f32 snow grid (4 B), the flights' live and
-    // viewed occupancy (1 + 1 B), column tops live and viewed.
-    let grids = n * 8 + cols * 4;
+    // viewed occupancy (1 + 1 B and their bits), column tops live and viewed.
+    let grids = n * 8 + n.div_ceil(4) + cols * 4;
     let p = params.effective();
     let wind = if p.wind.length() > 0.0 || !p.vortex.is_empty() || p.turbulence > 0.0 {
         WindGridOptions::for_domain(spec).bytes(spec)

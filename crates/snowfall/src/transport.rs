@@ -8,9 +8,12 @@
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
 //! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
 //! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to
-//! the flutter's correlation time, and three wind cells; the wind is read at the step's
-//! predicted midpoint, which keeps such steps second-order accurate). Near surfaces a step
-//! crosses one wind cell (3 voxels in still air) and every voxel on it is tested.
+//! the flutter's correlation time, and four wind cells; the wind is read at the step's
+//! predicted midpoint, which keeps such steps second-order accurate: on the benchmark's
+//! windy lantern, 3 instead of 4 cells changes the share of parcels that escape from 4.96 % to
+//! 5.05 % and the open depth by 0.1 %). Near surfaces a step crosses one wind cell
+//! (3 voxels in still air) and every voxel on it is tested. The walks read one occupancy
+//! bit per voxel through open air ([`Occupancy`]).
 //!
 //! The flight records what it relied on ("path"): each voxel it walked through (all empty),
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
@@ -31,7 +34,7 @@ pub(crate) const BRICK: usize = 8;
 /// Margin of the clearance above the highest material, voxels.
 const MARGIN: u16 = 2;
 /// Longest far step, in wind cells crossed.
-const FAR_CELLS: f32 = 3.0;
+const FAR_CELLS: f32 = 4.0;
 
 /// Heights above which each brick column's neighbourhood is empty.
 pub(crate) struct ClearMap {
@@ -92,24 +95,70 @@ pub(crate) enum Landing {
     Escaped,
 }
 
-/// [`Tracer::occ`] of a solid voxel.
+/// [`Occupancy::get`] of a solid voxel.
 pub(crate) const SOLID: u8 = u8::MAX;
 
-/// [`Tracer::occ`] for the grid of `labels` holding `count` parcels per voxel.
-pub(crate) fn occupancy(labels: &[u16], count: &[u8]) -> Vec<u8> {
-    labels
-        .par_iter()
-        .zip(count)
-        .map(|(&l, &c)| if l != SolidGrid::AIR { SOLID } else { c })
-        .collect()
+/// What the walks of the flights read: per voxel (C order) [`SOLID`] or the parcels it
+/// holds, one byte, and a bit that says whether that byte is non-zero. The bits (1/8 of the
+/// bytes, so they stay in cache) are all a walk through open air reads.
+#[derive(Clone, Debug)]
+pub(crate) struct Occupancy {
+    occ: Vec<u8>,
+    any: Vec<u64>,
+}
+
+impl Occupancy {
+    /// The grid of `labels` holding `count` parcels per voxel.
+    pub fn new(labels: &[u16], count: &[u8]) -> Self {
+        let occ: Vec<u8> = labels
+            .par_iter()
+            .zip(count)
+            .map(|(&l, &c)| if l != SolidGrid::AIR { SOLID } else { c })
+            .collect();
+        let any = occ
+            .par_chunks(64)
+            .map(|w| {
+                w.iter()
+                    .enumerate()
+                    .fold(0u64, |b, (i, &o)| b | (u64::from(o != 0) << i))
+            })
+            .collect();
+        Self { occ, any }
+    }
+
+    /// [`SOLID`] or the parcels voxel `idx` holds.
+    #[inline(always)]
+    pub fn get(&self, idx: usize) -> u8 {
+        if self.any[idx >> 6] >> (idx & 63) & 1 == 0 {
+            0
+        } else {
+            self.occ[idx]
+        }
+    }
+
+    /// Voxel `idx` (air) now holds `count` parcels.
+    #[inline]
+    pub fn set(&mut self, idx: usize, count: u8) {
+        self.occ[idx] = count;
+        if count > 0 {
+            self.any[idx >> 6] |= 1 << (idx & 63);
+        }
+    }
+
+    /// Voxel `idx` as `other` has it.
+    #[inline]
+    pub fn copy_from(&mut self, other: &Occupancy, idx: usize) {
+        self.occ[idx] = other.occ[idx];
+        let w = idx >> 6;
+        self.any[w] = other.any[w];
+    }
 }
 
 /// Everything a flight reads.
 pub(crate) struct Tracer<'a> {
     pub spec: GridSpec,
-    /// Per voxel (C order): [`SOLID`] for a solid voxel, else the parcels it holds (one
-    /// array, so a walk reads one byte per voxel).
-    pub occ: &'a [u8],
+    /// Solid voxels and the parcels in the others.
+    pub occ: &'a Occupancy,
     pub clear: &'a ClearMap,
     /// Brick columns whose clearance is stale (stamped in batch `since` or later), if
     /// re-tracing.
@@ -370,7 +419,7 @@ impl Tracer<'_> {
             }
             let (x, y, z) = (cell.x as usize, cell.y as usize, cell.z as usize);
             let idx = d.index(x, y, z);
-            let occ = self.occ[idx];
+            let occ = self.occ.get(idx);
             if occ >= self.m {
                 // Solid (SOLID > m) or full of snow.
                 return match prev {
@@ -396,7 +445,7 @@ impl Tracer<'_> {
         while (cell.y as usize) < d.ny {
             let (x, y, z) = (cell.x as usize, cell.y as usize, cell.z as usize);
             let idx = d.index(x, y, z);
-            if self.occ[idx] < self.m {
+            if self.occ.get(idx) < self.m {
                 return Walk::Hit(idx as u32);
             }
             cell.y += 1;

@@ -16,7 +16,11 @@
 //!
 //! Frames cover one period of the wind (after a spin-up, so the shed vortices have
 //! developed); time wraps around the period, so a long snowfall sees a statistically steady
-//! wind. A steady field (no vortex elements) has one frame.
+//! wind. A steady field (no vortex elements) has one frame. Frames are as far apart as lets
+//! the eddies, carried by the mean wind, move one coarse cell (0.1 to 0.4 s), while the field
+//! itself is always advanced in steps of at most [`FIELD_STEP`]. Each frame is stored as one
+//! signed byte per component with a per-axis scale, so the frames a flight reads stay in
+//! cache (the lookups are most of a flight's cost).
 
 use crate::wind::VortexField;
 use glam::Vec3;
@@ -56,16 +60,42 @@ pub struct WindGridOptions {
     pub spin_up: f32,
 }
 
+/// The longest step the vortex field is advanced by between or within frames, seconds.
+pub const FIELD_STEP: f32 = 0.1;
+/// The wind's period: the time its frames cover, seconds.
+pub const PERIOD: f32 = 4.8;
+/// Shortest and longest time between frames, seconds.
+const FRAME_DT: (f32, f32) = (0.1, 0.4);
+
 impl WindGridOptions {
     /// Defaults for a domain: cells of at least 3 voxels and at most 48 along the longest
-    /// side, 48 frames of 0.1 s, 2 s of spin-up.
+    /// side, 48 frames of 0.1 s (the most frames [`WindGridOptions::for_wind`] gives, so
+    /// [`WindGridOptions::bytes`] of these bounds its grids), 2 s of spin-up.
     pub fn for_domain(spec: &GridSpec) -> Self {
         let longest = spec.size().max_element();
         Self {
             cell: (3.0 * spec.voxel).max(longest / 48.0),
-            frames: 48,
-            dt_frame: 0.1,
+            frames: (PERIOD / FRAME_DT.0).round() as usize,
+            dt_frame: FRAME_DT.0,
             spin_up: 2.0,
+        }
+    }
+
+    /// [`WindGridOptions::for_domain`] with frames as far apart as lets the wind's eddies,
+    /// carried by the mean wind at speed `u_carry` (m/s), move at most one cell from one
+    /// frame to the next (0.1 to 0.4 s; a flight reads the frame it is in, so this matches
+    /// the frames' error in time to the cells' in space), over a period of [`PERIOD`].
+    pub fn for_wind(spec: &GridSpec, u_carry: f32) -> Self {
+        let o = Self::for_domain(spec);
+        let dt_frame = if u_carry > 0.0 {
+            (o.cell / u_carry).clamp(FRAME_DT.0, FRAME_DT.1)
+        } else {
+            FRAME_DT.1
+        };
+        Self {
+            frames: ((PERIOD / dt_frame).round() as usize).max(1),
+            dt_frame,
+            ..o
         }
     }
 
@@ -97,17 +127,21 @@ impl WindGrid {
         let (mean, projection_residual) = project_mean(field, &spec, &cells);
         let steady = !field.is_unsteady();
         let n_frames = if steady { 1 } else { opt.frames.max(1) };
-        if !steady {
-            let n_spin = (opt.spin_up / opt.dt_frame).ceil() as usize;
-            for _ in 0..n_spin {
-                field.step(opt.dt_frame);
+        // The field advances in steps of at most FIELD_STEP, whatever the frames' spacing.
+        let advance = |field: &mut VortexField, dt: f32| {
+            let n = (dt / FIELD_STEP).ceil().max(1.0);
+            for _ in 0..n as usize {
+                field.step(dt / n);
             }
+        };
+        if !steady {
+            advance(field, opt.spin_up);
         }
         let mut frames: Vec<Vec<[i8; 3]>> = Vec::with_capacity(n_frames);
         let mut scales = Vec::with_capacity(n_frames);
         for f in 0..n_frames {
             if f > 0 {
-                field.step(opt.dt_frame);
+                advance(field, opt.dt_frame);
             }
             let frame: Vec<Vec3> = (0..d.len())
                 .into_par_iter()
@@ -549,5 +583,132 @@ mod tests {
         assert!(front.x < 1.0 && front.y > 0.1, "{front:?}");
         assert!(over.x > 2.0, "{over:?}");
         assert_eq!(g.sample_frame(Vec3::new(0.8, 0.2, 0.2), 0), Vec3::ZERO);
+    }
+
+    /// A domain with ground and a post, and weather with a mean wind and two vortices.
+    fn vortex_scene() -> (SolidGrid, SnowfallParams) {
+        let spec = GridSpec::from_domain(Vec3::ZERO, Vec3::new(1.2, 0.8, 0.8), 0.02);
+        let mut labels = Grid3::new(spec.dims);
+        for i in 0..spec.dims.nx {
+            for j in 0..spec.dims.ny {
+                for k in 0..spec.dims.nz {
+                    if j < 2 {
+                        *labels.get_mut(i, j, k) = SolidGrid::GROUND;
+                    } else if (28..32).contains(&i) && (18..22).contains(&k) && j < 15 {
+                        *labels.get_mut(i, j, k) = 2;
+                    }
+                }
+            }
+        }
+        let params = SnowfallParams {
+            wind: Vec3::new(0.4, 0.0, 0.1),
+            // A co-rotating pair: they orbit each other, so how the field is stepped shows.
+            vortex: vec![
+                crate::Vortex {
+                    center: Vec3::new(0.45, 0.5, 0.4),
+                    axis: Vec3::Z,
+                    strength: 0.4,
+                    radius: 0.06,
+                    span: 0.0,
+                },
+                crate::Vortex {
+                    center: Vec3::new(0.6, 0.5, 0.4),
+                    axis: Vec3::Z,
+                    strength: 0.4,
+                    radius: 0.06,
+                    span: 0.0,
+                },
+            ],
+            ..Default::default()
+        };
+        (SolidGrid { spec, labels }, params)
+    }
+
+    #[test]
+    fn frames_are_as_far_apart_as_one_cell_of_travel() {
+        let spec = GridSpec::from_domain(Vec3::ZERO, Vec3::new(2.4, 1.6, 2.4), 0.01);
+        let cell = WindGridOptions::for_domain(&spec).cell;
+        for u in [0.05f32, 0.16, 0.3, 0.5, 2.0, 20.0] {
+            let o = WindGridOptions::for_wind(&spec, u);
+            assert!((0.1..=0.4).contains(&o.dt_frame), "{u}: {o:?}");
+            // One cell of travel per frame, unless the bounds hold it.
+            let travel = u * o.dt_frame / cell;
+            assert!(
+                travel <= 1.0 + 1e-5 || o.dt_frame == 0.1,
+                "{u}: {travel} cells"
+            );
+            assert!(
+                travel >= 1.0 - 1e-5 || o.dt_frame == 0.4,
+                "{u}: {travel} cells"
+            );
+            // The period stays, and no grid is bigger than the domain default's.
+            assert!((o.dt_frame * o.frames as f32 - PERIOD).abs() <= 0.5 * o.dt_frame);
+            assert!(o.bytes(&spec) <= WindGridOptions::for_domain(&spec).bytes(&spec));
+        }
+    }
+
+    #[test]
+    fn frame_spacing_does_not_change_the_field_at_a_given_time() {
+        // The field is advanced in the same steps whatever the frames' spacing, so frame 2 of
+        // a 0.2 s grid is frame 4 of a 0.1 s grid (both at 0.4 s after the spin-up).
+        let (solid, params) = vortex_scene();
+        let build = |dt_frame: f32, frames: usize| {
+            let mut field = VortexField::for_solid(&params, &solid, 3);
+            let opt = WindGridOptions {
+                cell: 0.06,
+                frames,
+                dt_frame,
+                spin_up: 0.5,
+            };
+            WindGrid::build(&mut field, &solid, &opt)
+        };
+        let (fine, coarse) = (build(0.1, 6), build(0.2, 3));
+        assert_eq!(coarse.frame_at(0.41), 2);
+        let mut worst = 0.0f32;
+        for p in [
+            Vec3::new(0.3, 0.4, 0.3),
+            Vec3::new(0.5, 0.5, 0.4),
+            Vec3::new(0.9, 0.3, 0.6),
+            Vec3::new(0.7, 0.7, 0.2),
+        ] {
+            let d = (coarse.sample_frame(p, 2) - fine.sample_frame(p, 4)).length();
+            worst = worst.max(d);
+        }
+        // Equal up to the two grids' byte quantisation.
+        let step = coarse.scales[2].max(fine.scales[4]).length();
+        assert!(worst <= 2.0 * step, "differ by {worst} m/s (step {step})");
+    }
+
+    #[test]
+    fn byte_frames_use_the_whole_range_and_read_back_at_cell_centres() {
+        let (solid, params) = vortex_scene();
+        let mut field = VortexField::for_solid(&params, &solid, 5);
+        let opt = WindGridOptions {
+            cell: 0.06,
+            frames: 2,
+            dt_frame: 0.1,
+            spin_up: 0.0,
+        };
+        let g = WindGrid::build(&mut field, &solid, &opt);
+        let d = g.spec.dims;
+        for f in 0..2 {
+            // The fastest wind along each axis is ±127 steps, so rounding errs by at most
+            // 1/254 of it.
+            let max = g.frames[f].iter().fold([0i8; 3], |m, q| {
+                [0, 1, 2].map(|a| m[a].max(q[a].saturating_abs()))
+            });
+            assert!(max.iter().all(|&v| v == 127), "frame {f}: {max:?}");
+            // A cell centre reads its own cell.
+            for c in (0..d.len()).step_by(7) {
+                let (i, j, k) = d.coords(c);
+                let q = g.frames[f][c];
+                let stored = g.scales[f] * Vec3::new(q[0] as f32, q[1] as f32, q[2] as f32);
+                let read = g.sample_frame(g.spec.center(i, j, k), f);
+                assert!(
+                    (read - stored).abs().max_element() < 1e-5,
+                    "{read} vs {stored}"
+                );
+            }
+        }
     }
 }
