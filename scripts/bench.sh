@@ -4,6 +4,8 @@
 #
 # Peers (numpy, scipy, scikit-image) are installed into /tmp/peer-venv from PyPI.
 set -euo pipefail
+# Read before the loops below reuse the positional parameters.
+quick=${1:-}
 cd "$(dirname "$0")/.."
 root=$(pwd)
 venv=/tmp/peer-venv
@@ -43,16 +45,22 @@ dims=$(python3 -c "import json;print(json.load(open('$work/v5/report.json'))['gr
 vox=$(python3 -c "import json;print(json.load(open('$work/v5/report.json'))['stages']['voxelize']['seconds'])")
 echo "voxelize lantern 5 mm $dims: stage ${vox} s (whole command ${t} s; target < 2 s)"
 
-# 2. Accumulate the lantern: 1 cm (target <= 10 s) and preview 2 cm (target <= 2 s).
-for q in final preview; do
-  "$bin" run lantern --quality $q --stages accumulate --out "$work/acc-$q" >/dev/null
-  python3 - "$work/acc-$q/report.json" $q <<'PY'
+# 2. Accumulate the lantern: 1 cm (target <= 10 s, with 25 cm of snow) and preview 2 cm
+#    (target <= 2 s): the built-in scene (20 cm), the same with 25 cm, and 25 cm in the
+#    snowfall crate's benchmark weather (cloud -2 C, a 0.3 m/s wind and one vortex).
+"$bin" new lantern | sed -E 's/^depth *= *[0-9.]+/depth = 0.25/' > "$work/lantern25.toml"
+for case in "lantern final" "lantern preview" "$work/lantern25.toml final"; do
+  set -- $case
+  "$bin" run "$1" --quality "$2" --stages accumulate --out "$work/acc" >/dev/null
+  python3 - "$work/acc/report.json" "$(basename "$1" .toml) $2" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1])); a = r['stages']['accumulate']
-print(f"accumulate lantern {sys.argv[2]:7s} dims {r['grid']['dims']}: {a['seconds']:.2f} s, "
-      f"{a['parcels_launched']} parcels, {a['parcels_launched']/max(a['seconds'],1e-9):,.0f} parcels/s")
+print(f"accumulate {sys.argv[2]:18s} dims {r['grid']['dims']}: {a['seconds']:.2f} s, "
+      f"{a['parcels_launched']} parcels, {a['parcels_launched']/max(a['seconds'],1e-9):,.0f} parcels/s, "
+      f"{a['wind_frames']} wind frames, open depth {a['mean_depth_open_m']:.3f} m")
 PY
 done
+cargo run --release -q -p snowscape-snowfall --example acc_timing -- 1cm wind | sed 's/^/accumulate bench weather 25 cm /'
 
 # 3. Render the lantern, full mode, 640x360 (target <= 1 s) and 1280x720 (target <= 3 s).
 "$bin" run lantern --stages accumulate --out "$work/snow" >/dev/null
@@ -82,7 +90,7 @@ done
 # tracer and prints its render seconds over our render stage's, both on this machine now.
 # Variant: MITSUBA_VARIANT (default scalar_rgb; llvm_ad_rgb needs a libLLVM newer than 15, named
 # by DRJIT_LIBLLVM_PATH). Minutes of work, so --quick leaves it out.
-if [ "${1:-}" != "--quick" ]; then
+if [ "$quick" != "--quick" ]; then
   echo
   echo "== peer mitsuba (volpath, ${MITSUBA_SPP:-16} spp, 640x360)"
   if "$venv/bin/pip" install -q mitsuba pillow >/dev/null; then
@@ -98,7 +106,7 @@ if [ "${1:-}" != "--quick" ]; then
 fi
 # ---- end of Mitsuba peer ----
 
-if [ "${1:-}" != "--quick" ]; then
+if [ "$quick" != "--quick" ]; then
   echo
   echo "== criterion benches (ours; compare with the peers above)"
   cargo bench --workspace -q 2>&1 | grep -E '^[a-z].*time:|^[A-Za-z0-9_/ -]+ +time:' || true
