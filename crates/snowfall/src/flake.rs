@@ -18,6 +18,11 @@
 use crate::habit::{FlakeType, G};
 use glam::Vec3;
 
+/// e⁻¹, the flutter's correlation over a step of τ_f.
+const E_INV: f32 = 0.367_879_44;
+/// √(1 − e⁻²).
+const SQRT_1_E_INV2: f32 = 0.929_873_7;
+
 /// Position, velocity and flutter acceleration of one flake.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Flake {
@@ -42,9 +47,15 @@ impl Flake {
     /// Advances by `dt` in air velocity `u`; `xi` are three standard normal numbers.
     #[inline]
     pub fn step(&mut self, u: Vec3, ft: &FlakeType, dt: f32, xi: Vec3) {
-        // Flutter: exact Ornstein–Uhlenbeck update.
-        let rho = (-dt / ft.flutter_tau).exp();
-        self.a = rho * self.a + ft.flutter_sigma * (1.0 - rho * rho).max(0.0).sqrt() * xi;
+        // Flutter: exact Ornstein–Uhlenbeck update (a step of exactly τ_f, the usual far
+        // step, needs no exponential).
+        let (rho, keep) = if dt == ft.flutter_tau {
+            (E_INV, SQRT_1_E_INV2)
+        } else {
+            let rho = (-dt / ft.flutter_tau).exp();
+            (rho, (1.0 - rho * rho).max(0.0).sqrt())
+        };
+        self.a = rho * self.a + ft.flutter_sigma * keep * xi;
         // Velocity: gravity and air drag, the drag implicit.
         let g = Vec3::new(0.0, -G, 0.0);
         let inv_tau = 1.0 / ft.tau;

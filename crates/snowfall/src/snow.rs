@@ -184,6 +184,20 @@ impl<'a> SnowState<'a> {
         (n >= self.rules.k_lateral && o <= self.rules.o_max).then_some(o)
     }
 
+    /// The lowest level of the unbroken snow stack under (i, j, k): j, or lower while the
+    /// voxels beneath hold snow.
+    fn stack_base(&self, i: usize, j: usize, k: usize) -> usize {
+        let mut base = j;
+        while base > 0 {
+            let q = self.idx(i, base - 1, k);
+            if self.is_solid_idx(q) || self.count[q] == 0 {
+                break;
+            }
+            base -= 1;
+        }
+        base
+    }
+
     /// Drops from (i, j, k) to the first voxel that holds snow or is supported below;
     /// `None` when it falls out of the bottom.
     fn drop_down(&self, i: usize, mut j: usize, k: usize) -> Option<usize> {
@@ -245,14 +259,12 @@ impl<'a> SnowState<'a> {
                 return self.deposit(i, j, k, hang);
             }
             // Rule 3: repose. Base of this column's snow stack.
-            let mut base = j;
-            while base > 0 {
-                let q = self.idx(i, base - 1, k);
-                if self.is_solid_idx(q) || self.count[q] == 0 {
-                    break;
-                }
-                base -= 1;
-            }
+            // The stack's base, found only when needed (most parcels never need it: their
+            // neighbours have snow at level j or j − 1).
+            let mut base_found: Option<usize> = None;
+            let mut base_of = |this: &Self| -> usize {
+                *base_found.get_or_insert_with(|| this.stack_base(i, j, k))
+            };
             let h_c = j as f32 + (self.count[c] as f32 + 1.0) / m;
             let mut cand: [(usize, usize, f32, bool, f32); 8] = [(0, 0, 0.0, false, 0.0); 8];
             let mut n_cand = 0;
@@ -265,7 +277,8 @@ impl<'a> SnowState<'a> {
                 // of what supports this stack (base − 1); nothing there makes it an edge.
                 let mut h_n = None;
                 let mut y = j as i64;
-                while y >= (base as i64 - 1).max(0) {
+                // Levels j and j − 1 are never below base − 1.
+                while y >= 0 && (y + 1 >= j as i64 || y >= base_of(self) as i64 - 1) {
                     let q = self.idx(a, y as usize, b);
                     if self.is_solid_idx(q) {
                         h_n = Some(y as f32 + 1.0);
@@ -280,7 +293,7 @@ impl<'a> SnowState<'a> {
                 }
                 let (h, edge) = match h_n {
                     Some(h) => (h, false),
-                    None => (base as f32, true),
+                    None => (base_of(self) as f32, true),
                 };
                 // At an edge cohesive snow may stand in a vertical wall up to `stand`.
                 let limit = if edge {
@@ -325,6 +338,7 @@ impl<'a> SnowState<'a> {
             }
             // Over an edge: held sideways at the highest level that holds, else fall.
             let mut held = None;
+            let base = base_of(self);
             for y in (base..=j).rev() {
                 if !self.nonempty(self.idx(a, y, b)) && self.lateral_hold(a, y, b).is_some() {
                     held = Some(y);

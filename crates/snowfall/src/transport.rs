@@ -27,12 +27,19 @@ use rand::RngExt;
 use rayon::prelude::*;
 use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
 
+/// `v.floor()` for voxel coordinates (well inside ±2³¹), without a call into libm.
+#[inline(always)]
+fn floor(v: Vec3) -> Vec3 {
+    let t = v.as_ivec3().as_vec3();
+    t - Vec3::select(t.cmpgt(v), Vec3::ONE, Vec3::ZERO)
+}
+
 /// Flag of a path entry that is a brick column (not a voxel).
 pub(crate) const FAR: u32 = 1 << 31;
 /// Columns per brick side.
 pub(crate) const BRICK: usize = 8;
 /// Margin of the clearance above the highest material, voxels.
-const MARGIN: u16 = 2;
+const MARGIN: u16 = 1;
 /// Longest far step, in wind cells crossed.
 const FAR_CELLS: f32 = 4.0;
 
@@ -359,8 +366,9 @@ impl Tracer<'_> {
     fn walk(&self, a: Vec3, b: Vec3, path: &mut Vec<u32>) -> Walk {
         let d = self.spec.dims;
         let dir = b - a;
-        let mut cell = a.floor().as_ivec3();
-        let end = b.floor().as_ivec3();
+        let a_floor = floor(a);
+        let mut cell = a_floor.as_ivec3();
+        let end = floor(b).as_ivec3();
         let step = dir.signum().as_ivec3();
         let inv = Vec3::new(
             if dir.x != 0.0 {
@@ -379,7 +387,7 @@ impl Tracer<'_> {
                 f32::INFINITY
             },
         );
-        let frac = a - a.floor();
+        let frac = a - a_floor;
         let first = |f: f32, s: i32| if s > 0 { 1.0 - f } else { f };
         let mut t_max = Vec3::new(
             first(frac.x, step.x) * inv.x,

@@ -207,7 +207,13 @@ impl WindGrid {
         if n == 1 {
             0
         } else {
-            ((t / self.dt_frame).floor() as i64).rem_euclid(n as i64) as usize
+            let s = t / self.dt_frame;
+            if s >= 0.0 {
+                // Truncation is the floor here (and no call into libm).
+                (s as u64 % n as u64) as usize
+            } else {
+                (s.floor() as i64).rem_euclid(n as i64) as usize
+            }
         }
     }
 
