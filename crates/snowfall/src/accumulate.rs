@@ -309,6 +309,7 @@ impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
     ) -> Tracer<'t> {
         Tracer {
             spec: self.spec,
+            inv_h: 1.0 / self.spec.voxel,
             occ,
             clear,
             stale,

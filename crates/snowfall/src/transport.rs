@@ -164,6 +164,8 @@ impl Occupancy {
 /// Everything a flight reads.
 pub(crate) struct Tracer<'a> {
     pub spec: GridSpec,
+    /// 1 / `spec.voxel`.
+    pub inv_h: f32,
     /// Solid voxels and the parcels in the others.
     pub occ: &'a Occupancy,
     pub clear: &'a ClearMap,
@@ -200,6 +202,12 @@ enum Walk {
 }
 
 impl Tracer<'_> {
+    /// Voxel coordinates of `p` (one multiplication: the flights' hottest conversion).
+    #[inline(always)]
+    fn to_voxel(&self, p: Vec3) -> Vec3 {
+        (p - self.spec.origin) * self.inv_h
+    }
+
     #[inline(always)]
     fn wind_at(&self, p: Vec3, t: f32) -> Vec3 {
         match self.wind {
@@ -221,7 +229,7 @@ impl Tracer<'_> {
         let mut ft = self.flake;
         let mut entered = false;
         for _ in 0..1_000_000 {
-            let mut q = self.spec.to_voxel(f.x);
+            let mut q = self.to_voxel(f.x);
             if q.y < 0.0 || q.y > 3.0 * ny + 10.0 {
                 return Landing::Escaped;
             }
@@ -244,7 +252,7 @@ impl Tracer<'_> {
                     }
                 }
                 f.x = wrapped;
-                q = self.spec.to_voxel(f.x);
+                q = self.to_voxel(f.x);
                 inside = q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz;
                 if !inside {
                     return Landing::Escaped;
@@ -325,7 +333,7 @@ impl Tracer<'_> {
             if let Some(w) = self.wind.filter(|_| t_next < self.t_max) {
                 w.prefetch(f.x + 0.5 * dt * f.v, w.frame_at(t_next));
             }
-            let q1 = self.spec.to_voxel(f.x);
+            let q1 = self.to_voxel(f.x);
             // A far step needs no voxel walk when it ends above the same clearance.
             if far_ok {
                 match col {
@@ -353,7 +361,7 @@ impl Tracer<'_> {
                     }
                 }
             }
-            match self.walk(self.spec.to_voxel(x0), q1, path) {
+            match self.walk(self.to_voxel(x0), q1, path) {
                 Walk::Free => {}
                 Walk::Hit(v) => return Landing::Voxel(v),
                 Walk::Escaped => return Landing::Escaped,

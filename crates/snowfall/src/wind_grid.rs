@@ -45,6 +45,8 @@ pub struct WindGrid {
     pub solid: Vec<bool>,
     /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
     pub projection_residual: f32,
+    /// 1 / `spec.voxel`.
+    inv_cell: f32,
 }
 
 /// How finely and for how long the wind is sampled.
@@ -191,6 +193,7 @@ impl WindGrid {
             scales.push(scale);
         }
         WindGrid {
+            inv_cell: 1.0 / spec.voxel,
             spec,
             dt_frame: opt.dt_frame,
             frames,
@@ -222,7 +225,7 @@ impl WindGrid {
     #[inline]
     pub fn prefetch(&self, p: Vec3, f: usize) {
         let d = self.spec.dims;
-        let q = (p - self.spec.origin) / self.spec.voxel - Vec3::splat(0.5);
+        let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
         let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
         let i0 = (clamp(q.x, d.nx) as usize).min(d.nx - 2);
         let j0 = (clamp(q.y, d.ny) as usize).min(d.ny - 2);
@@ -237,7 +240,7 @@ impl WindGrid {
     #[inline]
     pub fn sample_frame(&self, p: Vec3, f: usize) -> Vec3 {
         let d = self.spec.dims;
-        let q = (p - self.spec.origin) / self.spec.voxel - Vec3::splat(0.5);
+        let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
         let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
         let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
         let i0 = (q.x as usize).min(d.nx - 2);
