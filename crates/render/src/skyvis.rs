@@ -139,24 +139,7 @@ impl SkyVisibility {
         let x = p + n * self.spec.voxel;
         let d = self.spec.dims;
         let f = self.spec.to_voxel(x) - Vec3::splat(0.5);
-        if !f.is_finite() {
-            return 1.0;
-        }
-        let (i0, w) = crate::volume::floor_frac(f);
-        let get = |a: i32, b: i32, c: i32| -> f32 {
-            if a < 0 || b < 0 || c < 0 || a >= d.nx as i32 || b >= d.ny as i32 || c >= d.nz as i32 {
-                1.0
-            } else {
-                self.value(d.index(a as usize, b as usize, c as usize), &occluded)
-            }
-        };
-        let (x0, y0, z0) = (i0[0], i0[1], i0[2]);
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = lerp(get(x0, y0, z0), get(x0 + 1, y0, z0), w.x);
-        let c10 = lerp(get(x0, y0 + 1, z0), get(x0 + 1, y0 + 1, z0), w.x);
-        let c01 = lerp(get(x0, y0, z0 + 1), get(x0 + 1, y0, z0 + 1), w.x);
-        let c11 = lerp(get(x0, y0 + 1, z0 + 1), get(x0 + 1, y0 + 1, z0 + 1), w.x);
-        lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+        crate::volume::trilinear_with([d.nx, d.ny, d.nz], f, 1.0, |at| self.value(at, &occluded))
     }
 }
 

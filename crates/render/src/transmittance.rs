@@ -296,25 +296,7 @@ impl TransmittanceGrid {
             return crate::volume::trilinear_coords_or(&self.t, self.dims, f, 1.0);
         }
         // At the grid's faces: corners outside count as 1.
-        if !f.is_finite() {
-            return 1.0;
-        }
-        let (i0, w) = crate::volume::floor_frac(f);
-        let n = self.dims.map(|v| v as i64);
-        let get = |x: i64, y: i64, z: i64| -> f32 {
-            if x < 0 || y < 0 || z < 0 || x >= n[0] || y >= n[1] || z >= n[2] {
-                1.0
-            } else {
-                self.resolved(((x * n[1] + y) * n[2] + z) as usize, &visible)
-            }
-        };
-        let (x0, y0, z0) = (i0[0] as i64, i0[1] as i64, i0[2] as i64);
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = lerp(get(x0, y0, z0), get(x0 + 1, y0, z0), w.x);
-        let c10 = lerp(get(x0, y0 + 1, z0), get(x0 + 1, y0 + 1, z0), w.x);
-        let c01 = lerp(get(x0, y0, z0 + 1), get(x0 + 1, y0, z0 + 1), w.x);
-        let c11 = lerp(get(x0, y0 + 1, z0 + 1), get(x0 + 1, y0 + 1, z0 + 1), w.x);
-        lerp(lerp(c00, c10, w.y), lerp(c01, c11, w.y), w.z)
+        crate::volume::trilinear_with(self.dims, f, 1.0, |at| self.resolved(at, &visible))
     }
 
     /// Continuous cell coordinates of `p` in storage order (cell centres at integers).

@@ -289,6 +289,15 @@ pub fn trilinear_coords_or(data: &[f32], n: [usize; 3], f: Vec3, outside: f32) -
 /// [`trilinear_coords_or`] where some corner lies outside the grid (the slow path).
 #[inline(never)]
 fn trilinear_edge(data: &[f32], n: [usize; 3], f: Vec3, outside: f32) -> f32 {
+    trilinear_with(n, f, outside, |at| data[at])
+}
+
+/// Trilinear value at continuous coordinates `f` (voxel centres at integers) of a grid of
+/// `n` voxels per axis in C order whose voxel at flat index `at` holds `value(at)`, taking
+/// `outside` for voxels beyond the grid (and for non-finite coordinates). For grids whose
+/// values are read through a function (computed on first use, for instance).
+#[inline]
+pub fn trilinear_with(n: [usize; 3], f: Vec3, outside: f32, value: impl Fn(usize) -> f32) -> f32 {
     if !f.is_finite() {
         return outside;
     }
@@ -302,7 +311,7 @@ fn trilinear_edge(data: &[f32], n: [usize; 3], f: Vec3, outside: f32) -> f32 {
         if x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz {
             outside
         } else {
-            data[((x * ny + y) * nz + z) as usize]
+            value(((x * ny + y) * nz + z) as usize)
         }
     };
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
