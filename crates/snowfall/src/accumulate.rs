@@ -4,8 +4,12 @@
 //! that open level ground gets `depth` metres, the parcels carry depth × (top area of the
 //! domain): N = round(depth / h · m · nx · nz). They are released in rounds of one parcel per
 //! top column (a scrambled order each round, a random point inside the column), so the
-//! snowfall is even; with a mean wind the release plane is shifted upwind by the wind's drift
-//! over the fall, and parcels enter through the upwind side.
+//! snowfall is even.
+//!
+//! **Sides.** The domain tiles the plane, as the snow surround beyond it does: a flake that
+//! leaves through a side comes in through the opposite one, at the same height above the snow
+//! there. So the wind carries as much snow in as out on every side, and open ground gets the
+//! same depth up to the domain's edges whatever the wind.
 //!
 //! **Parallel and deterministic.** Parcels go in batches, pipelined: while batch n − 1
 //! settles on one thread (one parcel after another, in index order), the flights of batch n
@@ -17,8 +21,8 @@
 //! approximation: a flight that ended on partly filled snow which filled meanwhile settles
 //! on top of it rather than being traced again.)
 //!
-//! **Mass.** Every parcel is either settled (counted in the grid) or escaped (left through a
-//! side or the bottom): launched = settled + escaped, exactly.
+//! **Mass.** Every parcel is either settled (counted in the grid) or escaped (fell out of the
+//! bottom where there is no ground, or never came down): launched = settled + escaped, exactly.
 
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
@@ -26,6 +30,7 @@ use crate::habit::FlakeType;
 use crate::params::SnowfallParams;
 use crate::report::AccumulateReport;
 use crate::snow::{Settled, SnowState, VoxelRules};
+use crate::tiling::Tiling;
 use crate::transport::{ClearMap, FAR, Landing, Occupancy, Release, Tracer};
 use crate::wind::VortexField;
 use crate::wind_grid::{WindGrid, WindGridOptions};
@@ -108,7 +113,8 @@ pub fn accumulate_from(
     let m = p.parcels_per_voxel.clamp(2, 8) as u8;
     let flake = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
     let rules = SnowRules::from_ground(p.ground_temperature);
-    let state = SnowState::new(solid, VoxelRules::new(&rules, h, m));
+    let tiling = Tiling::new(solid);
+    let state = SnowState::new(solid, &tiling, VoxelRules::new(&rules, h, m));
 
     // The wind: vortex field sampled on a coarse grid (none in still air).
     let mut field = VortexField::for_solid(&p, solid, seed);
@@ -128,19 +134,9 @@ pub fn accumulate_from(
     // How many parcels, released where.
     let top = spec.origin.y + spec.size().y;
     let n_cols = (d.nx * d.nz) as u64;
-    let u_top = wind
-        .as_ref()
-        .map(|w| {
-            let c = spec.origin + spec.size() * Vec3::new(0.5, 1.0, 0.5) - Vec3::Y * 0.5 * h;
-            w.sample_frame(c, 0)
-        })
-        .unwrap_or(Vec3::ZERO);
-    let (n_parcels, drift) = match source {
-        Source::Sky => {
-            let n = (p.depth as f64 / h as f64 * m as f64 * n_cols as f64).round() as u64;
-            (n, fall_drift(&field, &flake, top, spec.origin.y))
-        }
-        Source::Point { parcels, .. } => (parcels, Vec3::ZERO),
+    let n_parcels = match source {
+        Source::Sky => (p.depth as f64 / h as f64 * m as f64 * n_cols as f64).round() as u64,
+        Source::Point { parcels, .. } => parcels,
     };
     if n_parcels > 4_000_000_000 {
         return Err(SnowfallError::Grid(format!(
@@ -148,17 +144,6 @@ pub fn accumulate_from(
         )));
     }
     let stride = scramble_stride(n_cols);
-    // Sides the mean wind blows out through (> 0.1 m/s): parcels leaving there escape.
-    let side = |u: f32| {
-        if u > 0.1 {
-            1.0
-        } else if u < -0.1 {
-            -1.0
-        } else {
-            0.0
-        }
-    };
-    let downwind = Vec3::new(side(u_top.x), 0.0, side(u_top.z));
     let release = |pi: u64, r: &mut rng::Rng| -> Release {
         // Release time: parcels follow one another through the wind's period (the sky
         // snows all the time), so a work item's flights read the same few wind frames.
@@ -175,7 +160,7 @@ pub fn accumulate_from(
                 let x = spec.origin
                     + h * Vec3::new(ci + r.random::<f32>(), 0.0, ck + r.random::<f32>());
                 Release {
-                    x: Vec3::new(x.x, top - 0.01 * h, x.z) - drift,
+                    x: Vec3::new(x.x, top - 0.01 * h, x.z),
                     t0,
                 }
             }
@@ -194,10 +179,10 @@ pub fn accumulate_from(
         flake,
         dt_far: flake.flutter_tau,
         t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
-        downwind,
         m,
         seed,
         release: &release,
+        tiling: &tiling,
     };
     let mut settler = Settler {
         occ: Occupancy::new(solid.labels.as_slice(), &state.count),
@@ -219,7 +204,7 @@ pub fn accumulate_from(
         let (traced, ()) = rayon::join(
             || {
                 (batch < n_batches).then(|| {
-                    let tracer = ctx.tracer(&view_occ, &view_top, &clear, None);
+                    let tracer = ctx.tracer(&view_occ, &clear, None);
                     let (b0, b1) = range(batch);
                     trace_batch(&ctx, &tracer, b0, b1)
                 })
@@ -291,19 +276,19 @@ struct Flying<'a, R> {
     dt_far: f32,
     /// Wind and flutter end after this flight time, seconds.
     t_max: f32,
-    downwind: Vec3,
     m: u8,
     seed: u64,
     /// Parcel index → its start.
     release: &'a R,
+    /// How the domain's sides join.
+    tiling: &'a Tiling,
 }
 
 impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
-    /// A tracer over occupancy `occ` and column tops `col_top`.
+    /// A tracer over occupancy `occ`.
     fn tracer<'t>(
         &'t self,
         occ: &'t Occupancy,
-        col_top: &'t [u16],
         clear: &'t ClearMap,
         stale: Option<(&'t [u32], u32)>,
     ) -> Tracer<'t> {
@@ -317,9 +302,8 @@ impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
             flake: self.flake,
             dt_far: self.dt_far,
             t_max: self.t_max,
-            downwind: self.downwind,
             m: self.m,
-            col_top,
+            tiling: self.tiling,
         }
     }
 
@@ -399,12 +383,7 @@ impl Settler<'_> {
                 });
                 let landing = if stale {
                     self.retraced += 1;
-                    let tracer = ctx.tracer(
-                        &self.occ,
-                        &self.state.col_top,
-                        clear,
-                        Some((&self.stamps, since)),
-                    );
+                    let tracer = ctx.tracer(&self.occ, clear, Some((&self.stamps, since)));
                     let (rel, mut r) = ctx.start(pi);
                     retrace_path.clear();
                     tracer.trace(rel, &mut r, &mut retrace_path)
@@ -434,26 +413,6 @@ impl Settler<'_> {
             }
         }
     }
-}
-
-/// Sideways drift of a flake falling in the free-air mean wind from `top` to the ground
-/// (or the domain's bottom): the release plane is shifted upwind by this much.
-fn fall_drift(field: &VortexField, flake: &FlakeType, top: f32, bottom: f32) -> Vec3 {
-    let ground = field.boundary.map(|b| b.ground_y).unwrap_or(bottom);
-    let still = FlakeType {
-        flutter_sigma: 0.0,
-        ..*flake
-    };
-    let x0 = Vec3::new(0.0, top, 0.0);
-    let mut f = crate::flake::Flake::at_rest_in(x0, field.mean_velocity(x0), &still, Vec3::ZERO);
-    let dt = 0.01;
-    for _ in 0..100_000 {
-        if f.x.y <= ground {
-            break;
-        }
-        f.step(field.mean_velocity(f.x), &still, dt, Vec3::ZERO);
-    }
-    Vec3::new(f.x.x, 0.0, f.x.z)
 }
 
 /// A stride coprime with `n` near n/φ, so consecutive parcels of a round land far apart.

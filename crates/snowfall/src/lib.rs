@@ -26,6 +26,7 @@ pub mod params;
 pub mod report;
 pub mod snow;
 pub mod testbed;
+mod tiling;
 mod transport;
 pub mod wind;
 pub mod wind_grid;

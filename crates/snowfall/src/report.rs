@@ -24,7 +24,8 @@ pub struct AccumulateReport {
     pub parcels_launched: u64,
     /// Parcels in the snow grid.
     pub parcels_settled: u64,
-    /// Parcels that left the domain (sideways with the wind, or out of the bottom).
+    /// Parcels that left the domain: out of the bottom where there is no ground, or never
+    /// came down (the sides join up, so nothing leaves through them).
     pub parcels_escaped: u64,
     /// Parcels per voxel (each parcel is this fraction of a voxel's volume, inverted).
     pub parcels_per_voxel: u32,

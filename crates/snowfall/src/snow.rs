@@ -27,6 +27,7 @@
 //! by `k` side neighbours (solid, or full snow supported from below) with o ≤ o_max ([`stability_violations`] checks this).
 
 use crate::density::SnowRules;
+use crate::tiling::Tiling;
 use snowscape_core::{Dims, Grid3, SolidGrid, rng};
 
 /// Side neighbours (dx, dz).
@@ -86,13 +87,15 @@ pub(crate) struct SnowState<'a> {
     pub over: Vec<u8>,
     /// Per column (i·nz + k): one above the highest solid or snow voxel (0 = none).
     pub col_top: Vec<u16>,
+    /// How the domain's sides join (neighbours across them).
+    pub tiling: &'a Tiling,
     pub rules: VoxelRules,
     /// Parcels put where they were after [`MAX_MOVES`].
     pub forced: u64,
 }
 
 impl<'a> SnowState<'a> {
-    pub fn new(solid: &'a SolidGrid, rules: VoxelRules) -> Self {
+    pub fn new(solid: &'a SolidGrid, tiling: &'a Tiling, rules: VoxelRules) -> Self {
         let dims = solid.spec.dims;
         let mut col_top = vec![0u16; dims.nx * dims.nz];
         for i in 0..dims.nx {
@@ -111,6 +114,7 @@ impl<'a> SnowState<'a> {
             count: vec![0; dims.len()],
             over: vec![0; dims.len()],
             col_top,
+            tiling,
             rules,
             forced: 0,
         }
@@ -148,12 +152,10 @@ impl<'a> SnowState<'a> {
         }
     }
 
-    /// Side neighbour in the grid.
+    /// Side neighbour column, across the domain's sides where they join.
     #[inline(always)]
     fn side(&self, i: usize, k: usize, dx: i64, dz: i64) -> Option<(usize, usize)> {
-        let (a, b) = (i as i64 + dx, k as i64 + dz);
-        (a >= 0 && b >= 0 && (a as usize) < self.dims.nx && (b as usize) < self.dims.nz)
-            .then_some((a as usize, b as usize))
+        self.tiling.side(i, k, dx, dz)
     }
 
     /// Can voxel (i, j, k) hold snow beside it? Solid can; snow only when full and itself
@@ -396,6 +398,7 @@ pub fn stability_violations(solid: &SolidGrid, snow: &Grid3<f32>, rules: &SnowRu
         return d.len();
     }
     let h = solid.spec.voxel;
+    let tiling = Tiling::new(solid);
     let k_lat = rules.lateral_support;
     let o_max = rules.max_overhang_voxels(h);
     let full = |i: usize, j: usize, k: usize| *snow.get(i, j, k) >= 1.0 - 1e-4;
@@ -431,11 +434,9 @@ pub fn stability_violations(solid: &SolidGrid, snow: &Grid3<f32>, rules: &SnowRu
                 let mut n = 0;
                 let mut o_min = u32::MAX;
                 for (dx, dz) in SIDES {
-                    let (a, b) = (i as i64 + dx, k as i64 + dz);
-                    if a < 0 || b < 0 || a as usize >= d.nx || b as usize >= d.nz {
+                    let Some((a, b)) = tiling.side(i, k, dx, dz) else {
                         continue;
-                    }
-                    let (a, b) = (a as usize, b as usize);
+                    };
                     if holds(a, j, b) {
                         n += 1;
                         o_min = o_min.min(over[d.index(a, j, b)]);

@@ -25,6 +25,7 @@ use crate::wind_grid::WindGrid;
 use glam::Vec3;
 use rand::RngExt;
 use rayon::prelude::*;
+use crate::tiling::Tiling;
 use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
 
 /// `v.floor()` for voxel coordinates (well inside ±2³¹), without a call into libm.
@@ -178,13 +179,10 @@ pub(crate) struct Tracer<'a> {
     pub dt_far: f32,
     /// Time after which the wind and flutter are switched off (the parcel falls straight).
     pub t_max: f32,
-    /// Per axis x, z (indices 0 and 2): +1 / −1 when the mean wind blows out through the
-    /// high / low face (parcels leaving there escape), 0 where sides wrap around.
-    pub downwind: Vec3,
     /// Parcels per full voxel.
     pub m: u8,
-    /// Per column: one above the highest solid or snow voxel.
-    pub col_top: &'a [u16],
+    /// How the domain's sides join.
+    pub tiling: &'a Tiling,
 }
 
 /// A parcel's start.
@@ -196,7 +194,8 @@ pub(crate) struct Release {
 }
 
 enum Walk {
-    Free,
+    /// Through without a hit; the last free voxel in the grid it passed, if any.
+    Free(Option<u32>),
     Hit(u32),
     Escaped,
 }
@@ -206,6 +205,16 @@ impl Tracer<'_> {
     #[inline(always)]
     fn to_voxel(&self, p: Vec3) -> Vec3 {
         (p - self.spec.origin) * self.inv_h
+    }
+
+    /// `x` moved by `shift` voxels into the domain, kept strictly inside its sides
+    /// (rounding could leave it on the far face).
+    fn wrapped(&self, x: Vec3, shift: Vec3) -> Vec3 {
+        let d = self.spec.dims;
+        let q = self.to_voxel(x) + shift;
+        let last = |n: usize| n as f32 * (1.0 - 1e-6);
+        let q = Vec3::new(q.x.clamp(0.0, last(d.nx)), q.y, q.z.clamp(0.0, last(d.nz)));
+        self.spec.origin + q * self.spec.voxel
     }
 
     #[inline(always)]
@@ -227,52 +236,17 @@ impl Tracer<'_> {
         let mut t = 0.0f32;
         let cell = self.wind.map(|w| w.spec.voxel).unwrap_or(f32::INFINITY);
         let mut ft = self.flake;
-        let mut entered = false;
         for _ in 0..1_000_000 {
             let mut q = self.to_voxel(f.x);
             if q.y < 0.0 || q.y > 3.0 * ny + 10.0 {
                 return Landing::Escaped;
             }
-            let mut inside = q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz;
-            if inside {
-                entered = true;
-            } else if entered {
-                // Left through a side: escaped downwind, else wrapped to the opposite side
-                // (flutter and eddies carry as much snow in as out there).
-                let size = self.spec.size();
-                let mut wrapped = f.x;
-                for (axis, n) in [(0usize, nx), (2usize, nz)] {
-                    let qa = q[axis];
-                    if qa < 0.0 || qa >= n {
-                        let outward = if qa < 0.0 { -1.0 } else { 1.0 };
-                        if self.downwind[axis] * outward > 0.0 {
-                            return Landing::Escaped;
-                        }
-                        wrapped[axis] -= outward * size[axis];
-                    }
-                }
-                f.x = wrapped;
+            if !(q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz) {
+                // Beside the domain (a pour released there): into it, as from a tile beside.
+                f.x = self.wrapped(f.x, self.tiling.wrap_shift(q));
                 q = self.to_voxel(f.x);
-                inside = q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz;
-                if !inside {
-                    return Landing::Escaped;
-                }
-            } else {
-                // Released upwind: it lands outside (escaped) when it sinks below the ground
-                // at the nearest edge column, or when it moves away instead of coming in.
-                let (ei, ek) = (
-                    q.x.clamp(0.0, nx - 1.0) as usize,
-                    q.z.clamp(0.0, nz - 1.0) as usize,
-                );
-                if q.y < self.col_top[ei * d.nz + ek] as f32 {
-                    return Landing::Escaped;
-                }
-                let away = (q.x < 0.0 && f.v.x <= 0.0)
-                    || (q.x >= nx && f.v.x >= 0.0)
-                    || (q.z < 0.0 && f.v.z <= 0.0)
-                    || (q.z >= nz && f.v.z >= 0.0);
-                if away {
-                    return Landing::Escaped;
+                if !(q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz) {
+                    return Landing::Escaped; // not finite
                 }
             }
             if t >= self.t_max {
@@ -281,30 +255,20 @@ impl Tracer<'_> {
             }
             let speed = f.v.length().max(0.05);
             let v_h = Vec3::new(f.v.x, 0.0, f.v.z).length();
-            // Far mode: above the clearance of this brick column (or outside the grid).
-            let col = inside.then(|| {
-                let (i, k) = (q.x as usize, q.z as usize);
-                let b = self.clear.brick_of(i, k);
-                let stale = self.stale.is_some_and(|(s, since)| s[b] >= since);
-                (
-                    b,
-                    if stale {
-                        u16::MAX as f32
-                    } else {
-                        self.clear.clear[b] as f32
-                    },
-                )
-            });
-            let far_ok = match col {
-                Some((_, c)) => q.y >= c + 1.0,
-                None => true,
+            // Far mode: above the clearance of this brick column.
+            let b = self.clear.brick_of(q.x as usize, q.z as usize);
+            let c = if self.stale.is_some_and(|(s, since)| s[b] >= since) {
+                u16::MAX as f32
+            } else {
+                self.clear.clear[b] as f32
             };
+            let far_ok = q.y >= c + 1.0;
             let dt = if far_ok {
                 let mut dt = self.dt_far.min(FAR_CELLS * cell / speed);
                 if v_h > 0.0 {
                     dt = dt.min(0.9 * BRICK as f32 * h / v_h);
                 }
-                if let (Some((_, c)), true) = (col, f.v.y < 0.0) {
+                if f.v.y < 0.0 {
                     dt = dt.min(((q.y - c) * h / -f.v.y).max(0.2 * h / speed));
                 }
                 dt
@@ -334,44 +298,44 @@ impl Tracer<'_> {
                 w.prefetch(f.x + 0.5 * dt * f.v, w.frame_at(t_next));
             }
             let q1 = self.to_voxel(f.x);
+            let inside1 = q1.x >= 0.0 && q1.z >= 0.0 && q1.x < nx && q1.z < nz;
             // A far step needs no voxel walk when it ends above the same clearance.
-            if far_ok {
-                match col {
-                    None => {
-                        let inside1 = q1.x >= 0.0 && q1.z >= 0.0 && q1.x < nx && q1.z < nz;
-                        if !inside1 && q1.y < ny {
-                            // Still outside, below the top: nothing to hit out there.
-                            continue;
-                        }
-                        if !inside1 || q1.y >= ny {
-                            continue;
-                        }
-                        // Entered the grid from outside: walk the segment.
-                    }
-                    Some((b, c)) => {
-                        if q1.y >= c
-                            && (q1.x - q.x).abs() <= BRICK as f32
-                            && (q1.z - q.z).abs() <= BRICK as f32
-                        {
-                            if path.last() != Some(&(FAR | b as u32)) {
-                                path.push(FAR | b as u32);
-                            }
-                            continue;
-                        }
-                    }
+            if far_ok
+                && inside1
+                && q1.y >= c
+                && (q1.x - q.x).abs() <= BRICK as f32
+                && (q1.z - q.z).abs() <= BRICK as f32
+            {
+                if path.last() != Some(&(FAR | b as u32)) {
+                    path.push(FAR | b as u32);
                 }
+                continue;
             }
-            match self.walk(self.to_voxel(x0), q1, path) {
-                Walk::Free => {}
+            let q0 = self.to_voxel(x0);
+            let last = match self.walk(q0, q1, None, path) {
+                Walk::Free(last) => last,
                 Walk::Hit(v) => return Landing::Voxel(v),
                 Walk::Escaped => return Landing::Escaped,
+            };
+            if !inside1 {
+                // Out through a side: the rest of the step comes in through the opposite
+                // one (the domain tiles the plane, as the snow surround beyond it does); a
+                // hit on the first voxel in lands on the last free one out there.
+                let shift = self.tiling.wrap_shift(q1);
+                match self.walk(q0 + shift, q1 + shift, last, path) {
+                    Walk::Free(_) => {}
+                    Walk::Hit(v) => return Landing::Voxel(v),
+                    Walk::Escaped => return Landing::Escaped,
+                }
+                f.x = self.wrapped(f.x, shift);
             }
         }
         Landing::Escaped
     }
 
-    /// Walks the voxels of the segment a → b (voxel coordinates), recording free ones.
-    fn walk(&self, a: Vec3, b: Vec3, path: &mut Vec<u32>) -> Walk {
+    /// Walks the voxels of the segment a → b (voxel coordinates), recording free ones;
+    /// `prev` is the free voxel before `a` when `a` lies beside the grid (a wrapped step).
+    fn walk(&self, a: Vec3, b: Vec3, prev: Option<u32>, path: &mut Vec<u32>) -> Walk {
         let d = self.spec.dims;
         let dir = b - a;
         let a_floor = floor(a);
@@ -402,9 +366,11 @@ impl Tracer<'_> {
             first(frac.y, step.y) * inv.y,
             first(frac.z, step.z) * inv.z,
         );
-        let mut prev: Option<u32> = d
-            .contains(cell)
-            .then(|| d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32);
+        let mut prev: Option<u32> = if d.contains(cell) {
+            Some(d.index(cell.x as usize, cell.y as usize, cell.z as usize) as u32)
+        } else {
+            prev
+        };
         let mut guard = 0;
         while cell != end && guard < 100_000 {
             guard += 1;
@@ -430,7 +396,11 @@ impl Tracer<'_> {
                 return Walk::Escaped;
             }
             if !d.contains(cell) {
-                prev = None;
+                // Beside the grid the last free voxel stays (the wrapped step goes on from
+                // it); above it, a hit comes from the sky.
+                if cell.y >= d.ny as i32 {
+                    prev = None;
+                }
                 continue;
             }
             let (x, y, z) = (cell.x as usize, cell.y as usize, cell.z as usize);
@@ -451,7 +421,7 @@ impl Tracer<'_> {
             }
             prev = Some(idx as u32);
         }
-        Walk::Free
+        Walk::Free(prev)
     }
 
     /// A parcel that hit a solid voxel straight from outside the grid lands on the first

@@ -5,6 +5,45 @@ use snowscape_snowfall::testbed::{fill, ground, in_box};
 use snowscape_snowfall::{SnowRules, SnowfallParams, accumulate, stability_violations};
 
 #[test]
+fn open_ground_in_a_side_wind_is_even_up_to_the_sides() {
+    // Level open ground, a steady wind across the diagonal: the sides join up, so the
+    // columns at every side get the depth of the interior (without the join the downwind
+    // sides got less than half of it).
+    let h = 0.02;
+    let solid = ground(Vec3::new(1.2, 0.8, 1.2), h, 0.04);
+    let p = SnowfallParams {
+        wind: Vec3::new(0.8, 0.0, 0.3),
+        depth: 0.1,
+        ..Default::default()
+    };
+    let acc = accumulate(&solid, &p, 5, &NoProgress).unwrap();
+    let r = &acc.report;
+    assert_eq!(r.parcels_launched, r.parcels_settled);
+    let d = solid.spec.dims;
+    let column = |i: usize, k: usize| -> f64 {
+        (2..d.ny).map(|j| *acc.snow.get(i, j, k) as f64).sum::<f64>() * h as f64
+    };
+    let strip = |cols: &mut dyn Iterator<Item = (usize, usize)>| {
+        let (s, n) = cols.fold((0.0, 0), |(s, n), (i, k)| (s + column(i, k), n + 1));
+        s / n as f64
+    };
+    let mean = strip(&mut (0..d.nx).flat_map(|i| (0..d.nz).map(move |k| (i, k))));
+    assert!((mean - 0.1).abs() < 0.002, "mean depth {mean}");
+    let sides = [
+        ("west", strip(&mut (0..3).flat_map(|i| (0..d.nz).map(move |k| (i, k))))),
+        ("east", strip(&mut (d.nx - 3..d.nx).flat_map(|i| (0..d.nz).map(move |k| (i, k))))),
+        ("north", strip(&mut (0..d.nx).flat_map(|i| (0..3).map(move |k| (i, k))))),
+        ("south", strip(&mut (0..d.nx).flat_map(|i| (d.nz - 3..d.nz).map(move |k| (i, k))))),
+    ];
+    for (side, depth) in sides {
+        assert!(
+            (depth - mean).abs() < 0.06 * mean,
+            "{side} side {depth:.4} m against {mean:.4} m"
+        );
+    }
+}
+
+#[test]
 fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
     // A 0.3 m wall across a 3 m long domain, wind 2 m/s along +x (2 cm voxels).
     let h = 0.02;
@@ -22,7 +61,8 @@ fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
     let acc = accumulate(&solid, &p, 2, &NoProgress).unwrap();
     let r = &acc.report;
     assert_eq!(r.parcels_launched, r.parcels_settled + r.parcels_escaped);
-    assert!(r.parcels_escaped > 0, "some snow blows out downwind");
+    // The sides join (the domain tiles the plane): over ground everywhere nothing is lost.
+    assert_eq!(r.parcels_escaped, 0);
     assert_eq!(
         stability_violations(&solid, &acc.snow, &SnowRules::from_ground(-8.0)),
         0
