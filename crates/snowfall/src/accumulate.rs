@@ -177,7 +177,7 @@ pub fn accumulate_from(
         spec,
         wind: wind.as_ref(),
         flake,
-        dt_far: flake.flutter_tau,
+        dt_far: 2.0 * flake.flutter_tau,
         t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
         m,
         seed,

@@ -13,15 +13,14 @@
 //! which is unconditionally stable: for any Δt the velocity relaxes towards u + g τ + a' τ
 //! without overshoot, so a flake in still air settles at v_T and one in a uniform wind drifts
 //! at the wind's speed, whatever the step. The OU update is exact for any Δt, so flutter has
-//! the same statistics at large and small steps.
+//! the same statistics at large and small steps. Its sideways spread would not: a' held for
+//! a step of Δt spreads a flake by Δt (1 + ρ)/(1 − ρ) σ²τ² per Δt, where the continuous
+//! process spreads it by 2 τ_f σ²τ² (too much by 8 % at Δt = τ_f, 31 % at 2 τ_f). So the
+//! velocity sees a' with the gain γ = √(2 τ_f (1 − ρ) / (Δt (1 + ρ))) (→ 1 as Δt → 0), and a
+//! long step spreads flakes as the exact process does.
 
 use crate::habit::{FlakeType, G};
 use glam::Vec3;
-
-/// e⁻¹, the flutter's correlation over a step of τ_f.
-const E_INV: f32 = 0.367_879_44;
-/// √(1 − e⁻²).
-const SQRT_1_E_INV2: f32 = 0.929_873_7;
 
 /// Position, velocity and flutter acceleration of one flake.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,19 +46,18 @@ impl Flake {
     /// Advances by `dt` in air velocity `u`; `xi` are three standard normal numbers.
     #[inline]
     pub fn step(&mut self, u: Vec3, ft: &FlakeType, dt: f32, xi: Vec3) {
-        // Flutter: exact Ornstein–Uhlenbeck update (a step of exactly τ_f, the usual far
-        // step, needs no exponential).
-        let (rho, keep) = if dt == ft.flutter_tau {
-            (E_INV, SQRT_1_E_INV2)
+        // Flutter: exact Ornstein–Uhlenbeck update, and the gain that keeps the spread exact.
+        let rho = (-dt / ft.flutter_tau).exp();
+        self.a = rho * self.a + ft.flutter_sigma * (1.0 - rho * rho).max(0.0).sqrt() * xi;
+        let gain = if rho < 1.0 {
+            (2.0 * ft.flutter_tau * (1.0 - rho) / (dt * (1.0 + rho))).sqrt()
         } else {
-            let rho = (-dt / ft.flutter_tau).exp();
-            (rho, (1.0 - rho * rho).max(0.0).sqrt())
+            1.0
         };
-        self.a = rho * self.a + ft.flutter_sigma * keep * xi;
         // Velocity: gravity and air drag, the drag implicit.
         let g = Vec3::new(0.0, -G, 0.0);
         let inv_tau = 1.0 / ft.tau;
-        self.v = (self.v + dt * (g + u * inv_tau + self.a)) / (1.0 + dt * inv_tau);
+        self.v = (self.v + dt * (g + u * inv_tau + gain * self.a)) / (1.0 + dt * inv_tau);
         self.x += dt * self.v;
     }
 }
@@ -153,5 +151,39 @@ mod tests {
         let expect =
             ft.flutter_sigma * ft.tau * (ft.flutter_tau / (ft.flutter_tau + ft.tau)).sqrt();
         assert!((rms - expect).abs() < 0.15 * expect, "{rms} vs {expect}");
+    }
+
+    #[test]
+    fn sideways_spread_is_the_same_for_short_and_long_steps() {
+        // Flakes fluttering in still air for 12 s: the spread of their x grows at the
+        // continuous process's rate whatever the step (held flutter alone would spread them
+        // 8 % more at Δt = τ_f and 31 % more at 2 τ_f).
+        let ft = FlakeType::from_cloud(-14.0, 1.0);
+        let spread = |dt: f32| -> f64 {
+            let mut s2 = 0.0f64;
+            let n = 3000;
+            for p in 0..n {
+                let mut rng = snowscape_core::rng::stream(3, "test", p);
+                let a0 = ft.flutter_sigma * normals3(rng.random(), rng.random());
+                let mut f = Flake::at_rest_in(Vec3::ZERO, Vec3::ZERO, &ft, a0);
+                for _ in 0..(12.0 / dt).round() as usize {
+                    f.step(Vec3::ZERO, &ft, dt, normals3(rng.random(), rng.random()));
+                }
+                s2 += (f.x.x as f64).powi(2) + (f.x.z as f64).powi(2);
+            }
+            s2 / (2 * n) as f64
+        };
+        let fine = spread(0.01);
+        // Continuous OU: 2 σ²τ² τ_f per second (less the start, which the ends absorb).
+        let sigma_tau = (ft.flutter_sigma * ft.tau) as f64;
+        let exact = 2.0 * sigma_tau.powi(2) * ft.flutter_tau as f64 * 12.0;
+        assert!((fine - exact).abs() < 0.1 * exact, "{fine} vs {exact}");
+        for dt in [ft.flutter_tau, 2.0 * ft.flutter_tau] {
+            let coarse = spread(dt);
+            assert!(
+                (coarse - fine).abs() < 0.07 * fine,
+                "dt {dt}: {coarse} vs {fine}"
+            );
+        }
     }
 }

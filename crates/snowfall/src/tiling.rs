@@ -33,7 +33,10 @@ impl Tiling {
                     .map_or(0, |j| j as u16 + 1)
             })
             .collect();
-        Tiling { dims: d, ground_top }
+        Tiling {
+            dims: d,
+            ground_top,
+        }
     }
 
     /// The neighbour of column (i, k) at offset (dx, dz) (each −1, 0 or 1) for settling:

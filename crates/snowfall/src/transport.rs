@@ -21,11 +21,11 @@
 
 use crate::flake::{Flake, normals3};
 use crate::habit::FlakeType;
+use crate::tiling::Tiling;
 use crate::wind_grid::WindGrid;
 use glam::Vec3;
 use rand::RngExt;
 use rayon::prelude::*;
-use crate::tiling::Tiling;
 use snowscape_core::{Dims, GridSpec, SolidGrid, rng::Rng};
 
 /// `v.floor()` for voxel coordinates (well inside ±2³¹), without a call into libm.
@@ -42,7 +42,7 @@ pub(crate) const BRICK: usize = 8;
 /// Margin of the clearance above the highest material, voxels.
 const MARGIN: u16 = 1;
 /// Longest far step, in wind cells crossed.
-const FAR_CELLS: f32 = 4.0;
+const FAR_CELLS: f32 = 6.0;
 
 /// Heights above which each brick column's neighbourhood is empty.
 pub(crate) struct ClearMap {
@@ -217,6 +217,16 @@ impl Tracer<'_> {
         self.spec.origin + q * self.spec.voxel
     }
 
+    /// Clearance of brick column `b` in voxels (none while re-tracing if it is stale).
+    #[inline(always)]
+    fn clearance(&self, b: usize) -> f32 {
+        if self.stale.is_some_and(|(s, since)| s[b] >= since) {
+            u16::MAX as f32
+        } else {
+            self.clear.clear[b] as f32
+        }
+    }
+
     #[inline(always)]
     fn wind_at(&self, p: Vec3, t: f32) -> Vec3 {
         match self.wind {
@@ -257,16 +267,12 @@ impl Tracer<'_> {
             let v_h = Vec3::new(f.v.x, 0.0, f.v.z).length();
             // Far mode: above the clearance of this brick column.
             let b = self.clear.brick_of(q.x as usize, q.z as usize);
-            let c = if self.stale.is_some_and(|(s, since)| s[b] >= since) {
-                u16::MAX as f32
-            } else {
-                self.clear.clear[b] as f32
-            };
+            let c = self.clearance(b);
             let far_ok = q.y >= c + 1.0;
             let dt = if far_ok {
                 let mut dt = self.dt_far.min(FAR_CELLS * cell / speed);
                 if v_h > 0.0 {
-                    dt = dt.min(0.9 * BRICK as f32 * h / v_h);
+                    dt = dt.min(1.8 * BRICK as f32 * h / v_h);
                 }
                 if f.v.y < 0.0 {
                     dt = dt.min(((q.y - c) * h / -f.v.y).max(0.2 * h / speed));
@@ -280,7 +286,6 @@ impl Tracer<'_> {
                     3.0 * h / speed
                 }
             };
-            let x0 = f.x;
             // The wind at the step's predicted midpoint (second order in dt, so a far step
             // may span several wind cells).
             let u = self.wind_at(f.x + 0.5 * dt * f.v, rel.t0 + t + 0.5 * dt);
@@ -299,19 +304,30 @@ impl Tracer<'_> {
             }
             let q1 = self.to_voxel(f.x);
             let inside1 = q1.x >= 0.0 && q1.z >= 0.0 && q1.x < nx && q1.z < nz;
-            // A far step needs no voxel walk when it ends above the same clearance.
+            let mut q0 = q;
             if far_ok
                 && inside1
-                && q1.y >= c
-                && (q1.x - q.x).abs() <= BRICK as f32
-                && (q1.z - q.z).abs() <= BRICK as f32
+                && (q1.x - q.x).abs() <= 2.0 * BRICK as f32
+                && (q1.z - q.z).abs() <= 2.0 * BRICK as f32
             {
-                if path.last() != Some(&(FAR | b as u32)) {
-                    path.push(FAR | b as u32);
+                // A far step: every point of it lies within a brick of its start or its end
+                // column, so nothing above both columns' clearance can be in its way. No
+                // voxel walk when it ends above them; the part below walked when it ends lower.
+                let b1 = self.clear.brick_of(q1.x as usize, q1.z as usize);
+                let c1 = self.clearance(b1);
+                let c_max = c.max(c1);
+                if q.y >= c_max {
+                    for b in [b, b1] {
+                        if path.last() != Some(&(FAR | b as u32)) {
+                            path.push(FAR | b as u32);
+                        }
+                    }
+                    if q1.y >= c_max {
+                        continue;
+                    }
+                    q0 = q.lerp(q1, (q.y - c_max) / (q.y - q1.y));
                 }
-                continue;
             }
-            let q0 = self.to_voxel(x0);
             let last = match self.walk(q0, q1, None, path) {
                 Walk::Free(last) => last,
                 Walk::Hit(v) => return Landing::Voxel(v),
@@ -392,7 +408,13 @@ impl Tracer<'_> {
             if t_hit > 1.0 {
                 break;
             }
-            if cell.y < 0 {
+            // Below the bottom: out (beside the grid the wrapped walk goes on instead).
+            if cell.y < 0
+                && cell.x >= 0
+                && cell.z >= 0
+                && cell.x < d.nx as i32
+                && cell.z < d.nz as i32
+            {
                 return Walk::Escaped;
             }
             if !d.contains(cell) {

@@ -21,7 +21,10 @@ fn open_ground_in_a_side_wind_is_even_up_to_the_sides() {
     assert_eq!(r.parcels_launched, r.parcels_settled);
     let d = solid.spec.dims;
     let column = |i: usize, k: usize| -> f64 {
-        (2..d.ny).map(|j| *acc.snow.get(i, j, k) as f64).sum::<f64>() * h as f64
+        (2..d.ny)
+            .map(|j| *acc.snow.get(i, j, k) as f64)
+            .sum::<f64>()
+            * h as f64
     };
     let strip = |cols: &mut dyn Iterator<Item = (usize, usize)>| {
         let (s, n) = cols.fold((0.0, 0), |(s, n), (i, k)| (s + column(i, k), n + 1));
@@ -30,10 +33,22 @@ fn open_ground_in_a_side_wind_is_even_up_to_the_sides() {
     let mean = strip(&mut (0..d.nx).flat_map(|i| (0..d.nz).map(move |k| (i, k))));
     assert!((mean - 0.1).abs() < 0.002, "mean depth {mean}");
     let sides = [
-        ("west", strip(&mut (0..3).flat_map(|i| (0..d.nz).map(move |k| (i, k))))),
-        ("east", strip(&mut (d.nx - 3..d.nx).flat_map(|i| (0..d.nz).map(move |k| (i, k))))),
-        ("north", strip(&mut (0..d.nx).flat_map(|i| (0..3).map(move |k| (i, k))))),
-        ("south", strip(&mut (0..d.nx).flat_map(|i| (d.nz - 3..d.nz).map(move |k| (i, k))))),
+        (
+            "west",
+            strip(&mut (0..3).flat_map(|i| (0..d.nz).map(move |k| (i, k)))),
+        ),
+        (
+            "east",
+            strip(&mut (d.nx - 3..d.nx).flat_map(|i| (0..d.nz).map(move |k| (i, k)))),
+        ),
+        (
+            "north",
+            strip(&mut (0..d.nx).flat_map(|i| (0..3).map(move |k| (i, k)))),
+        ),
+        (
+            "south",
+            strip(&mut (0..d.nx).flat_map(|i| (d.nz - 3..d.nz).map(move |k| (i, k)))),
+        ),
     ];
     for (side, depth) in sides {
         assert!(

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Renders the README's pictures (docs/images/*.jpg) from the built-in scenes:
+#   scripts/readme_pictures.sh [python]
+# `python` (default python3) needs Pillow, for the scaling to 800 pixels and the JPEG.
+# Takes about a minute on 2 cores; the scenes and the edits are the README's captions.
+set -euo pipefail
+py=${1:-python3}
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+cargo build --release --quiet
+bin=target/release/snowscape
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# The demo: full and polygons-only renders of the built-in lantern (wet snow).
+"$bin" demo --out "$work/lantern"
+"$bin" render lantern --snow "$work/lantern/snow.npy" --mode both --out "$work/lantern_both"
+# The lantern in dry, cold snow.
+"$bin" new lantern |
+    sed -e 's/^ground_temperature = [-0-9.]*/ground_temperature = -9.0/' \
+        -e 's/^cloud_temperature = [-0-9.]*/cloud_temperature = -14.0/' >"$work/lantern_dry.toml"
+"$bin" run "$work/lantern_dry.toml" --out "$work/lantern_dry"
+# The hut in its own weather and in wet snow; the garden.
+"$bin" run hut --out "$work/hut"
+"$bin" new hut |
+    sed -e 's/^ground_temperature = [-0-9.]*/ground_temperature = -0.5/' >"$work/hut_wet.toml"
+"$bin" run "$work/hut_wet.toml" --out "$work/hut_wet"
+"$bin" run garden --out "$work/garden"
+
+mkdir -p docs/images
+"$py" - "$work" <<'EOF'
+import sys
+from PIL import Image
+
+work = sys.argv[1]
+for src, dst in [
+    ("lantern/image.png", "lantern_full"),
+    ("lantern_both/image_polygon.png", "lantern_polygon"),
+    ("lantern_dry/image.png", "lantern_dry"),
+    ("hut/image.png", "hut"),
+    ("hut_wet/image.png", "hut_wet"),
+    ("garden/image.png", "garden"),
+]:
+    im = Image.open(f"{work}/{src}").convert("RGB")
+    im = im.resize((800, round(800 * im.height / im.width)), Image.LANCZOS)
+    im.save(f"docs/images/{dst}.jpg", quality=90)
+    print(f"docs/images/{dst}.jpg", im.size)
+EOF
