@@ -378,7 +378,8 @@ impl Settler<'_> {
                     if v & FAR != 0 {
                         self.stamps[(v & !FAR) as usize] >= since
                     } else {
-                        Landing::Voxel(v) != landing && self.state.count[v as usize] > 0
+                        // Free when it was walked (never solid): snow there since?
+                        Landing::Voxel(v) != landing && self.occ.nonempty(v as usize)
                     }
                 });
                 let landing = if stale {

@@ -46,19 +46,54 @@ impl Flake {
     /// Advances by `dt` in air velocity `u`; `xi` are three standard normal numbers.
     #[inline]
     pub fn step(&mut self, u: Vec3, ft: &FlakeType, dt: f32, xi: Vec3) {
-        // Flutter: exact Ornstein–Uhlenbeck update, and the gain that keeps the spread exact.
+        self.step_by(u, ft, &FlutterStep::new(ft, dt), xi);
+    }
+
+    /// [`Flake::step`] with the step's flutter coefficients worked out beforehand.
+    #[inline]
+    pub fn step_by(&mut self, u: Vec3, ft: &FlakeType, s: &FlutterStep, xi: Vec3) {
+        let dt = s.dt;
+        // Flutter: exact Ornstein–Uhlenbeck update.
+        self.a = s.rho * self.a + ft.flutter_sigma * s.keep * xi;
+        // Velocity: gravity, air drag (implicit) and the flutter, with the gain that keeps
+        // the spread exact.
+        let g = Vec3::new(0.0, -G, 0.0);
+        let inv_tau = 1.0 / ft.tau;
+        self.v = (self.v + dt * (g + u * inv_tau + s.gain * self.a)) / (1.0 + dt * inv_tau);
+        self.x += dt * self.v;
+    }
+}
+
+/// The flutter's coefficients for one step length: ρ = exp(−Δt / τ_f), √(1 − ρ²) and the
+/// gain γ (see the module notes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlutterStep {
+    /// Step, seconds.
+    pub dt: f32,
+    /// Correlation of the flutter over the step.
+    pub rho: f32,
+    /// √(1 − ρ²), the weight of the new randomness.
+    pub keep: f32,
+    /// Gain of the flutter on the velocity.
+    pub gain: f32,
+}
+
+impl FlutterStep {
+    /// The coefficients of a step of `dt` seconds for flakes of type `ft`.
+    #[inline]
+    pub fn new(ft: &FlakeType, dt: f32) -> Self {
         let rho = (-dt / ft.flutter_tau).exp();
-        self.a = rho * self.a + ft.flutter_sigma * (1.0 - rho * rho).max(0.0).sqrt() * xi;
         let gain = if rho < 1.0 {
             (2.0 * ft.flutter_tau * (1.0 - rho) / (dt * (1.0 + rho))).sqrt()
         } else {
             1.0
         };
-        // Velocity: gravity and air drag, the drag implicit.
-        let g = Vec3::new(0.0, -G, 0.0);
-        let inv_tau = 1.0 / ft.tau;
-        self.v = (self.v + dt * (g + u * inv_tau + gain * self.a)) / (1.0 + dt * inv_tau);
-        self.x += dt * self.v;
+        FlutterStep {
+            dt,
+            rho,
+            keep: (1.0 - rho * rho).max(0.0).sqrt(),
+            gain,
+        }
     }
 }
 

@@ -19,7 +19,7 @@
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
 //! the path to tell whether snow placed meanwhile would have changed the flight.
 
-use crate::flake::{Flake, normals3};
+use crate::flake::{Flake, FlutterStep, normals3};
 use crate::habit::FlakeType;
 use crate::tiling::Tiling;
 use crate::wind_grid::WindGrid;
@@ -134,6 +134,12 @@ impl Occupancy {
         Self { occ, any }
     }
 
+    /// Is voxel `idx` solid or holding snow? (One bit read.)
+    #[inline(always)]
+    pub fn nonempty(&self, idx: usize) -> bool {
+        self.any[idx >> 6] >> (idx & 63) & 1 != 0
+    }
+
     /// [`SOLID`] or the parcels voxel `idx` holds.
     #[inline(always)]
     pub fn get(&self, idx: usize) -> u8 {
@@ -246,6 +252,7 @@ impl Tracer<'_> {
         let mut t = 0.0f32;
         let cell = self.wind.map(|w| w.spec.voxel).unwrap_or(f32::INFINITY);
         let mut ft = self.flake;
+        let far_step = FlutterStep::new(&ft, self.dt_far);
         for _ in 0..1_000_000 {
             let mut q = self.to_voxel(f.x);
             if q.y < 0.0 || q.y > 3.0 * ny + 10.0 {
@@ -294,7 +301,12 @@ impl Tracer<'_> {
             } else {
                 Vec3::ZERO
             };
-            f.step(u, &ft, dt, xi);
+            // The usual far step's flutter coefficients are worked out once per flight.
+            if dt == far_step.dt {
+                f.step_by(u, &ft, &far_step, xi);
+            } else {
+                f.step(u, &ft, dt, xi);
+            }
             t += dt;
             // The next step's wind, most likely about as far on: ask for it now, so its
             // cells arrive while this step's voxels are walked.
@@ -387,6 +399,48 @@ impl Tracer<'_> {
         } else {
             prev
         };
+        if d.contains(cell) && d.contains(end) {
+            // Both ends in the grid, so every voxel between is: no bounds to test, and the
+            // index moves by a stride per step (the usual walk).
+            let (sx, sy, sz) = ((d.ny * d.nz) as i64, d.nz as i64, 1i64);
+            let dx = step.x as i64 * sx;
+            let dy = step.y as i64 * sy;
+            let dz = step.z as i64 * sz;
+            let mut idx = d.index(cell.x as usize, cell.y as usize, cell.z as usize) as i64;
+            let n = (end - cell).abs().element_sum();
+            for _ in 0..n {
+                let t_hit;
+                if t_max.x <= t_max.y && t_max.x <= t_max.z {
+                    idx += dx;
+                    t_hit = t_max.x;
+                    t_max.x += inv.x;
+                } else if t_max.y <= t_max.z {
+                    idx += dy;
+                    t_hit = t_max.y;
+                    t_max.y += inv.y;
+                } else {
+                    idx += dz;
+                    t_hit = t_max.z;
+                    t_max.z += inv.z;
+                }
+                if t_hit > 1.0 {
+                    break;
+                }
+                let occ = self.occ.get(idx as usize);
+                if occ >= self.m {
+                    // Solid (SOLID > m) or full of snow; `prev` is the voxel before.
+                    return Walk::Hit(prev.unwrap_or(idx as u32));
+                }
+                if occ > 0 {
+                    return Walk::Hit(idx as u32);
+                }
+                if path.last() != Some(&(idx as u32)) {
+                    path.push(idx as u32);
+                }
+                prev = Some(idx as u32);
+            }
+            return Walk::Free(prev);
+        }
         let mut guard = 0;
         while cell != end && guard < 100_000 {
             guard += 1;
