@@ -7,9 +7,10 @@
 //! snowfall is even.
 //!
 //! **Sides.** The domain tiles the plane, as the snow surround beyond it does: a flake that
-//! leaves through a side comes in through the opposite one, at the same height above the snow
-//! there. So the wind carries as much snow in as out on every side, and open ground gets the
-//! same depth up to the domain's edges whatever the wind.
+//! leaves through a side comes in through the opposite one, at the same height above the
+//! ground there; settling sees the columns across a side; obstacle wakes go on from the
+//! upwind side (`tiling`, `wind`). So the wind carries as much snow in as out on every side,
+//! and open ground gets the same depth up to the domain's edges whatever the wind.
 //!
 //! **Parallel and deterministic.** Parcels go in batches, pipelined: while batch n − 1
 //! settles on one thread (one parcel after another, in index order), the flights of batch n

@@ -6,14 +6,19 @@
 //!
 //! Speed comes from a **clearance map**: the columns are grouped into bricks of `B × B`; each
 //! brick column knows a height above which nothing solid or snowy exists within it and its 8
-//! neighbours (plus a margin). A step that starts and ends above it and moves at most `B`
-//! voxels sideways cannot hit anything, so it needs no voxel walk and may be long (up to
-//! the flutter's correlation time, and four wind cells; the wind is read at the step's
-//! predicted midpoint, which keeps such steps second-order accurate: on the benchmark's
-//! windy lantern, 3 instead of 4 cells changes the share of parcels that escape from 4.96 % to
-//! 5.05 % and the open depth by 0.1 %). Near surfaces a step crosses one wind cell
-//! (3 voxels in still air) and every voxel on it is tested. The walks read one occupancy
-//! bit per voxel through open air ([`Occupancy`]).
+//! neighbours (plus a margin), that is within `B` columns of any of its columns. A step that
+//! moves at most `2B` voxels sideways has every point within `B` of its start or its end, so
+//! when it starts and ends above both their bricks' clearances it cannot hit anything: it
+//! needs no voxel walk, and one that ends lower is walked only below the clearance. Such
+//! steps may be long (up to twice the flutter's correlation time, and six wind cells; the
+//! wind is read at the step's predicted midpoint, which keeps them second-order accurate:
+//! on the built-in lantern with 25 cm of snow, these steps instead of τ_f and four cells
+//! change the depth of 16 × 16-column blocks by 1.5 % on average, where another seed
+//! changes it by 0.9 %).
+//! Near surfaces a step crosses one wind cell (3 voxels in still air) and every voxel on it
+//! is tested. The walks read one occupancy bit per voxel through open air ([`Occupancy`]).
+//! A step that leaves through a side is walked on from the opposite side
+//! ([`crate::tiling`]).
 //!
 //! The flight records what it relied on ("path"): each voxel it walked through (all empty),
 //! and each brick column whose clearance it used (flagged with [`FAR`]). The accumulator uses
