@@ -23,7 +23,7 @@
 //! cache (the lookups are most of a flight's cost).
 
 use crate::wind::VortexField;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 use snowscape_core::{Dims, GridSpec, SolidGrid};
 
@@ -248,15 +248,17 @@ impl WindGrid {
         let k0 = (q.z as usize).min(d.nz - 2);
         let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
         let u = &self.frames[f];
+        // The lerps four-wide (SIMD lanes), the corners' bytes converted one by one.
         let at = |i: usize, j: usize, k: usize| {
             let [a, b, c] = u[(i * d.ny + j) * d.nz + k];
-            Vec3::new(a as f32, b as f32, c as f32)
+            Vec3A::new(a as f32, b as f32, c as f32)
         };
-        let x00 = at(i0, j0, k0).lerp(at(i0 + 1, j0, k0), t.x);
-        let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
-        let x10 = at(i0, j0 + 1, k0).lerp(at(i0 + 1, j0 + 1, k0), t.x);
-        let x11 = at(i0, j0 + 1, k0 + 1).lerp(at(i0 + 1, j0 + 1, k0 + 1), t.x);
-        self.scales[f] * x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
+        let lerp = |a: Vec3A, b: Vec3A, w: f32| a + (b - a) * w;
+        let x00 = lerp(at(i0, j0, k0), at(i0 + 1, j0, k0), t.x);
+        let x01 = lerp(at(i0, j0, k0 + 1), at(i0 + 1, j0, k0 + 1), t.x);
+        let x10 = lerp(at(i0, j0 + 1, k0), at(i0 + 1, j0 + 1, k0), t.x);
+        let x11 = lerp(at(i0, j0 + 1, k0 + 1), at(i0 + 1, j0 + 1, k0 + 1), t.x);
+        self.scales[f] * Vec3::from(lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y))
     }
 
     /// Trilinear velocity at `p` and time `t`, linear between frames.
