@@ -25,6 +25,9 @@
 //! Moving only ever lowers the parcel's surface, so the process ends. Every voxel with snow
 //! satisfies, when placed and forever after (snow is never removed): supported below, or held
 //! by `k` side neighbours (solid, or full snow supported from below) with o ≤ o_max ([`stability_violations`] checks this).
+//!
+//! Neighbours include the columns across the domain's sides where the ground joins level
+//! (`crate::tiling`), so snow at an edge column settles as it would inside.
 
 use crate::density::SnowRules;
 use crate::tiling::Tiling;
