@@ -1,8 +1,13 @@
-//! Errors of the command line and their exit status: 2 for bad usage or a bad scene
-//! (including a scene too big for the memory budget), 1 for anything else.
+//! Errors of the command line and their exit status: 2 for bad usage, a bad scene (including
+//! a scene too big for the memory budget) or an input file that cannot be used, 1 for anything
+//! else. Every error keeps its cause ([`std::error::Error::source`]); `main` prints the chain.
 
+use snowscape_core::Stage;
 use snowscape_scene::SceneError;
 use std::path::{Path, PathBuf};
+
+/// A library error carried as the cause of a [`CliError`].
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
 
 /// Everything that can stop a command.
 #[derive(Debug, thiserror::Error)]
@@ -14,10 +19,16 @@ pub enum CliError {
     #[error(transparent)]
     Scene(Box<SceneError>),
     /// An input file that cannot be used.
-    #[error("{0}")]
-    Input(String),
+    #[error("{message}")]
+    Input {
+        /// What is wrong, naming the file.
+        message: String,
+        /// The reader's error, if one.
+        #[source]
+        source: Option<Cause>,
+    },
     /// A file that could not be written.
-    #[error("cannot write {}: {source}", path.display())]
+    #[error("cannot write {}", path.display())]
     Write {
         /// The file.
         path: PathBuf,
@@ -25,21 +36,24 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// A stage failed.
-    #[error("{stage}: {message}")]
+    #[error("the {stage} stage failed")]
     Stage {
         /// The stage.
-        stage: &'static str,
+        stage: Stage,
         /// What went wrong.
-        message: String,
+        source: Cause,
     },
+    /// The noise texture could not be made (`snowscape noise`).
+    #[error("the noise texture could not be made")]
+    Texture(#[from] snowscape_texture::TextureError),
 }
 
 impl CliError {
     /// The process exit status for this error.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Usage(_) | CliError::Scene(_) | CliError::Input(_) => 2,
-            CliError::Write { .. } | CliError::Stage { .. } => 1,
+            CliError::Usage(_) | CliError::Scene(_) | CliError::Input { .. } => 2,
+            CliError::Write { .. } | CliError::Stage { .. } | CliError::Texture(_) => 1,
         }
     }
 
@@ -52,8 +66,33 @@ impl CliError {
     }
 
     /// A stage error.
-    pub fn stage(stage: &'static str) -> impl FnOnce(String) -> CliError {
-        move |message| CliError::Stage { stage, message }
+    pub fn stage<E>(stage: Stage) -> impl FnOnce(E) -> CliError
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        move |e| CliError::Stage {
+            stage,
+            source: Box::new(e),
+        }
+    }
+
+    /// An input file `file` that cannot be read: its reader's error is the cause.
+    pub fn unreadable<E>(file: &Path) -> impl FnOnce(E) -> CliError + '_
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        move |e| CliError::Input {
+            message: format!("cannot use {}", file.display()),
+            source: Some(Box::new(e)),
+        }
+    }
+
+    /// An input file that can be read but not used, with what was expected.
+    pub fn input(message: String) -> CliError {
+        CliError::Input {
+            message,
+            source: None,
+        }
     }
 }
 

@@ -1,5 +1,5 @@
 //! The `snowscape` command line: parses arguments, loads the scene, runs the pipeline and
-//! turns errors into a message a user can act on and an exit status (design.md section 4):
+//! turns errors into a message a user can act on and an exit status (docs/design.md section 4):
 //! 0 done, 2 bad usage or bad scene, 1 anything else. Nothing here panics on user input.
 
 mod args;
@@ -37,13 +37,20 @@ fn main() -> ExitCode {
 }
 
 /// Prints an error: a plain first line naming file, line and column where there is one,
-/// then miette's report with the offending text underlined.
+/// each cause on a line of its own, then for a scene error miette's report with the
+/// offending text underlined.
 fn report_error(e: &CliError) {
     let mut err = std::io::stderr().lock();
     let _ = writeln!(err, "error: {e}");
     if let CliError::Scene(scene_err) = e {
         let report = miette::Report::new(scene_err.as_ref().clone());
         let _ = writeln!(err, "{report:?}");
+        return;
+    }
+    let mut cause = std::error::Error::source(e);
+    while let Some(c) = cause {
+        let _ = writeln!(err, "  caused by: {c}");
+        cause = c.source();
     }
 }
 

@@ -1,4 +1,4 @@
-//! The pipeline, stage after stage (design.md section 1):
+//! The pipeline, stage after stage (docs/design.md section 1):
 //! scene → voxelize → solid grid → accumulate → snow grid → render → image.
 //! Each stage's memory is estimated before anything is allocated; each stage's output is
 //! written (atomically) as soon as it exists, so a later failure loses nothing earlier.
@@ -7,71 +7,57 @@ use crate::error::CliError;
 use crate::progress::StageBar;
 use crate::report::Report;
 use serde_json::json;
-use snowscape_core::{Grid3, GridSpec, MemoryBudget, MemoryEstimate, SolidGrid, Vec3};
-use snowscape_render::{RenderInput, RenderMode, RenderObject};
+use snowscape_core::{Grid3, GridSpec, MemoryBudget, MemoryEstimate, SolidGrid, Stage, Vec3};
+use snowscape_render::{RenderInput, RenderObject};
 use snowscape_scene::Scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Which stages a run performs (voxelize always runs: every other stage stands on it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StageSet {
-    /// Snow accumulation (chapter 3).
-    pub accumulate: bool,
-    /// Snow-cover rendering (chapter 6).
-    pub render: bool,
-}
+/// Which stages a run performs, in pipeline order (voxelize always: every other stage
+/// stands on it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StageSet(Vec<Stage>);
 
 impl StageSet {
     /// All the stages the scene configures.
     pub fn configured(scene: &Scene) -> Self {
-        Self {
-            accumulate: scene.snowfall.is_some(),
-            render: true,
-        }
+        Self(scene.stages())
     }
 
     /// Only rendering (with a snow grid from a file).
     pub fn render_only() -> Self {
-        Self {
-            accumulate: false,
-            render: true,
-        }
+        Self(vec![Stage::Voxelize, Stage::Render])
     }
 
-    /// `--stages a,b,c`.
+    /// `--stages a,b,c`: each a stage this version can run and the scene configures.
     pub fn parse(list: &[String], scene: &Scene) -> Result<Self, CliError> {
-        let mut s = Self {
-            accumulate: false,
-            render: false,
-        };
+        let mut stages = vec![Stage::Voxelize];
         for name in list.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
-            match name {
-                "accumulate" => {
-                    if scene.snowfall.is_none() {
-                        return Err(CliError::Usage(format!(
-                            "--stages: the scene '{}' has no [snowfall] table, so accumulate has nothing to do",
-                            scene.name
-                        )));
-                    }
-                    s.accumulate = true;
-                }
-                "render" => s.render = true,
-                // Voxelize always runs; naming it alone runs only it.
-                "voxelize" => {}
-                "melt" | "snowfall" => {
-                    return Err(CliError::Usage(format!(
-                        "--stages: the {name} stage is not available in this version (available: accumulate, render)"
-                    )));
-                }
-                other => {
-                    return Err(CliError::Usage(format!(
-                        "--stages: unknown stage '{other}'; expected a comma list of voxelize, accumulate, melt, render, snowfall"
-                    )));
-                }
+            let stage: Stage = name
+                .parse()
+                .map_err(|e| CliError::Usage(format!("--stages: {e}")))?;
+            if !stage.is_available() {
+                return Err(CliError::Usage(format!(
+                    "--stages: the {stage} stage is not available in this version (available: {})",
+                    Stage::available_names()
+                )));
             }
+            if !scene.configures(stage) {
+                return Err(CliError::Usage(format!(
+                    "--stages: the scene '{}' has no [snowfall] table, so {stage} has nothing to do",
+                    scene.name
+                )));
+            }
+            stages.push(stage);
         }
-        Ok(s)
+        stages.sort();
+        stages.dedup();
+        Ok(Self(stages))
+    }
+
+    /// Whether the run performs `stage`.
+    pub fn contains(&self, stage: Stage) -> bool {
+        self.0.contains(&stage)
     }
 }
 
@@ -86,7 +72,7 @@ pub struct RunOptions {
     pub seed: u64,
     /// Memory budget.
     pub budget: MemoryBudget,
-    /// Also write image.exr.
+    /// Also write image.exr (`--exr`; `render.exr` in the scene does the same).
     pub exr: bool,
     /// A snow grid to render instead of accumulating one.
     pub snow_file: Option<PathBuf>,
@@ -99,13 +85,20 @@ pub struct Summary {
     pub lines: Vec<String>,
 }
 
+impl Summary {
+    fn stage(&mut self, stage: Stage, seconds: f64, what: String) {
+        self.lines
+            .push(format!("{:<11} {seconds:>7.2} s  {what}", stage.name()));
+    }
+}
+
 /// The memory estimates of the stages that will run.
 fn estimates(scene: &Scene, stages: &StageSet) -> Vec<MemoryEstimate> {
     let mut v = vec![snowscape_voxel::estimate_memory(&scene.domain)];
-    if let (true, Some(p)) = (stages.accumulate, scene.snowfall.as_ref()) {
+    if let (true, Some(p)) = (stages.contains(Stage::Accumulate), scene.snowfall.as_ref()) {
         v.push(snowscape_snowfall::estimate_memory(&scene.domain, p));
     }
-    if stages.render {
+    if stages.contains(Stage::Render) {
         v.push(snowscape_render::estimate_memory(
             scene.domain.dims,
             &scene.render,
@@ -138,76 +131,110 @@ pub fn check_memory(
     Ok(())
 }
 
+/// One run in progress: the scene, its options, and what has been recorded so far.
+struct Run<'a> {
+    scene: &'a Scene,
+    opts: &'a RunOptions,
+    report: Report,
+    summary: Summary,
+}
+
 /// Runs the stages of `opts` on `scene`, writing every file into `opts.out`.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
     check_memory(scene, &opts.stages, opts.budget)?;
-    let out = &opts.out;
-    std::fs::create_dir_all(out).map_err(CliError::write(out))?;
-    let mut report = Report::new(scene, opts.seed);
-    let mut summary = Summary::default();
+    std::fs::create_dir_all(&opts.out).map_err(CliError::write(&opts.out))?;
+    let mut run = Run {
+        scene,
+        opts,
+        report: Report::new(scene, opts.seed),
+        summary: Summary::default(),
+    };
 
-    // Voxelize the ground and obstacles into the solid grid.
-    let t0 = Instant::now();
-    let bar = StageBar::new("voxelize");
-    let solid = snowscape_voxel::voxelize(&scene.ground, &scene.objects, &scene.domain, &bar);
-    bar.finish();
-    let path = out.join("solid.npy");
-    snowscape_io::npy::write_grid(&path, &solid.occupancy()).map_err(CliError::write(&path))?;
-    let solid_voxels = solid.solid_count();
-    let seconds = t0.elapsed().as_secs_f64();
-    report.stage("voxelize", seconds, json!({ "solid_voxels": solid_voxels }));
-    summary.lines.push(format!(
-        "voxelize    {:>7.2} s  {} voxels, {solid_voxels} solid",
-        seconds,
-        scene.domain.dims.len()
-    ));
+    let solid = run.voxelize()?;
+    let snow = match &opts.snow_file {
+        Some(file) => Some(read_snow(file, &scene.domain, &solid)?),
+        None if opts.stages.contains(Stage::Accumulate) => Some(run.accumulate(&solid)?),
+        None => None,
+    };
+    if opts.stages.contains(Stage::Render) {
+        let snow = snow.unwrap_or_else(|| Grid3::new(scene.domain.dims));
+        run.render(&solid, &snow)?;
+    }
 
-    // Snow: accumulate it, or read it from a file.
-    let snow = if let Some(file) = &opts.snow_file {
-        Some(read_snow(file, &scene.domain, &solid)?)
-    } else if opts.stages.accumulate {
-        let params = scene
+    let path = opts.out.join("report.json");
+    run.report.write(&path).map_err(CliError::write(&path))?;
+    Ok(run.summary)
+}
+
+impl Run<'_> {
+    /// Stage *voxelize*: the ground and obstacles into the solid grid (`solid.npy`).
+    fn voxelize(&mut self) -> Result<SolidGrid, CliError> {
+        let (scene, stage) = (self.scene, Stage::Voxelize);
+        let t0 = Instant::now();
+        let bar = StageBar::new(stage);
+        let solid = snowscape_voxel::voxelize(&scene.ground, &scene.objects, &scene.domain, &bar);
+        bar.finish();
+        self.write_grid("solid.npy", &solid.occupancy())?;
+        let solid_voxels = solid.solid_count();
+        let seconds = t0.elapsed().as_secs_f64();
+        self.report
+            .stage(stage, seconds, json!({ "solid_voxels": solid_voxels }));
+        self.summary.stage(
+            stage,
+            seconds,
+            format!("{} voxels, {solid_voxels} solid", scene.domain.dims.len()),
+        );
+        Ok(solid)
+    }
+
+    /// Stage *accumulate*: snow falls and settles into the snow grid (`snow.npy`).
+    fn accumulate(&mut self, solid: &SolidGrid) -> Result<Grid3<f32>, CliError> {
+        let stage = Stage::Accumulate;
+        let params = self
+            .scene
             .snowfall
             .as_ref()
             .ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
         let t0 = Instant::now();
-        let bar = StageBar::new("accumulate");
-        let acc = snowscape_snowfall::accumulate(&solid, params, opts.seed, &bar)
-            .map_err(|e| CliError::stage("accumulate")(e.to_string()))?;
+        let bar = StageBar::new(stage);
+        let acc = snowscape_snowfall::accumulate(solid, params, self.opts.seed, &bar)
+            .map_err(CliError::stage(stage))?;
         bar.finish();
-        let path = out.join("snow.npy");
-        snowscape_io::npy::write_grid(&path, &acc.snow).map_err(CliError::write(&path))?;
+        self.write_grid("snow.npy", &acc.snow)?;
         let seconds = t0.elapsed().as_secs_f64();
-        summary.lines.push(format!(
-            "accumulate  {:>7.2} s  {} parcels, {:.3} m³ of snow",
-            seconds, acc.report.parcels_launched, acc.report.snow_volume_m3
-        ));
-        report.stage("accumulate", seconds, &acc.report);
-        Some(acc.snow)
-    } else {
-        None
-    };
+        self.summary.stage(
+            stage,
+            seconds,
+            format!(
+                "{} parcels, {:.3} m³ of snow",
+                acc.report.parcels_launched, acc.report.snow_volume_m3
+            ),
+        );
+        self.report.stage(stage, seconds, &acc.report);
+        Ok(acc.snow)
+    }
 
-    // Render the snow cover with the obstacles and ground.
-    if opts.stages.render {
+    /// Stage *render*: the snow cover with the obstacles and ground (`image.png`, the
+    /// surface as `snow_surface.ply`, `image_polygon.png` in mode both, `image.exr` on request).
+    fn render(&mut self, solid: &SolidGrid, snow: &Grid3<f32>) -> Result<(), CliError> {
+        let (scene, stage) = (self.scene, Stage::Render);
         let t0 = Instant::now();
-        let snow = snow.unwrap_or_else(|| Grid3::new(scene.domain.dims));
         let objects = render_objects(scene);
         let input = RenderInput {
-            snow: &snow,
+            snow,
             spec: scene.domain,
-            solid: Some(&solid),
+            solid: Some(solid),
             ground: Some(&scene.ground),
             objects: &objects,
             camera: scene.camera,
             sun: scene.sun,
             params: &scene.render,
-            seed: opts.seed,
+            seed: self.opts.seed,
         };
-        let bar = StageBar::new("render");
-        let rendered = snowscape_render::render(&input, &bar)
-            .map_err(|e| CliError::stage("render")(e.to_string()))?;
+        let bar = StageBar::new(stage);
+        let rendered = snowscape_render::render(&input, &bar).map_err(CliError::stage(stage))?;
         bar.finish();
+        let out = &self.opts.out;
         let path = out.join("snow_surface.ply");
         snowscape_io::mesh_out::write_ply(&path, &rendered.snow_mesh)
             .map_err(CliError::write(&path))?;
@@ -215,34 +242,34 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         if let Some(poly) = &rendered.polygon_image {
             write_image(&out.join("image_polygon.png"), poly)?;
         }
-        if opts.exr {
+        if self.opts.exr || scene.render.exr {
             let path = out.join("image.exr");
             let img = &rendered.image;
             snowscape_io::image::write_exr_rgb32f(&path, img.width, img.height, &img.rgb)
                 .map_err(CliError::write(&path))?;
         }
         let seconds = t0.elapsed().as_secs_f64();
-        summary.lines.push(format!(
-            "render      {:>7.2} s  {}×{}, {} triangles, mode {}",
+        let st = &rendered.stats;
+        self.summary.stage(
+            stage,
             seconds,
-            rendered.stats.width,
-            rendered.stats.height,
-            rendered.stats.triangles,
-            mode_name(rendered.stats.mode)
-        ));
-        report.stage("render", seconds, &rendered.stats);
+            format!(
+                "{}×{}, {} triangles, mode {}",
+                st.width, st.height, st.triangles, st.mode
+            ),
+        );
+        self.report.stage(stage, seconds, st);
+        Ok(())
     }
 
-    let path = out.join("report.json");
-    report.write(&path).map_err(CliError::write(&path))?;
-    Ok(summary)
-}
-
-fn mode_name(m: RenderMode) -> &'static str {
-    match m {
-        RenderMode::Full => "full",
-        RenderMode::Polygon => "polygon",
-        RenderMode::Both => "both",
+    /// Writes a grid of the run as `.npy` in the output folder.
+    fn write_grid<T: snowscape_io::npy::NpyElement>(
+        &self,
+        name: &str,
+        grid: &Grid3<T>,
+    ) -> Result<(), CliError> {
+        let path = self.opts.out.join(name);
+        snowscape_io::npy::write_grid(&path, grid).map_err(CliError::write(&path))
     }
 }
 
@@ -279,10 +306,9 @@ fn write_image(path: &Path, img: &snowscape_render::LinearImage) -> Result<(), C
 /// Reads a snow grid for `render --snow`: shape must match the scene's domain; values are
 /// clamped to 0..1 and snow inside solids is removed.
 fn read_snow(file: &Path, spec: &GridSpec, solid: &SolidGrid) -> Result<Grid3<f32>, CliError> {
-    let mut g =
-        snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
+    let mut g = snowscape_io::npy::read_grid_f32(file).map_err(CliError::unreadable(file))?;
     if g.dims() != spec.dims {
-        return Err(CliError::Input(format!(
+        return Err(CliError::input(format!(
             "{}: expected a grid of shape ({}, {}, {}) to match the scene's domain, found ({}, {}, {})",
             file.display(),
             spec.dims.nx,
@@ -344,15 +370,14 @@ pub fn mesh_command(
             "--origin: expected three finite numbers".into(),
         ));
     }
-    let grid =
-        snowscape_io::npy::read_grid_f32(file).map_err(|e| CliError::Input(e.to_string()))?;
+    let grid = snowscape_io::npy::read_grid_f32(file).map_err(CliError::unreadable(file))?;
     let spec = GridSpec {
         origin,
         voxel,
         dims: grid.dims(),
     };
     let mesh = snowscape_surface::extract_surface(&grid, &spec, blur, threshold)
-        .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+        .map_err(CliError::unreadable(file))?;
     snowscape_io::mesh_out::write_mesh(out, &mesh).map_err(CliError::write(out))?;
     println!(
         "wrote {} ({} triangles, {} vertices)",
@@ -375,8 +400,7 @@ pub fn noise_command(out: &Path, size: usize, beta: f32, seed: u64) -> Result<()
             "--beta: expected a number in 0..=4, found {beta}"
         )));
     }
-    let tex = snowscape_texture::NoiseTexture::generate(size, beta, seed)
-        .map_err(|e| CliError::stage("noise")(e.to_string()))?;
+    let tex = snowscape_texture::NoiseTexture::generate(size, beta, seed)?;
     snowscape_io::npy::write_grid(out, &tex.into_grid()).map_err(CliError::write(out))?;
     println!("wrote {} ({size}³, β = {beta})", out.display());
     Ok(())

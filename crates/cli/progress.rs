@@ -1,7 +1,7 @@
 //! Progress bars on a terminal (indicatif), silence otherwise.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use snowscape_core::Progress;
+use snowscape_core::{Progress, Stage};
 use std::io::IsTerminal;
 
 /// One bar per stage; hidden when stderr is not a terminal.
@@ -11,7 +11,7 @@ pub struct StageBar {
 
 impl StageBar {
     /// A bar labelled with the stage name.
-    pub fn new(stage: &str) -> Self {
+    pub fn new(stage: Stage) -> Self {
         let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
         if std::io::stderr().is_terminal() {
             bar.set_draw_target(ProgressDrawTarget::stderr());
@@ -21,7 +21,7 @@ impl StageBar {
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),
         );
-        bar.set_prefix(stage.to_string());
+        bar.set_prefix(stage.name());
         Self { bar }
     }
 

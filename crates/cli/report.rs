@@ -1,8 +1,9 @@
 //! `report.json`: what a run did, per stage, in the figures users and the acceptance checks
-//! read (design.md section 3).
+//! read (docs/design.md section 3).
 
 use serde::Serialize;
 use serde_json::{Map, Value, json};
+use snowscape_core::Stage;
 use snowscape_scene::Scene;
 use std::path::Path;
 
@@ -34,7 +35,7 @@ impl Report {
     }
 
     /// Records a stage's figures; `seconds` is added to them.
-    pub fn stage(&mut self, name: &str, seconds: f64, figures: impl Serialize) {
+    pub fn stage(&mut self, stage: Stage, seconds: f64, figures: impl Serialize) {
         let mut v = serde_json::to_value(figures).unwrap_or(Value::Null);
         if !v.is_object() {
             v = json!({});
@@ -42,7 +43,7 @@ impl Report {
         if let Value::Object(m) = &mut v {
             m.insert("seconds".into(), json!((seconds * 1e4).round() / 1e4));
         }
-        self.stages.insert(name.to_string(), v);
+        self.stages.insert(stage.name().to_string(), v);
     }
 
     /// Writes the report atomically as pretty JSON.

@@ -4,7 +4,8 @@
 //! plain data to plain data; the types they pass each other live here and nowhere else:
 //! a dense voxel grid ([`Grid3`]) placed in the world by a [`GridSpec`], a triangle mesh
 //! ([`TriMesh`]), a [`Camera`], a [`Sun`], surface [`Material`]s, seed streams ([`rng`]),
-//! the memory guard ([`memory`]) and range checks for parameters ([`check`]).
+//! the memory guard ([`memory`]), range checks for parameters ([`check`]) and the one list
+//! of the pipeline's stages ([`Stage`]).
 //! This crate does no I/O.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -19,6 +20,7 @@ pub mod mesh;
 pub mod progress;
 pub mod rng;
 pub mod solid;
+pub mod stage;
 pub mod sun;
 
 pub use camera::Camera;
@@ -31,4 +33,5 @@ pub use memory::{MemoryBudget, MemoryError, MemoryEstimate};
 pub use mesh::TriMesh;
 pub use progress::{NoProgress, Progress};
 pub use solid::SolidGrid;
+pub use stage::Stage;
 pub use sun::Sun;

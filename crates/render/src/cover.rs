@@ -187,7 +187,7 @@ pub fn snow_cover_raw(
         ..Default::default()
     };
     let mesh = snowscape_surface::marching_tetrahedra_with(&field, &g_spec, threshold, &opts)
-        .map_err(|e| RenderError::Surface(e.to_string()))?;
+        ?;
     let keep = solid.map(|_| {
         // The snow's part: blurred snow alone, compared with the blurred union.
         let mut snow_b = grown(snow, None, m, |s, _| s);

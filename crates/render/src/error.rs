@@ -39,9 +39,9 @@ pub enum RenderError {
     #[error("the sun direction {0:?} is not a finite non-zero vector")]
     Sun([f32; 3]),
     /// The surface could not be extracted.
-    #[error("surface: {0}")]
-    Surface(String),
+    #[error("the snow surface could not be extracted")]
+    Surface(#[from] snowscape_surface::SurfaceError),
     /// The noise or grain texture could not be made.
-    #[error("texture: {0}")]
-    Texture(String),
+    #[error("the snow's textures could not be made")]
+    Texture(#[from] snowscape_texture::TextureError),
 }

@@ -26,17 +26,15 @@
 
 use glam::{IVec3, Vec3};
 use snowscape_core::rng;
-use snowscape_texture::{GrainParams, GrainTexture, SnowType, TextureError};
+use snowscape_texture::{GrainParams, SnowType, TextureError};
 
 use crate::RenderParams;
-use crate::integrator::GrainLookup;
 
 /// Reflectance of an ice facet (Fresnel at moderate incidence, n = 1.31).
 pub const F_ICE: f32 = 0.05;
 
 /// The grains of a render.
 pub struct Grains {
-    tex: GrainTexture,
     /// Mean grain diameter, m.
     g: f32,
     /// Fraction of grains that carry a mirror facet.
@@ -58,11 +56,11 @@ impl Grains {
             SnowType::Compacted => 0.7,
             SnowType::Granular => 1.2,
         };
+        g.validate()?;
         Ok(Self {
             g: g.grain_size_mm * 1e-3,
             density: g.density,
             delta: delta_deg.to_radians(),
-            tex: GrainTexture::try_new(g, seed)?,
             seed,
         })
     }
@@ -108,20 +106,6 @@ impl Grains {
         }
         let m = self.density * F_ICE / (4.0 * hl);
         (m / big_p).min(1e3)
-    }
-}
-
-impl GrainLookup for Grains {
-    /// The grain texture point-sampled (not filtered): `K_s` and the grain's facet.
-    #[inline]
-    fn lookup(&self, p: Vec3, n: Vec3) -> (f32, Vec3) {
-        let g = self.tex.grain_at(p);
-        let facet = if g.facet.dot(n) < 0.0 {
-            -g.facet
-        } else {
-            g.facet
-        };
-        (g.k_s, facet)
     }
 }
 

@@ -4,14 +4,16 @@
 //! On the snow (seed section 6.3, our readings marked in `seed-notes.md`):
 //!
 //! ```text
-//! surface  = I_0 c_sun V_sun (K_d cos θ + K_s (n+2)/2 cos^n ψ) + I_a c_sky K_d h(n)
+//! surface  = I_0 c_sun V_sun (K_d cos θ + G) + I_a c_sky K_d h(n)
 //! volume   = Σ_{t_in}^{t_out} T_view(t) (1 − e^{−γ ρ Δs}) [ I_0 c_sun T_sun(t) π f(n_ρ, l, v) |n_ρ·l|
 //!                                                        + I_a c_sky K_d h(n) T_view(t) ]
 //! I_e      = surface + (1 − K_s) volume          (polygon mode: surface only)
 //! ```
 //!
 //! - `V_sun`: a shadow ray toward the sun through snow and obstacles (hard shadows).
-//!   The glint term `K_s (n+2)/2 cos^n ψ` of the seed is evaluated filtered over the pixel
+//!   The glint `G` stands for the seed's `K_s cos^n ψ`: each ice grain's facet is a mirror, so
+//!   its lobe is the sun's disc widened by the facet's flatness (no Phong exponent), and it is
+//!   evaluated filtered over the pixel
 //!   footprint ([`crate::grain`]): the ice-grain texture's grains are sub-pixel, so instead of
 //!   point-sampling one grain per ray we count the glinting grains a pixel covers (a few
 //!   bright sparkles whose mean radiance is right at any resolution); `K_s` in `(1 − K_s)` is
@@ -42,12 +44,6 @@ use crate::transmittance::TransmittanceGrid;
 use crate::volume::{self, NoiseVolume};
 use crate::world::{Surface, SurfaceHit, World};
 
-/// The ice-grain specular texture as the integrator reads it.
-pub trait GrainLookup: Sync {
-    /// `(K_s, facet normal)` at surface point `p` with unit normal `n`.
-    fn lookup(&self, p: Vec3, n: Vec3) -> (f32, Vec3);
-}
-
 /// What one camera sample sees.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sample {
@@ -70,8 +66,6 @@ pub struct Terms {
     pub i_a: f32,
     /// `K_d`.
     pub k_d: f32,
-    /// Phong exponent `n`.
-    pub phong_n: f32,
     /// `γ`, 1/m.
     pub gamma: f32,
     /// March step, m.

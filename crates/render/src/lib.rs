@@ -1,4 +1,4 @@
-//! Snow-cover rendering by the seed's equation (26): Phong surface with ice-grain sparkle
+//! Snow-cover rendering by the seed's equation (26): Lambert surface with ice-grain glints
 //! plus single-scattering volume rendering of the tiled 1/f noise.
 //!
 //! [`render`] takes the snow grid, the obstacles and ground as triangle meshes, a camera and
@@ -16,7 +16,6 @@ pub mod film;
 pub mod grain;
 pub mod integrator;
 pub mod lattice;
-pub mod params;
 pub mod primary;
 pub mod render;
 pub mod scatter;
@@ -29,7 +28,8 @@ pub mod volume;
 pub mod world;
 
 pub use error::RenderError;
-pub use params::{RenderMode, RenderParams, SnowType};
+/// The stage's parameters, defined in `snowscape-params` so the scene can name them.
+pub use snowscape_params::{RenderMode, RenderParams, SnowType};
 pub use render::{RenderInput, RenderObject, RenderOutput, RenderStats, estimate_memory, render};
 pub use scatter::FacetShading;
 pub use tonemap::to_srgb8;

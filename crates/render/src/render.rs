@@ -336,16 +336,16 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
             let cells_seconds = t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
             let grains =
-                Grains::new(p, input.seed).map_err(|e| RenderError::Texture(e.to_string()));
+                Grains::new(p, input.seed).map_err(RenderError::from);
             let noise = noise_wanted.then(|| {
                 let tex = snowscape_texture::NoiseTexture::generate(
                     p.noise_size as usize,
                     p.beta,
                     snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
                 )
-                .map_err(|e| RenderError::Texture(e.to_string()))?;
+                ?;
                 let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)
-                    .map_err(|e| RenderError::Texture(e.to_string()))?;
+                    ?;
                 Ok::<_, RenderError>(NoiseVolume::from_tiled(&tiled))
             });
             let snow_near = SnowNear::new(input.snow);
@@ -439,7 +439,6 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         ambient: p.i_a * sky.ambient,
         i_a: p.i_a,
         k_d: p.k_d,
-        phong_n: p.phong_n,
         gamma: p.gamma,
         step: p.step,
         max_depth: p.max_depth,

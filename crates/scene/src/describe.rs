@@ -167,7 +167,8 @@ pub(crate) fn describe(s: &Scene) -> String {
         "render: mode {mode}, blur passes {}, threshold {}",
         r.blur_passes, r.threshold
     );
-    let _ = write!(o, "stages: {}", s.stages().join(", "));
+    let stages: Vec<&str> = s.stages().iter().map(|st| st.name()).collect();
+    let _ = write!(o, "stages: {}", stages.join(", "));
     if s.snowfall.is_none() {
         let _ = write!(o, " (no [snowfall] table: nothing accumulates)");
     }

@@ -11,8 +11,7 @@ use serde::de::{self, IgnoredAny, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};
 use snowscape_core::Camera;
 use snowscape_geometry::{BoxShape, Capsule, Cone, Cylinder, Lathe, Prism, Sphere, Torus};
-use snowscape_render::RenderParams;
-use snowscape_snowfall::SnowfallParams;
+use snowscape_params::{RenderParams, SnowfallParams};
 use std::collections::BTreeMap;
 use std::fmt;
 

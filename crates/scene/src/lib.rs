@@ -19,19 +19,18 @@ mod describe;
 mod doc;
 pub mod error;
 mod load;
-pub mod solar;
 pub mod spans;
 
 pub use builtin::{builtin, builtin_names, builtins};
 pub use error::SceneError;
 pub use load::{load, parse, resolve};
+pub use snowscape_params::solar;
 pub use spans::SpanIndex;
 
 use glam::Vec3;
-use snowscape_core::{Camera, GridSpec, Material, Sun};
+use snowscape_core::{Camera, GridSpec, Material, Stage, Sun};
 use snowscape_geometry::{Ground, Object};
-use snowscape_render::RenderParams;
-use snowscape_snowfall::SnowfallParams;
+use snowscape_params::{RenderParams, SnowfallParams};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -170,15 +169,21 @@ impl Scene {
         self
     }
 
-    /// The stages a full run of this scene performs, in order: `accumulate` when the scene
-    /// has a `[snowfall]` table, then `render` (melt is not available in this version).
-    pub fn stages(&self) -> Vec<&'static str> {
-        let mut s = Vec::new();
+    /// The stages a full run of this scene performs, in pipeline order: `voxelize`,
+    /// `accumulate` when the scene has a `[snowfall]` table, then `render` (melt and the
+    /// snowfall animation are not available in this version).
+    pub fn stages(&self) -> Vec<Stage> {
+        let mut s = vec![Stage::Voxelize];
         if self.snowfall.is_some() {
-            s.push("accumulate");
+            s.push(Stage::Accumulate);
         }
-        s.push("render");
+        s.push(Stage::Render);
         s
+    }
+
+    /// Whether the scene has what `stage` needs (the table it reads).
+    pub fn configures(&self, stage: Stage) -> bool {
+        self.stages().contains(&stage)
     }
 
     /// A human summary for `snowscape check`: grid, memory, ground, objects, sun, camera,

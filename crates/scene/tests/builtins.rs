@@ -33,7 +33,7 @@ fn every_builtin_parses_and_validates() {
         assert!(n > 1_000_000 && n <= 40_000_000, "{name}: {n} voxels");
         assert!(s.snowfall.is_some(), "{name} has snow");
         let d = s.describe();
-        assert!(d.contains("stages: accumulate, render"), "{d}");
+        assert!(d.contains("stages: voxelize, accumulate, render"), "{d}");
         println!("{d}");
     }
 }

@@ -2,6 +2,7 @@
 //! meshes, height fields, materials and the sun by place and time load as documented.
 
 use glam::Vec3;
+use snowscape_core::Stage;
 use snowscape_geometry::{Ground, Shape};
 use snowscape_scene::{Scene, SceneError, load, parse};
 use std::path::Path;
@@ -103,7 +104,7 @@ fn defaults_fill_everything_that_has_one() {
     assert!(matches!(s.ground, Ground::Plane { height: 0.0, .. }));
     assert_eq!(s.ground_material.name, "soil");
     assert!(s.snowfall.is_none());
-    assert_eq!(s.stages(), vec!["render"]);
+    assert_eq!(s.stages(), vec![Stage::Voxelize, Stage::Render]);
     // Default camera frames the domain from above, looking into it.
     let c = s.camera;
     assert!(!c.is_degenerate());

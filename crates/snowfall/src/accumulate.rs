@@ -28,7 +28,7 @@
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
 use crate::habit::FlakeType;
-use crate::params::SnowfallParams;
+use snowscape_params::SnowfallParams;
 use crate::report::AccumulateReport;
 use crate::snow::{Settled, SnowState, VoxelRules};
 use crate::tiling::Tiling;

@@ -22,7 +22,6 @@ pub mod density;
 pub mod error;
 pub mod flake;
 pub mod habit;
-pub mod params;
 pub mod report;
 pub mod snow;
 pub mod testbed;
@@ -36,7 +35,8 @@ pub use density::SnowRules;
 pub use error::SnowfallError;
 pub use flake::Flake;
 pub use habit::{FlakeType, Habit};
-pub use params::{SnowfallParams, Vortex, WindPreset};
+/// The stage's parameters, defined in `snowscape-params` so the scene can name them.
+pub use snowscape_params::{SnowfallParams, Vortex, WindPreset};
 pub use report::AccumulateReport;
 pub use snow::stability_violations;
 pub use wind::VortexField;

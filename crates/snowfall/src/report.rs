@@ -12,7 +12,7 @@
 use crate::accumulate::AccumulateCounts;
 use crate::density::SnowRules;
 use crate::habit::{FlakeType, Habit};
-use crate::params::SnowfallParams;
+use snowscape_params::SnowfallParams;
 use crate::wind_grid::WindGrid;
 use serde::Serialize;
 use snowscape_core::{Grid3, SolidGrid};

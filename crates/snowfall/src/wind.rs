@@ -29,7 +29,7 @@
 //! there; [`VortexField::velocity`] is the free-air field, usable by any stage (the snowfall
 //! animation samples it too).
 
-use crate::params::SnowfallParams;
+use snowscape_params::SnowfallParams;
 use glam::Vec3;
 use rand::RngExt;
 use snowscape_core::{Aabb, SolidGrid, rng};
@@ -613,7 +613,7 @@ pub fn scan_solid(solid: &SolidGrid) -> (Option<f32>, Vec<Obstacle>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Vortex;
+    use snowscape_params::Vortex;
 
     fn field() -> VortexField {
         let params = SnowfallParams {

@@ -550,7 +550,7 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::SnowfallParams;
+    use snowscape_params::SnowfallParams;
     use snowscape_core::Grid3;
 
     #[test]

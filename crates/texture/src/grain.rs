@@ -22,6 +22,7 @@ use crate::worley;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use snowscape_core::rng::{mix64, stage_key};
+pub use snowscape_params::SnowType;
 
 /// Jitter of the grain sites in their lattice cells (0 regular .. 1 anywhere): 0.8 keeps the
 /// grains irregular but of similar size, like sorted snow grains.
@@ -34,27 +35,13 @@ const INTERCEPT_PER_CELL: f64 = 0.7009;
 /// Smallest and largest grain size accepted, mm.
 pub const GRAIN_SIZE_MM: (f32, f32) = (0.05, 20.0);
 
-/// Kind of snow, after the seed's 新雪 / ざらめ雪 looks; sets the grains' look.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum SnowType {
-    /// New snow (新雪): fine grains, few small sparkles.
-    #[default]
-    New,
-    /// Compacted snow (しまり雪): rounded grains, more sparkles.
-    Compacted,
-    /// Granular (corn) snow (ざらめ雪), after melt: large rounded grains, many large sparkles.
-    Granular,
-}
-
-impl SnowType {
-    /// Radius of a sparkling grain's bright spot as a fraction of the grain radius.
-    pub fn spot_fraction(self) -> f32 {
-        match self {
-            SnowType::New => 0.45,
-            SnowType::Compacted => 0.6,
-            SnowType::Granular => 0.8,
-        }
+/// Radius of a sparkling grain's bright spot as a fraction of the grain radius: the spots
+/// grow from new to granular snow.
+pub fn spot_fraction(snow_type: SnowType) -> f32 {
+    match snow_type {
+        SnowType::New => 0.45,
+        SnowType::Compacted => 0.6,
+        SnowType::Granular => 0.8,
     }
 }
 
@@ -185,7 +172,7 @@ impl GrainTexture {
         };
         let d_m = size as f64 * 1e-3;
         let cell_m = d_m / (1.5 * INTERCEPT_PER_CELL);
-        let spot = params.snow_type.spot_fraction() as f64 * 0.5 * d_m / cell_m;
+        let spot = spot_fraction(params.snow_type) as f64 * 0.5 * d_m / cell_m;
         let key = mix64(seed ^ mix64(stage_key("grain")));
         GrainTexture {
             params,

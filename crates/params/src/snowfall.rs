@@ -4,9 +4,9 @@
 //! key path so the scene crate can point at the offending line.
 //!
 //! The two virtual temperatures of the thesis (`cloud_temperature`, `ground_temperature`)
-//! drive every snow property (see [`crate::habit`] and [`crate::density`]); `depth` sets the
-//! amount; `preset`, `wind`, `turbulence`, `roughness`, `shedding` and `vortex` set the air
-//! flow from calm (しんしん, straight down) to blizzard (吹雪) (see [`crate::wind`]).
+//! drive every snow property (the snowfall crate's `habit` and `density` models); `depth`
+//! sets the amount; `preset`, `wind`, `turbulence`, `roughness`, `shedding` and `vortex` set
+//! the air flow from calm (しんしん, straight down) to blizzard (吹雪) (its `wind` model).
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

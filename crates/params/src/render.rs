@@ -5,12 +5,16 @@
 //! equation (26) has its own key, named after the symbol:
 //!
 //! ```text
-//! I_e = i_0 (k_d cos θ + K_s cos^phong_n ψ) + i_a k_d
+//! I_e = i_0 (k_d cos θ + K_s G) + i_a k_d
 //!     + (1 − K_s) Σ_{t_in}^{t_out} I(t) exp(−gamma Σ ρ(s) step)
 //! ```
 //!
 //! with `K_s` read from the ice-grain texture (`grain_size`, `snow_type`) and `ρ` from the 1/f
-//! noise (`noise_size`³ texels, spectral slope `beta`, tiled every `tile_size` metres).
+//! noise (`noise_size`³ texels, spectral slope `beta`, tiled every `tile_size` metres). The
+//! seed's specular lobe `K_s cos^n ψ` is replaced by `K_s G`, the glint of each grain's own
+//! mirror facet filtered by the pixel's footprint: an ice facet is a mirror, so its lobe is
+//! the sun's disc, not a Phong exponent, and no `n` is read (the `phong_n` key of 0.1.0 is
+//! gone; see the README's changelog).
 //! Defaults and their reasons are on each field; units are SI (metres).
 
 use serde::{Deserialize, Serialize};
@@ -29,7 +33,24 @@ pub enum RenderMode {
     Both,
 }
 
-pub use snowscape_texture::SnowType;
+use crate::SnowType;
+
+impl RenderMode {
+    /// The mode's name as scene files and `--mode` write it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            RenderMode::Full => "full",
+            RenderMode::Polygon => "polygon",
+            RenderMode::Both => "both",
+        }
+    }
+}
+
+impl std::fmt::Display for RenderMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Parameters of snow-cover rendering.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -51,9 +72,6 @@ pub struct RenderParams {
     /// `K_d`: diffuse reflection coefficient of the polygon surface. Default 0.6: snow's
     /// visible albedo is about 0.9 in total; the volume term supplies the rest (about 0.3).
     pub k_d: f32,
-    /// `n`: Phong exponent of the ice-grain specular lobe. Default 120: an ice facet is close
-    /// to a mirror, so a grain flashes only within a few degrees of the mirror direction.
-    pub phong_n: f32,
     /// `γ`: attenuation coefficient per unit noise density, 1/m (the seed leaves it undefined).
     /// Default 250: with the noise's mean density of about 0.5 the view ray's transmittance
     /// falls by 1/e in 8 mm, so the fine structure of the top centimetre or two shows, as in
@@ -100,7 +118,8 @@ pub struct RenderParams {
     /// photographer exposes snow +1.5 to +2 stops over a grey card, so a grey stone beside it
     /// keeps its true ratio (mid-grey) and shadows stay in the mid-tones.
     pub exposure: f32,
-    /// Also write the linear picture as OpenEXR (`image.exr`).
+    /// Also write the linear picture as OpenEXR (`image.exr`, 32-bit float), as the `--exr`
+    /// flag does (either one is enough).
     pub exr: bool,
 }
 
@@ -113,7 +132,6 @@ impl Default for RenderParams {
             i_0: 1.0,
             i_a: 0.3,
             k_d: 0.6,
-            phong_n: 120.0,
             gamma: 250.0,
             step: 0.003,
             max_depth: 0.03,
@@ -139,7 +157,6 @@ impl RenderParams {
         c.range("i_0", self.i_0 as f64, 0.0, 1e3);
         c.range("i_a", self.i_a as f64, 0.0, 1e3);
         c.range("k_d", self.k_d as f64, 0.0, 1.0);
-        c.range("phong_n", self.phong_n as f64, 1.0, 1e4);
         c.range("gamma", self.gamma as f64, 1.0, 1e5);
         c.range("step", self.step as f64, 1e-5, 0.1);
         c.range("max_depth", self.max_depth as f64, 0.0, 10.0);

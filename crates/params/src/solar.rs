@@ -9,7 +9,7 @@
 //!
 //! Promise: [`parse_time`] reads `YYYY-MM-DDTHH:MM[:SS][.f](Z|±HH:MM)` (a space may stand
 //! for `T`) and refuses times without a UTC offset; [`solar_position`] gives azimuth
-//! (degrees clockwise from north, design.md section 2) and elevation above the horizon.
+//! (degrees clockwise from north, docs/design.md section 2) and elevation above the horizon.
 
 use std::f64::consts::PI;
 
