@@ -1,4 +1,4 @@
-//! The commands of design.md section 4, end to end on small inputs.
+//! The commands of docs/design.md section 4, end to end on small inputs.
 
 use crate::util::{fixture, run, tempdir, text};
 use std::fs;

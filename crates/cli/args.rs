@@ -6,14 +6,20 @@ use std::path::PathBuf;
 
 /// snowscape: snow scenery by simulation (snowfall, snow cover, snowmelt) and its rendering.
 #[derive(Debug, Parser)]
-#[command(name = "snowscape", version, about, long_about = None)]
+#[command(
+    name = "snowscape",
+    version,
+    about,
+    long_about = None,
+    after_help = "Start with `snowscape demo`, then `snowscape new lantern > my.toml` to write your own scene.\nThe scene format, the files a run writes and every flag: docs/design.md in the source."
+)]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
     pub command: Command,
 }
 
-/// The subcommands of design.md section 4.
+/// The subcommands of docs/design.md section 4.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// The built-in stone-lantern scene, end to end.
@@ -42,14 +48,14 @@ pub enum Command {
         #[arg(long, value_name = "SIZE")]
         max_memory: Option<String>,
     },
-    /// Run a scene's stages and write the files of design.md section 3.
+    /// Run a scene's stages, writing report.json, solid.npy, snow.npy, snow_surface.ply and image.png.
     Run {
         /// A scene file (.toml) or a built-in scene name.
         scene: String,
         /// Output folder (default out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Comma list of stages: accumulate, melt, render, snowfall (default: all the scene configures).
+        /// Comma list of stages: voxelize, accumulate, render (melt and snowfall are not built yet). Default: every stage the scene configures.
         #[arg(long, value_delimiter = ',')]
         stages: Option<Vec<String>>,
         #[command(flatten)]
@@ -123,7 +129,7 @@ pub struct RunFlags {
     /// Memory budget (e.g. 12G); default 75 % of physical memory.
     #[arg(long, value_name = "SIZE")]
     pub max_memory: Option<String>,
-    /// Also write image.exr (linear, float).
+    /// Also write image.exr (linear, 32-bit float), as `render.exr = true` in the scene does.
     #[arg(long)]
     pub exr: bool,
 }

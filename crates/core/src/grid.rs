@@ -4,7 +4,7 @@
 //! `(i * ny + j) * nz + k`, i.e. C order with z fastest. This is exactly the layout of a
 //! `.npy` array of shape `(nx, ny, nz)`, so grids are written and read without transposing.
 //! A [`GridSpec`] places the grid in the world: voxel `(i, j, k)` has its centre at
-//! `origin + h * (i + 0.5, j + 0.5, k + 0.5)` (design.md section 2).
+//! `origin + h * (i + 0.5, j + 0.5, k + 0.5)` (docs/design.md section 2).
 
 use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
@@ -165,7 +165,7 @@ pub struct GridSpec {
 
 impl GridSpec {
     /// The spec for a domain box `origin .. origin + size` cut into voxels of edge `h`:
-    /// dims = `ceil(size / h)` per axis (design.md section 2).
+    /// dims = `ceil(size / h)` per axis (docs/design.md section 2).
     pub fn from_domain(origin: Vec3, size: Vec3, h: f32) -> Self {
         let n = |s: f32| ((s / h) - 1e-4).ceil().max(1.0) as usize;
         Self {

@@ -1,7 +1,7 @@
 //! The sun as a directional light: where it stands in the sky and how bright it is.
 //!
 //! Azimuth is degrees clockwise from north (0 = north = −z, 90 = east = +x, 180 = south = +z),
-//! elevation degrees above the horizon (design.md section 2).
+//! elevation degrees above the horizon (docs/design.md section 2).
 
 use glam::Vec3;
 

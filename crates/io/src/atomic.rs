@@ -1,6 +1,6 @@
 //! Atomic file output: every file is written to a temporary name in the same folder and
 //! renamed over the real name only when complete, so an interrupted run never leaves a
-//! truncated file under a real name (design.md section 3).
+//! truncated file under a real name (docs/design.md section 3).
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};

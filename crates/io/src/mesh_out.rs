@@ -1,7 +1,7 @@
 //! Triangle meshes out: binary PLY, Wavefront OBJ and glTF 2.0 binary (GLB).
 //!
 //! Promises:
-//! - PLY is exactly design.md section 3's `snow_surface.ply`: binary little-endian, vertex
+//! - PLY is exactly docs/design.md section 3's `snow_surface.ply`: binary little-endian, vertex
 //!   properties float32 `x y z nx ny nz`, faces as `list uchar int vertex_indices`.
 //! - OBJ has `v`, `vn` and `f a//a b//b c//c` lines (1-based indices).
 //! - GLB is one scene, one node, one mesh with one triangle primitive: `POSITION` (with the
@@ -39,7 +39,7 @@ pub fn write_mesh(path: &Path, mesh: &TriMesh) -> io::Result<()> {
     }
 }
 
-/// Writes a binary little-endian PLY (design.md section 3).
+/// Writes a binary little-endian PLY (docs/design.md section 3).
 pub fn write_ply(path: &Path, mesh: &TriMesh) -> io::Result<()> {
     check_indices(mesh)?;
     if mesh.positions.len() > i32::MAX as usize {

@@ -186,8 +186,7 @@ pub fn snow_cover_raw(
         open_bottom: solid.is_some(),
         ..Default::default()
     };
-    let mesh = snowscape_surface::marching_tetrahedra_with(&field, &g_spec, threshold, &opts)
-        ?;
+    let mesh = snowscape_surface::marching_tetrahedra_with(&field, &g_spec, threshold, &opts)?;
     let keep = solid.map(|_| {
         // The snow's part: blurred snow alone, compared with the blurred union.
         let mut snow_b = grown(snow, None, m, |s, _| s);

@@ -28,10 +28,10 @@ pub mod volume;
 pub mod world;
 
 pub use error::RenderError;
-/// The stage's parameters, defined in `snowscape-params` so the scene can name them.
-pub use snowscape_params::{RenderMode, RenderParams, SnowType};
 pub use render::{RenderInput, RenderObject, RenderOutput, RenderStats, estimate_memory, render};
 pub use scatter::FacetShading;
+/// The stage's parameters, defined in `snowscape-params` so the scene can name them.
+pub use snowscape_params::{RenderMode, RenderParams, SnowType};
 pub use tonemap::to_srgb8;
 
 /// A linear RGB picture (exposed, before the tone curve), top row first.

@@ -335,17 +335,14 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
                 });
             let cells_seconds = t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
-            let grains =
-                Grains::new(p, input.seed).map_err(RenderError::from);
+            let grains = Grains::new(p, input.seed).map_err(RenderError::from);
             let noise = noise_wanted.then(|| {
                 let tex = snowscape_texture::NoiseTexture::generate(
                     p.noise_size as usize,
                     p.beta,
                     snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
-                )
-                ?;
-                let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)
-                    ?;
+                )?;
+                let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)?;
                 Ok::<_, RenderError>(NoiseVolume::from_tiled(&tiled))
             });
             let snow_near = SnowNear::new(input.snow);

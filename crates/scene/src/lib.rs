@@ -1,6 +1,6 @@
 //! Scene files: TOML to validated plain data with source locations, and the built-in scenes.
 //!
-//! A scene file (design.md section 5) is read in three steps: the TOML text is parsed with
+//! A scene file (docs/design.md section 5) is read in three steps: the TOML text is parsed with
 //! spans ([`spans`]), deserialized into a document model that rejects unknown keys
 //! ([`doc`], private), then checked and turned into a [`Scene`] ([`build`], private): ranges,
 //! names, cross-references, mesh and height-field files. Every problem becomes a

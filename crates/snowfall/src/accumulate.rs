@@ -28,7 +28,6 @@
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
 use crate::habit::FlakeType;
-use snowscape_params::SnowfallParams;
 use crate::report::AccumulateReport;
 use crate::snow::{Settled, SnowState, VoxelRules};
 use crate::tiling::Tiling;
@@ -39,6 +38,7 @@ use glam::Vec3;
 use rand::RngExt;
 use rayon::prelude::*;
 use snowscape_core::{Checker, Grid3, GridSpec, MemoryEstimate, Progress, SolidGrid, rng};
+use snowscape_params::SnowfallParams;
 
 /// The result of accumulation: the snow grid and its figures.
 #[derive(Clone, Debug)]

@@ -1,6 +1,6 @@
 //! Wind (vortex field), flakes and snow accumulation controlled by two virtual temperatures.
 //!
-//! Chapters 2 and 3 of Muraoka's thesis, reconstructed (design.md section 6):
+//! Chapters 2 and 3 of Muraoka's thesis, reconstructed (docs/design.md section 6):
 //!
 //! - [`habit`]: cloud temperature → crystal habit, flake size, fall speed, wind coupling;
 //! - [`density`]: ground temperature → fresh density, stickiness, repose, overhang;
@@ -35,9 +35,9 @@ pub use density::SnowRules;
 pub use error::SnowfallError;
 pub use flake::Flake;
 pub use habit::{FlakeType, Habit};
-/// The stage's parameters, defined in `snowscape-params` so the scene can name them.
-pub use snowscape_params::{SnowfallParams, Vortex, WindPreset};
 pub use report::AccumulateReport;
 pub use snow::stability_violations;
+/// The stage's parameters, defined in `snowscape-params` so the scene can name them.
+pub use snowscape_params::{SnowfallParams, Vortex, WindPreset};
 pub use wind::VortexField;
 pub use wind_grid::WindGrid;

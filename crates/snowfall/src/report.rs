@@ -1,4 +1,4 @@
-//! The figures of `stages.accumulate` in `report.json` (design.md section 3).
+//! The figures of `stages.accumulate` in `report.json` (docs/design.md section 3).
 //!
 //! Besides the contract's figures (parcels launched / settled / escaped, snow volume, fresh
 //! density, mean depth on open level ground) the report carries what the two virtual
@@ -12,10 +12,10 @@
 use crate::accumulate::AccumulateCounts;
 use crate::density::SnowRules;
 use crate::habit::{FlakeType, Habit};
-use snowscape_params::SnowfallParams;
 use crate::wind_grid::WindGrid;
 use serde::Serialize;
 use snowscape_core::{Grid3, SolidGrid};
+use snowscape_params::SnowfallParams;
 
 /// Figures of one accumulation.
 #[derive(Clone, Debug, PartialEq, Serialize)]

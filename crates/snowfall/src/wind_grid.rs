@@ -550,8 +550,8 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snowscape_params::SnowfallParams;
     use snowscape_core::Grid3;
+    use snowscape_params::SnowfallParams;
 
     #[test]
     fn mean_wind_goes_over_a_wall_not_into_it() {
