@@ -3,4 +3,5 @@
 
 mod bad_scenes;
 mod cli;
+mod keys;
 mod util;

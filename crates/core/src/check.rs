@@ -55,9 +55,12 @@ impl Checker {
         });
     }
 
-    /// Requires `lo <= v <= hi` (and finite).
+    /// Requires `lo <= v <= hi` (and finite). Each bound is widened to its nearest `f32`, so
+    /// a value written as the bound itself passes after being read into an `f32` (the `f32`
+    /// nearest 0.00005 lies below the `f64` 0.00005).
     pub fn range(&mut self, key: &str, v: f64, lo: f64, hi: f64) {
-        if !(v.is_finite() && v >= lo && v <= hi) {
+        let (lo_f32, hi_f32) = ((lo as f32) as f64, (hi as f32) as f64);
+        if !(v.is_finite() && v >= lo.min(lo_f32) && v <= hi.max(hi_f32)) {
             self.fail(key, format!("a number in {lo}..={hi}, found {v}"));
         }
     }
@@ -104,5 +107,17 @@ mod tests {
         });
         assert_eq!(c.found[0].path, "render.threshold");
         assert_eq!(c.found[1].path, "snowfall.vortex.2.radius");
+    }
+
+    #[test]
+    fn a_bound_written_as_f32_is_in_range() {
+        let mut c = Checker::new();
+        assert!((5e-5f32 as f64) < 5e-5 && (0.7f32 as f64) < 0.7);
+        c.range("grain_size", 5e-5f32 as f64, 5e-5, 0.02);
+        c.range("threshold", 0.3f32 as f64, 0.3, 0.7);
+        c.range("threshold", 0.7f32 as f64, 0.3, 0.7);
+        assert!(c.is_ok(), "{:?}", c.found);
+        c.range("grain_size", 4.9e-5f32 as f64, 5e-5, 0.02);
+        assert_eq!(c.found.len(), 1);
     }
 }

@@ -49,7 +49,10 @@ impl Grains {
     pub fn new(params: &RenderParams, seed: u64) -> Result<Self, TextureError> {
         let mut g = GrainParams::for_type(params.snow_type);
         if params.grain_size > 0.0 {
-            g.grain_size_mm = params.grain_size * 1e3;
+            // Metres to millimetres; the scene checked the range in metres, so a size written
+            // as a bound stays in range despite the f32 rounding of the product.
+            let (min, max) = snowscape_texture::grain::GRAIN_SIZE_MM;
+            g.grain_size_mm = (params.grain_size * 1e3).clamp(min, max);
         }
         let delta_deg: f32 = match params.snow_type {
             SnowType::New => 0.4,

@@ -10,8 +10,8 @@
 //! unique; mesh files readable; no NaN or infinity anywhere.
 
 use crate::doc::{
-    DomainDoc, GroundDoc, HeightFieldDoc, MaterialRef, MaterialTable, MeshRef, SHAPE_KEYS,
-    SceneDoc, ShapeDoc, SunDoc,
+    DomainDoc, GroundDoc, HeightFieldDoc, MaterialRef, MaterialTable, MeshRef, ObjectDoc,
+    SHAPE_KEYS, SceneDoc, ShapeDoc, SunDoc,
 };
 use crate::solar::{parse_time, solar_position};
 use crate::{MAX_VOXELS, Quality, Scene, SceneError, SceneSource, SpanIndex};
@@ -159,30 +159,9 @@ impl Problems {
 pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
     let mut p = Problems::default();
 
-    // [melt]: recognised, refused.
-    if doc.melt.is_some() {
-        p.add_help(
-            "melt",
-            "the melt stage is not available in this version, so a [melt] table would be ignored",
-            "remove the [melt] table (and its [[melt.heat]] entries)",
-        );
-    }
-
-    // name, seed.
-    let name = match &doc.name {
-        Some(n) if n.trim().is_empty() => {
-            p.add("name", "name: expected a non-empty scene name");
-            String::new()
-        }
-        Some(n) => n.clone(),
-        None => ctx
-            .path
-            .and_then(|q| q.file_stem())
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "scene".to_string()),
-    };
+    refuse_melt(&doc, &mut p);
+    let name = build_name(&doc, &ctx, &mut p);
     let seed = doc.seed.unwrap_or(1);
-
     let (domain, domain_size) = build_domain(&doc.domain, &mut p);
     let materials = build_materials(&doc.materials, &mut p);
     let (ground, ground_material) = build_ground(
@@ -193,96 +172,8 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
         &ctx,
         &mut p,
     );
-
-    // Objects.
-    let mut objects = Vec::with_capacity(doc.object.len());
-    let mut part_paths = Vec::with_capacity(doc.object.len());
-    let mut names: HashMap<String, usize> = HashMap::new();
-    for (n, o) in doc.object.iter().enumerate() {
-        let base = format!("object.{n}");
-        let name = o
-            .name
-            .clone()
-            .unwrap_or_else(|| format!("object-{}", n + 1));
-        if name.trim().is_empty() {
-            p.add(
-                format!("{base}.name"),
-                format!("{base}.name: expected a non-empty name"),
-            );
-        } else if let Some(&first) = names.get(&name) {
-            p.add_help(
-                format!("{base}.name"),
-                format!("{base}.name: duplicate object name `{name}` (object.{first} has it too)"),
-                "object names must be unique: other tables refer to objects by name",
-            );
-        } else {
-            names.insert(name.clone(), n);
-        }
-        let material = match &o.material {
-            Some(r) => resolve_material(r, &format!("{base}.material"), &materials, &mut p),
-            None => preset("stone"),
-        };
-        let transform = transform_of(o.translate, o.rotate, o.scale);
-        p.check(&base, |c| transform.check(c));
-
-        let shapes = o.shapes();
-        let mut parts = Vec::new();
-        let mut paths = Vec::new();
-        match (&o.part, shapes.is_empty()) {
-            (Some(list), true) if !list.is_empty() => {
-                for (m, part) in list.iter().enumerate() {
-                    let pbase = format!("{base}.part.{m}");
-                    let t = transform_of(part.translate, part.rotate, part.scale);
-                    p.check(&pbase, |c| t.check(c));
-                    if let Some((key, shape)) =
-                        one_shape(part.shapes(), &pbase, "part", &ctx, &mut p)
-                    {
-                        let path = format!("{pbase}.{key}");
-                        if let Some(shape) = make_shape(shape, &path, &ctx, &mut p) {
-                            parts.push(Part {
-                                shape,
-                                transform: t,
-                            });
-                            paths.push(path);
-                        }
-                    }
-                }
-            }
-            (Some(_), false) => {
-                p.add_at_key(
-                    format!("{base}.{}", shapes[0].0),
-                    format!("{base}: an object has either one shape key or [[object.part]] entries, not both"),
-                    "move the shape into its own [[object.part]] entry",
-                );
-            }
-            (_, _) => {
-                if let Some((key, shape)) = one_shape(shapes, &base, "object", &ctx, &mut p) {
-                    let path = format!("{base}.{key}");
-                    if let Some(shape) = make_shape(shape, &path, &ctx, &mut p) {
-                        parts.push(Part {
-                            shape,
-                            transform: Transform::default(),
-                        });
-                        paths.push(path);
-                    }
-                }
-            }
-        }
-        objects.push(Object {
-            name,
-            parts,
-            transform,
-            material,
-        });
-        part_paths.push(paths);
-    }
-
-    // Stage tables: their own range checks, prefixed with the table name.
-    if let Some(s) = &doc.snowfall {
-        p.check("snowfall", |c| s.check(c));
-    }
-    p.check("render", |c| doc.render.check(c));
-
+    let (objects, part_paths) = build_objects(&doc.object, &materials, &ctx, &mut p);
+    check_stage_tables(&doc, &mut p);
     let sun = build_sun(doc.sun.as_ref(), &mut p);
     let camera = match &doc.camera {
         Some(cam) => {
@@ -318,6 +209,154 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
             part_paths,
         },
     })
+}
+
+/// `[melt]`: recognised, refused (the melt stage is not built yet).
+fn refuse_melt(doc: &SceneDoc, p: &mut Problems) {
+    if doc.melt.is_some() {
+        p.add_help(
+            "melt",
+            "the melt stage is not available in this version, so a [melt] table would be ignored",
+            "remove the [melt] table (and its [[melt.heat]] entries)",
+        );
+    }
+}
+
+/// `name`: as written (not blank), else the file's stem, else `scene`.
+fn build_name(doc: &SceneDoc, ctx: &Ctx, p: &mut Problems) -> String {
+    match &doc.name {
+        Some(n) if n.trim().is_empty() => {
+            p.add("name", "name: expected a non-empty scene name");
+            String::new()
+        }
+        Some(n) => n.clone(),
+        None => ctx
+            .path
+            .and_then(|q| q.file_stem())
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".to_string()),
+    }
+}
+
+/// `[[object]]`: every object with its unique name, material, transform and parts; and the
+/// key path of each part (for messages of later stages).
+fn build_objects(
+    docs: &[ObjectDoc],
+    materials: &BTreeMap<String, Material>,
+    ctx: &Ctx,
+    p: &mut Problems,
+) -> (Vec<Object>, Vec<Vec<String>>) {
+    let mut objects = Vec::with_capacity(docs.len());
+    let mut part_paths = Vec::with_capacity(docs.len());
+    let mut names: HashMap<String, usize> = HashMap::new();
+    for (n, o) in docs.iter().enumerate() {
+        let base = format!("object.{n}");
+        let name = object_name(o, n, &mut names, p);
+        let material = match &o.material {
+            Some(r) => resolve_material(r, &format!("{base}.material"), materials, p),
+            None => preset("stone"),
+        };
+        let transform = transform_of(o.translate, o.rotate, o.scale);
+        p.check(&base, |c| transform.check(c));
+        let (parts, paths) = object_parts(o, &base, ctx, p);
+        objects.push(Object {
+            name,
+            parts,
+            transform,
+            material,
+        });
+        part_paths.push(paths);
+    }
+    (objects, part_paths)
+}
+
+/// Object `n`'s name: as written (not blank, not a duplicate), else `object-N`.
+fn object_name(
+    o: &ObjectDoc,
+    n: usize,
+    names: &mut HashMap<String, usize>,
+    p: &mut Problems,
+) -> String {
+    let base = format!("object.{n}");
+    let name = o
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("object-{}", n + 1));
+    if name.trim().is_empty() {
+        p.add(
+            format!("{base}.name"),
+            format!("{base}.name: expected a non-empty name"),
+        );
+    } else if let Some(&first) = names.get(&name) {
+        p.add_help(
+            format!("{base}.name"),
+            format!("{base}.name: duplicate object name `{name}` (object.{first} has it too)"),
+            "object names must be unique: other tables refer to objects by name",
+        );
+    } else {
+        names.insert(name.clone(), n);
+    }
+    name
+}
+
+/// An object's parts: its one shape key, or its `[[object.part]]` entries (not both), each
+/// with its key path.
+fn object_parts(
+    o: &ObjectDoc,
+    base: &str,
+    ctx: &Ctx,
+    p: &mut Problems,
+) -> (Vec<Part>, Vec<String>) {
+    let shapes = o.shapes();
+    let mut parts = Vec::new();
+    let mut paths = Vec::new();
+    match (&o.part, shapes.is_empty()) {
+        (Some(list), true) if !list.is_empty() => {
+            for (m, part) in list.iter().enumerate() {
+                let pbase = format!("{base}.part.{m}");
+                let t = transform_of(part.translate, part.rotate, part.scale);
+                p.check(&pbase, |c| t.check(c));
+                if let Some((key, shape)) = one_shape(part.shapes(), &pbase, "part", ctx, p) {
+                    let path = format!("{pbase}.{key}");
+                    if let Some(shape) = make_shape(shape, &path, ctx, p) {
+                        parts.push(Part {
+                            shape,
+                            transform: t,
+                        });
+                        paths.push(path);
+                    }
+                }
+            }
+        }
+        (Some(_), false) => {
+            p.add_at_key(
+                format!("{base}.{}", shapes[0].0),
+                format!("{base}: an object has either one shape key or [[object.part]] entries, not both"),
+                "move the shape into its own [[object.part]] entry",
+            );
+        }
+        (_, _) => {
+            if let Some((key, shape)) = one_shape(shapes, base, "object", ctx, p) {
+                let path = format!("{base}.{key}");
+                if let Some(shape) = make_shape(shape, &path, ctx, p) {
+                    parts.push(Part {
+                        shape,
+                        transform: Transform::default(),
+                    });
+                    paths.push(path);
+                }
+            }
+        }
+    }
+    (parts, paths)
+}
+
+/// Stage tables: their own range checks, prefixed with the table name.
+fn check_stage_tables(doc: &SceneDoc, p: &mut Problems) {
+    if let Some(s) = &doc.snowfall {
+        p.check("snowfall", |c| s.check(c));
+    }
+    p.check("render", |c| doc.render.check(c));
 }
 
 /// Stages check `f32` values as `f64`, so "found 0.8999999761581421" means the `f32` 0.9:

@@ -19,6 +19,7 @@ mod describe;
 mod doc;
 pub mod error;
 mod load;
+pub mod schema;
 pub mod spans;
 
 pub use builtin::{builtin, builtin_names, builtins};

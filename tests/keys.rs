@@ -1,0 +1,265 @@
+//! Every key of the stage tables is alive: changing it changes what the program writes.
+//!
+//! The keys come from the scene format itself (`snowscape_scene::schema::keys`, read off
+//! the serde structs), so a key added to `[snowfall]`, `[render]`, `[sun]` or `[camera]`
+//! fails here until it has a changed value below and that value changes a file. Each case
+//! runs the real binary on a small scene (the tiny post-and-plate scene with wind and a
+//! vortex) with one key changed, and compares the files with those of the unchanged scene:
+//! `snow.npy` for what accumulate reads, `image.png` (and whether `image.exr` exists) for
+//! what render reads. Keys reserved for a stage not built yet (`sun.irradiance`,
+//! `materials.*.emissivity`, for melt) must change nothing, until that stage reads them.
+
+use crate::util::{run, tempdir, text};
+use snowscape_core::Stage;
+use snowscape_scene::schema::{self, Reader};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The scene's tables in order, each as `(key, value)` lines.
+fn base() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
+    vec![
+        ("", vec![("name", "\"keys\""), ("seed", "5")]),
+        (
+            "domain",
+            vec![
+                ("origin", "[-0.4, 0.0, -0.4]"),
+                ("size", "[0.8, 0.6, 0.8]"),
+                ("voxel", "0.02"),
+            ],
+        ),
+        ("ground", vec![("height", "0.04"), ("material", "\"soil\"")]),
+        // The post's material: its sides stay bare of snow, in view.
+        ("materials.rock", vec![("albedo", "[0.3, 0.3, 0.3]")]),
+        (
+            "[object]",
+            vec![
+                ("name", "\"post\""),
+                (
+                    "cylinder",
+                    "{ base = [0.0, 0.0, 0.0], height = 0.3, radius = 0.05 }",
+                ),
+                ("material", "\"rock\""),
+            ],
+        ),
+        (
+            "[object]",
+            vec![
+                ("name", "\"plate\""),
+                (
+                    "box",
+                    "{ center = [0.0, 0.31, 0.0], size = [0.3, 0.02, 0.3] }",
+                ),
+                ("material", "\"wood\""),
+            ],
+        ),
+        (
+            "snowfall",
+            vec![
+                ("cloud_temperature", "-3.0"),
+                ("ground_temperature", "-0.5"),
+                ("depth", "0.08"),
+                ("wind", "[0.5, 0.0, 0.0]"),
+            ],
+        ),
+        (
+            "[snowfall.vortex]",
+            vec![
+                ("center", "[0.0, 0.4, 0.0]"),
+                ("axis", "[0.0, 0.0, 1.0]"),
+                ("strength", "0.3"),
+                ("radius", "0.15"),
+            ],
+        ),
+        ("sun", vec![("azimuth", "160"), ("elevation", "35")]),
+        (
+            "camera",
+            vec![
+                ("position", "[0.9, 0.7, 1.1]"),
+                ("look_at", "[0.0, 0.2, 0.0]"),
+                ("width", "96"),
+                ("height", "64"),
+            ],
+        ),
+        ("render", vec![]),
+    ]
+}
+
+/// For each key, the value that replaces (or adds to) the base scene's.
+fn changed() -> BTreeMap<&'static str, &'static str> {
+    BTreeMap::from([
+        ("snowfall.cloud_temperature", "-12.0"),
+        ("snowfall.ground_temperature", "-6.0"),
+        ("snowfall.depth", "0.05"),
+        // Fills turbulence and roughness, which the base leaves at their defaults.
+        ("snowfall.preset", "\"windy\""),
+        ("snowfall.wind", "[0.2, 0.0, 0.3]"),
+        ("snowfall.roughness", "0.05"),
+        ("snowfall.turbulence", "0.4"),
+        ("snowfall.shedding", "0.0"),
+        ("snowfall.vortex_lifetime", "0.5"),
+        ("snowfall.flutter", "2.0"),
+        ("snowfall.parcels_per_voxel", "6"),
+        ("snowfall.vortex.center", "[0.2, 0.3, 0.0]"),
+        ("snowfall.vortex.axis", "[1.0, 0.0, 0.0]"),
+        ("snowfall.vortex.strength", "-0.5"),
+        ("snowfall.vortex.radius", "0.3"),
+        ("snowfall.vortex.span", "0.2"),
+        ("sun.azimuth", "250"),
+        ("sun.elevation", "60"),
+        // Place and time replace the angles (the case removes them).
+        ("sun.latitude", "39.7"),
+        ("sun.longitude", "141.1"),
+        ("sun.time", "\"2026-02-01T10:00+09:00\""),
+        ("sun.irradiance", "500.0"),
+        ("camera.position", "[1.0, 0.5, 1.0]"),
+        ("camera.look_at", "[0.1, 0.2, 0.0]"),
+        ("camera.up", "[0.2, 1.0, 0.0]"),
+        ("camera.fov", "50"),
+        ("camera.width", "80"),
+        ("camera.height", "60"),
+        ("render.mode", "\"polygon\""),
+        ("render.blur_passes", "1"),
+        ("render.threshold", "0.4"),
+        ("render.i_0", "0.7"),
+        ("render.i_a", "0.5"),
+        ("render.k_d", "0.5"),
+        ("render.gamma", "120.0"),
+        ("render.step", "0.005"),
+        ("render.max_depth", "0.01"),
+        ("render.tile_size", "0.2"),
+        ("render.noise_size", "32"),
+        ("render.beta", "1.0"),
+        ("render.snow_type", "\"granular\""),
+        // The finest grains: many glints even at 96×64.
+        ("render.grain_size", "0.00005"),
+        ("render.scatter_k_s", "0.3"),
+        ("render.scatter_n", "5.0"),
+        ("render.samples", "1"),
+        ("render.exposure", "1.5"),
+        ("render.exr", "true"),
+        // The preset fills the roughness the base leaves out.
+        ("materials.*.preset", "\"metal\""),
+        ("materials.*.albedo", "[0.6, 0.2, 0.1]"),
+        ("materials.*.roughness", "0.1"),
+        ("materials.*.emissivity", "0.5"),
+    ])
+}
+
+/// The scene text with `key` set to `value` (a key of the form `table.key`).
+fn scene_text(change: Option<(&str, &str)>) -> String {
+    let mut tables = base();
+    if let Some((key, value)) = change {
+        let (table, k) = key.rsplit_once('.').unwrap_or(("", key));
+        let table = match table {
+            "materials.*" => "materials.rock".to_string(),
+            "snowfall.vortex" => "[snowfall.vortex]".to_string(),
+            t => t.to_string(),
+        };
+        let entry = tables
+            .iter_mut()
+            .find(|(t, _)| *t == table)
+            .unwrap_or_else(|| panic!("no table {table} in the base scene"));
+        if table == "sun" && ["latitude", "longitude", "time"].contains(&k) {
+            // The place-and-time form, each key changed from the others' base.
+            entry.1 = vec![
+                ("latitude", "35.0"),
+                ("longitude", "139.0"),
+                ("time", "\"2026-02-01T12:00+09:00\""),
+            ];
+        }
+        entry.1.retain(|(kk, _)| *kk != k);
+        let k: &'static str = Box::leak(k.to_string().into_boxed_str());
+        let v: &'static str = Box::leak(value.to_string().into_boxed_str());
+        entry.1.push((k, v));
+    }
+    let mut s = String::new();
+    for (table, lines) in tables {
+        if !table.is_empty() {
+            s.push_str(&format!("\n[{table}]\n"));
+        }
+        for (k, v) in lines {
+            s.push_str(&format!("{k} = {v}\n"));
+        }
+    }
+    s
+}
+
+/// What a run wrote that a key could change.
+#[derive(PartialEq, Eq)]
+struct Written {
+    snow: Vec<u8>,
+    image: Vec<u8>,
+    exr: bool,
+}
+
+fn run_scene(dir: &Path, tag: &str, text_: &str) -> Written {
+    let scene = dir.join(format!("{tag}.toml"));
+    std::fs::write(&scene, text_).unwrap();
+    let out = dir.join(tag);
+    let o = run(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{tag}: {}\n{text_}", text(&o));
+    Written {
+        snow: std::fs::read(out.join("snow.npy")).unwrap(),
+        image: std::fs::read(out.join("image.png")).unwrap(),
+        exr: out.join("image.exr").exists(),
+    }
+}
+
+#[test]
+fn every_stage_key_changes_the_output_and_reserved_keys_do_not() {
+    let keys: Vec<String> = schema::keys()
+        .into_iter()
+        .filter(|k| {
+            ["snowfall.", "render.", "sun.", "camera.", "materials.*."]
+                .iter()
+                .any(|p| k.starts_with(p))
+                && k != "snowfall.vortex"
+        })
+        .collect();
+    let changed = changed();
+    let untested: Vec<&String> = keys
+        .iter()
+        .filter(|k| !changed.contains_key(k.as_str()))
+        .collect();
+    assert!(
+        untested.is_empty(),
+        "keys without a changed value here: {untested:?}"
+    );
+
+    let dir = tempdir();
+    let base = run_scene(dir.path(), "base", &scene_text(None));
+    let mut dead = Vec::new();
+    for (n, key) in keys.iter().enumerate() {
+        let value = changed[key.as_str()];
+        let got = run_scene(
+            dir.path(),
+            &format!("k{n}"),
+            &scene_text(Some((key, value))),
+        );
+        let reads = match schema::reader(key) {
+            Some(Reader::Stages(s)) => s,
+            Some(Reader::Reserved(stage)) => {
+                assert_eq!(stage, Stage::Melt, "{key}");
+                assert!(
+                    got == base,
+                    "{key} is reserved for {stage} but changed the output"
+                );
+                continue;
+            }
+            other => panic!("{key}: unexpected reader {other:?}"),
+        };
+        let changed_snow = got.snow != base.snow;
+        let changed_render = got.image != base.image || got.exr != base.exr;
+        let alive = (reads.contains(&Stage::Accumulate) && changed_snow)
+            || (reads.contains(&Stage::Render) && changed_render);
+        if !alive {
+            dead.push(format!("{key} = {value}"));
+        }
+    }
+    assert!(dead.is_empty(), "keys that changed nothing: {dead:?}");
+}
