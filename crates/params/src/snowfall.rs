@@ -56,7 +56,8 @@ pub struct SnowfallParams {
     pub ground_temperature: f32,
     /// Metres of fresh snow on open level ground.
     pub depth: f32,
-    /// A named wind (calm … blizzard); its values fill in keys left at their defaults.
+    /// A named wind (calm … blizzard); it sets `wind`, `turbulence` and `roughness` where the
+    /// scene does not write them.
     pub preset: WindPreset,
     /// Mean wind at the top of the domain, m/s.
     pub wind: Vec3,
@@ -152,10 +153,24 @@ impl SnowfallParams {
         });
     }
 
-    /// The parameters with `preset` applied: each key the preset sets is taken from the
-    /// preset where the scene left it at its default (a written key always wins).
+    /// The parameters with `preset` applied, for parameters made in code: a key still at
+    /// its default value takes the preset's (scenes read from a file use
+    /// [`SnowfallParams::with_preset`], which knows what was written).
     pub fn effective(&self) -> SnowfallParams {
         let d = SnowfallParams::default();
+        self.with_preset(|key| match key {
+            "wind" => self.wind != d.wind,
+            "turbulence" => self.turbulence != d.turbulence,
+            "roughness" => self.roughness != d.roughness,
+            _ => true,
+        })
+    }
+
+    /// The parameters with `preset` applied: each key the preset sets (`wind`, `turbulence`,
+    /// `roughness`) takes the preset's value unless `written(key)` says the scene wrote it
+    /// (a written key always wins, even when it equals the default). The result has no
+    /// preset, so applying it again changes nothing.
+    pub fn with_preset(&self, written: impl Fn(&str) -> bool) -> SnowfallParams {
         let (speed, turbulence, roughness) = match self.preset {
             WindPreset::None => return self.clone(),
             WindPreset::Calm => (0.0, 0.0, 0.0),
@@ -164,15 +179,16 @@ impl SnowfallParams {
             WindPreset::Blizzard => (8.0, 1.0, 0.03),
         };
         let mut p = self.clone();
-        if p.wind == d.wind {
+        if !written("wind") {
             p.wind = Vec3::new(speed, 0.0, 0.0);
         }
-        if p.turbulence == d.turbulence {
+        if !written("turbulence") {
             p.turbulence = turbulence;
         }
-        if p.roughness == d.roughness {
+        if !written("roughness") {
             p.roughness = roughness;
         }
+        p.preset = WindPreset::None;
         p
     }
 }

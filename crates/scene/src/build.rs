@@ -195,7 +195,11 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
         ground,
         ground_material,
         objects,
-        snowfall: doc.snowfall.clone(),
+        // The wind preset applied here, where it is known which keys the file wrote.
+        snowfall: doc
+            .snowfall
+            .as_ref()
+            .map(|s| s.with_preset(|key| ctx.spans.contains(&format!("snowfall.{key}")))),
         sun,
         camera,
         render: doc.render.clone(),

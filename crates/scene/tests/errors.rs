@@ -94,6 +94,22 @@ fn later_stages_can_point_at_any_key() {
 }
 
 #[test]
+fn a_written_key_wins_over_the_wind_preset_even_at_its_default() {
+    let s = ok(&format!(
+        "{HEAD}[snowfall]\npreset = \"blizzard\"\nwind = [0.0, 0.0, 0.0]\n"
+    ));
+    let p = s.snowfall.unwrap();
+    assert_eq!(p.wind, Vec3::ZERO, "written calm air stays calm");
+    assert_eq!(
+        (p.turbulence, p.roughness),
+        (1.0, 0.03),
+        "the rest from the preset"
+    );
+    let s = ok(&format!("{HEAD}[snowfall]\npreset = \"breeze\"\n"));
+    assert_eq!(s.snowfall.unwrap().wind, Vec3::new(1.0, 0.0, 0.0));
+}
+
+#[test]
 fn defaults_fill_everything_that_has_one() {
     let s = ok("[domain]\nsize = [2.0, 1.0, 4.0]\n");
     assert_eq!(s.seed, 1);
