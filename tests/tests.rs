@@ -1,6 +1,7 @@
 //! End-to-end tests that drive the real `snowscape` binary (ripgrep style: one integration
 //! test target, one module per concern).
 
+mod architecture;
 mod bad_scenes;
 mod cli;
 mod keys;
