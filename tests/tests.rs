@@ -6,3 +6,4 @@ mod bad_scenes;
 mod cli;
 mod keys;
 mod util;
+mod warnings;

@@ -47,6 +47,9 @@ pub enum Command {
         /// Memory budget (e.g. 12G); default 75 % of physical memory.
         #[arg(long, value_name = "SIZE")]
         max_memory: Option<String>,
+        /// Treat warnings as errors (exit status 2).
+        #[arg(long)]
+        strict: bool,
     },
     /// Run a scene's stages, writing report.json, solid.npy, snow.npy, snow_surface.ply and image.png.
     Run {
@@ -132,6 +135,10 @@ pub struct RunFlags {
     /// Also write image.exr (linear, 32-bit float), as `render.exr = true` in the scene does.
     #[arg(long)]
     pub exr: bool,
+    /// Stop with exit status 2, before the snow falls, on any warning known by then (an
+    /// object outside the domain or in the wrong units, a camera that misses the domain).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// `--quality`.

@@ -43,6 +43,9 @@ pub enum CliError {
         /// What went wrong.
         source: Cause,
     },
+    /// `--strict` and warnings (already printed).
+    #[error("--strict: {0} warning(s), printed above, stop the run")]
+    Strict(usize),
     /// The noise texture could not be made (`snowscape noise`).
     #[error("the noise texture could not be made")]
     Texture(#[from] snowscape_texture::TextureError),
@@ -52,7 +55,10 @@ impl CliError {
     /// The process exit status for this error.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Usage(_) | CliError::Scene(_) | CliError::Input { .. } => 2,
+            CliError::Usage(_)
+            | CliError::Scene(_)
+            | CliError::Input { .. }
+            | CliError::Strict(_) => 2,
             CliError::Write { .. } | CliError::Stage { .. } | CliError::Texture(_) => 1,
         }
     }

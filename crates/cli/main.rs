@@ -86,20 +86,32 @@ fn run(command: Command) -> Result<(), CliError> {
             scene,
             quality,
             max_memory,
+            strict,
         } => {
             let scene = load_scene(&scene, quality)?;
             let budget = memory_budget(max_memory.as_deref())?;
             let stages = StageSet::configured(&scene);
+            let mut warnings = scene.warnings();
             pipeline::check_memory(&scene, &stages, budget)?;
+            // Voxelize (no file written) to show what each object fills.
+            let solid = snowscape_voxel::voxelize(
+                &scene.ground,
+                &scene.objects,
+                &scene.domain,
+                &snowscape_core::NoProgress,
+            );
+            let voxels = solid.object_voxels(scene.objects.len());
+            warnings.extend(scene.voxel_warnings(&voxels));
             let mut out = std::io::stdout().lock();
-            let _ = writeln!(out, "{}", scene.describe());
+            let _ = writeln!(out, "{}", scene.describe_with_voxels(&voxels));
             let _ = writeln!(
                 out,
                 "memory: about {} at peak (budget {})",
                 snowscape_core::memory::human_bytes(pipeline::peak_memory(&scene, &stages)),
                 snowscape_core::memory::human_bytes(budget.max_bytes)
             );
-            Ok(())
+            drop(out);
+            pipeline::warn(&warnings, strict)
         }
         Command::Run {
             scene,
@@ -198,6 +210,7 @@ fn run_options(
         budget: memory_budget(run.max_memory.as_deref())?,
         exr: run.exr,
         snow_file,
+        strict: run.strict,
     })
 }
 

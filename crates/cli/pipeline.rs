@@ -7,9 +7,12 @@ use crate::error::CliError;
 use crate::progress::StageBar;
 use crate::report::Report;
 use serde_json::json;
-use snowscape_core::{Grid3, GridSpec, MemoryBudget, MemoryEstimate, SolidGrid, Stage, Vec3};
+use snowscape_core::{
+    Grid3, GridSpec, MemoryBudget, MemoryEstimate, SolidGrid, Stage, Vec3, Warning,
+};
 use snowscape_render::{RenderInput, RenderObject};
 use snowscape_scene::Scene;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -76,6 +79,8 @@ pub struct RunOptions {
     pub exr: bool,
     /// A snow grid to render instead of accumulating one.
     pub snow_file: Option<PathBuf>,
+    /// Stop (exit 2) on warnings known before the snow falls.
+    pub strict: bool,
 }
 
 /// What a run prints when done.
@@ -139,18 +144,32 @@ struct Run<'a> {
     summary: Summary,
 }
 
+/// Prints warnings on stderr; with `strict`, refuses to go on if there are any.
+pub fn warn(warnings: &[Warning], strict: bool) -> Result<(), CliError> {
+    let mut err = std::io::stderr().lock();
+    for w in warnings {
+        let _ = writeln!(err, "{w}");
+    }
+    if strict && !warnings.is_empty() {
+        return Err(CliError::Strict(warnings.len()));
+    }
+    Ok(())
+}
+
 /// Runs the stages of `opts` on `scene`, writing every file into `opts.out`.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
-    check_memory(scene, &opts.stages, opts.budget)?;
-    std::fs::create_dir_all(&opts.out).map_err(CliError::write(&opts.out))?;
     let mut run = Run {
         scene,
         opts,
         report: Report::new(scene, opts.seed),
         summary: Summary::default(),
     };
+    run.warn(scene.warnings())?;
+    check_memory(scene, &opts.stages, opts.budget)?;
+    std::fs::create_dir_all(&opts.out).map_err(CliError::write(&opts.out))?;
 
     let solid = run.voxelize()?;
+    run.warn(scene.voxel_warnings(&solid.object_voxels(scene.objects.len())))?;
     let snow = match &opts.snow_file {
         Some(file) => Some(read_snow(file, &scene.domain, &solid)?),
         None if opts.stages.contains(Stage::Accumulate) => Some(run.accumulate(&solid)?),
@@ -167,6 +186,16 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
 }
 
 impl Run<'_> {
+    /// Prints and records warnings; `--strict` stops on those known before the snow falls.
+    fn warn(&mut self, warnings: Vec<Warning>) -> Result<(), CliError> {
+        let strict = self.opts.strict && warnings.iter().any(|w| w.before_run);
+        warn(&warnings, strict)?;
+        for w in warnings {
+            self.report.warning(w);
+        }
+        Ok(())
+    }
+
     /// Stage *voxelize*: the ground and obstacles into the solid grid (`solid.npy`).
     fn voxelize(&mut self) -> Result<SolidGrid, CliError> {
         let (scene, stage) = (self.scene, Stage::Voxelize);
@@ -211,6 +240,8 @@ impl Run<'_> {
             ),
         );
         self.report.stage(stage, seconds, &acc.report);
+        // Nothing built yet removes snow (melt is to come), so all of `depth` should lie.
+        self.warn(acc.report.warnings(params.depth))?;
         Ok(acc.snow)
     }
 

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 use serde_json::{Map, Value, json};
-use snowscape_core::Stage;
+use snowscape_core::{Stage, Warning};
 use snowscape_scene::Scene;
 use std::path::Path;
 
@@ -15,6 +15,7 @@ pub struct Report {
     seed: u64,
     grid: Value,
     stages: Map<String, Value>,
+    warnings: Vec<Warning>,
 }
 
 impl Report {
@@ -31,7 +32,13 @@ impl Report {
                 "origin": d.origin.to_array(),
             }),
             stages: Map::new(),
+            warnings: Vec::new(),
         }
+    }
+
+    /// Records a warning.
+    pub fn warning(&mut self, w: Warning) {
+        self.warnings.push(w);
     }
 
     /// Records a stage's figures; `seconds` is added to them.

@@ -22,6 +22,7 @@ pub mod rng;
 pub mod solid;
 pub mod stage;
 pub mod sun;
+pub mod warning;
 
 pub use camera::Camera;
 pub use check::{Checker, Invalid};
@@ -35,3 +36,4 @@ pub use progress::{NoProgress, Progress};
 pub use solid::SolidGrid;
 pub use stage::Stage;
 pub use sun::Sun;
+pub use warning::Warning;

@@ -37,6 +37,17 @@ impl SolidGrid {
         self.labels.map(|&l| u8::from(l != Self::AIR))
     }
 
+    /// The voxels each of the scene's `objects` objects fills (`[n]` for object `n`).
+    pub fn object_voxels(&self, objects: usize) -> Vec<u64> {
+        let mut count = vec![0u64; objects];
+        for &l in self.labels.as_slice() {
+            if let Some(c) = (l as usize).checked_sub(2).and_then(|n| count.get_mut(n)) {
+                *c += 1;
+            }
+        }
+        count
+    }
+
     /// Number of solid voxels.
     pub fn solid_count(&self) -> usize {
         self.labels

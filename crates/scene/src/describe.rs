@@ -33,7 +33,7 @@ fn grouped(n: usize) -> String {
     out
 }
 
-pub(crate) fn describe(s: &Scene) -> String {
+pub(crate) fn describe(s: &Scene, voxels: Option<&[u64]>) -> String {
     let mut o = String::new();
     let d = &s.domain;
     let n = d.dims.len();
@@ -97,7 +97,7 @@ pub(crate) fn describe(s: &Scene) -> String {
         .map(|ob| ob.material.name.chars().count())
         .max()
         .unwrap_or(0);
-    for ob in &s.objects {
+    for (n, ob) in s.objects.iter().enumerate() {
         // Shape kinds with counts, in order of first appearance: "lathe ×6, capsule ×6".
         let mut kinds: Vec<(&str, usize)> = Vec::new();
         for p in &ob.parts {
@@ -124,6 +124,22 @@ pub(crate) fn describe(s: &Scene) -> String {
             ob.material.name,
             kinds.join(", ")
         );
+        // Bounds in metres and the voxels filled: the units show before a long run.
+        let b = ob.bounds();
+        let size = b.max - b.min;
+        let _ = write!(
+            o,
+            "  {:width$}  bounds [{:.3}, {:.3}, {:.3}]..[{:.3}, {:.3}, {:.3}] m ({:.3} × {:.3} × {:.3} m)",
+            "", b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z, size.x, size.y, size.z
+        );
+        match voxels.and_then(|v| v.get(n)) {
+            Some(&count) => {
+                let _ = writeln!(o, ", {} voxels", grouped(count as usize));
+            }
+            None => {
+                let _ = writeln!(o);
+            }
+        }
     }
     let dir = s.sun.direction;
     let el = dir.y.clamp(-1.0, 1.0).asin().to_degrees();

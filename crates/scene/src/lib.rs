@@ -21,6 +21,7 @@ pub mod error;
 mod load;
 pub mod schema;
 pub mod spans;
+mod warnings;
 
 pub use builtin::{builtin, builtin_names, builtins};
 pub use error::SceneError;
@@ -187,9 +188,15 @@ impl Scene {
         self.stages().contains(&stage)
     }
 
-    /// A human summary for `snowscape check`: grid, memory, ground, objects, sun, camera,
-    /// the stages that would run (several lines, no trailing newline).
+    /// A human summary for `snowscape check`: grid, memory, ground, objects (with their
+    /// bounds), sun, camera, the stages that would run (several lines, no trailing newline).
     pub fn describe(&self) -> String {
-        describe::describe(self)
+        describe::describe(self, None)
+    }
+
+    /// [`Scene::describe`] with the voxels each object fills (`voxels[n]` for object `n`,
+    /// from the solid grid).
+    pub fn describe_with_voxels(&self, voxels: &[u64]) -> String {
+        describe::describe(self, Some(voxels))
     }
 }

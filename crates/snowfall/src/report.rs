@@ -14,7 +14,7 @@ use crate::density::SnowRules;
 use crate::habit::{FlakeType, Habit};
 use crate::wind_grid::WindGrid;
 use serde::Serialize;
-use snowscape_core::{Grid3, SolidGrid};
+use snowscape_core::{Grid3, SolidGrid, Warning};
 use snowscape_params::SnowfallParams;
 
 /// Figures of one accumulation.
@@ -113,6 +113,47 @@ impl AccumulateReport {
             wind_cells: wind.map(|w| w.spec.dims.len() as u64).unwrap_or(0),
             wind_frames: wind.map(|w| w.frames.len() as u32).unwrap_or(0),
         }
+    }
+}
+
+/// More than this share of the parcels escaping is a warning.
+const ESCAPED_TOO_MANY: f64 = 0.01;
+/// Open level ground with less than this share of `depth` is a warning.
+const OPEN_DEPTH_TOO_LOW: f64 = 0.9;
+
+impl AccumulateReport {
+    /// What the figures say went wrong, for a scene that asked for `depth` metres of snow and
+    /// configures nothing that removes snow: more than 1 % of the parcels escaped, or open
+    /// level ground holds less than 90 % of `depth`.
+    pub fn warnings(&self, depth: f32) -> Vec<Warning> {
+        let mut w = Vec::new();
+        let launched = self.parcels_launched.max(1) as f64;
+        let share = self.parcels_escaped as f64 / launched;
+        if share > ESCAPED_TOO_MANY {
+            w.push(Warning::after_run(
+                "parcels-escaped",
+                "domain.origin",
+                format!(
+                    "{:.1} % of the snow ({} of {} parcels) fell out of the domain instead of                      settling: through the bottom where no ground is under it (`[ground] none`),                      or carried up and out by the wind; put ground under the domain or calm the                      wind's updrafts (`snowfall.vortex`, `snowfall.turbulence`)",
+                    100.0 * share,
+                    self.parcels_escaped,
+                    self.parcels_launched
+                ),
+            ));
+        }
+        let target = depth as f64;
+        if self.open_columns > 0 && self.mean_depth_open_m < OPEN_DEPTH_TOO_LOW * target {
+            w.push(Warning::after_run(
+                "open-ground-thin",
+                "snowfall.depth",
+                format!(
+                    "open level ground holds {:.3} m of snow on average, {:.0} % of the {target} m                      asked for (`snowfall.depth`), though nothing in the scene removes snow;                      snow went elsewhere (escaped, or blown into drifts): see parcels_escaped                      in report.json",
+                    self.mean_depth_open_m,
+                    100.0 * self.mean_depth_open_m / target
+                ),
+            ));
+        }
+        w
     }
 }
 
