@@ -4,6 +4,7 @@
 mod architecture;
 mod bad_scenes;
 mod cli;
+mod floor;
 mod keys;
 mod util;
 mod warnings;

@@ -162,7 +162,7 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
     refuse_melt(&doc, &mut p);
     let name = build_name(&doc, &ctx, &mut p);
     let seed = doc.seed.unwrap_or(1);
-    let (domain, domain_size) = build_domain(&doc.domain, &mut p);
+    let (domain, domain_size) = build_domain(&doc.domain, doc.ground.as_ref(), &mut p);
     let materials = build_materials(&doc.materials, &mut p);
     let (ground, ground_material) = build_ground(
         doc.ground.as_ref().unwrap_or(&GroundDoc::default()),
@@ -172,6 +172,7 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
         &ctx,
         &mut p,
     );
+    refuse_ground_below(&ground, &domain, &ctx, &mut p);
     let (objects, part_paths) = build_objects(&doc.object, &materials, &ctx, &mut p);
     check_stage_tables(&doc, &mut p);
     let sun = build_sun(doc.sun.as_ref(), &mut p);
@@ -222,6 +223,42 @@ fn refuse_melt(doc: &SceneDoc, p: &mut Problems) {
             "melt",
             "the melt stage is not available in this version, so a [melt] table would be ignored",
             "remove the [melt] table (and its [[melt.heat]] entries)",
+        );
+    }
+}
+
+/// Refuses a ground that lies entirely below the domain, more than a voxel under its floor:
+/// snow would have nothing to settle on. (Ground at or just under the floor is fine: the
+/// floor's bottom layer stands for it.)
+fn refuse_ground_below(ground: &Ground, domain: &GridSpec, ctx: &Ctx, p: &mut Problems) {
+    let b = domain.bounds();
+    let highest = match ground {
+        Ground::None => return,
+        Ground::Plane { .. } => [
+            (b.min.x, b.min.z),
+            (b.max.x, b.min.z),
+            (b.min.x, b.max.z),
+            (b.max.x, b.max.z),
+        ]
+        .iter()
+        .map(|&(x, z)| ground.height_at(x, z))
+        .fold(f32::NEG_INFINITY, f32::max),
+        Ground::HeightField(hf) => hf.heights.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+    };
+    if highest.is_finite() && highest < b.min.y - domain.voxel {
+        let key = if ctx.spans.contains("domain.origin") {
+            "domain.origin"
+        } else {
+            "ground"
+        };
+        p.add_help(
+            key,
+            format!(
+                "{key}: the ground (highest point y = {highest} m) lies entirely below the domain \
+                 (floor at y = {} m, domain.origin), so snow would fall through it",
+                b.min.y
+            ),
+            "lower domain.origin's y to the ground's height or below it, or raise ground.height",
         );
     }
 }
@@ -500,7 +537,14 @@ fn load_mesh(m: &MeshRef, path: &str, ctx: &Ctx, p: &mut Problems) -> Option<Mes
     }
 }
 
-fn build_domain(d: &DomainDoc, p: &mut Problems) -> (GridSpec, Vec3) {
+/// Voxel layers of air the default domain leaves below the ground's reference height, so a
+/// scene without `domain.origin` has its ground inside the grid, not on its floor.
+pub(crate) const DEFAULT_LAYERS_BELOW_GROUND: f32 = 2.0;
+
+/// `[domain]`: the grid. Without `origin` the domain is centred on x = z = 0 with its floor
+/// [`DEFAULT_LAYERS_BELOW_GROUND`] voxels below the ground's reference height (the plane's
+/// `height`, the height field's `base`, else 0).
+fn build_domain(d: &DomainDoc, ground: Option<&GroundDoc>, p: &mut Problems) -> (GridSpec, Vec3) {
     let mut c = Checker::new();
     c.within("domain", |c| {
         for (n, s) in d.size.to_array().iter().enumerate() {
@@ -513,17 +557,31 @@ fn build_domain(d: &DomainDoc, p: &mut Problems) -> (GridSpec, Vec3) {
     let size_ok = c.is_ok();
     p.take(c);
     let size = if size_ok { d.size } else { Vec3::ONE };
+    let h = d
+        .voxel
+        .unwrap_or(size.max_element() / DEFAULT_VOXELS_ALONG_LONGEST);
+    let ground_y = match ground {
+        Some(g) if g.none == Some(true) => 0.0,
+        Some(g) => match &g.heightfield {
+            Some(hf) => hf.base.unwrap_or(0.0),
+            None => g.height.unwrap_or(0.0),
+        },
+        None => 0.0,
+    };
+    let usable_h = h.is_finite() && h > 0.0 && h < size.min_element();
+    let below = if ground.is_some_and(|g| g.none == Some(true)) || !usable_h {
+        0.0
+    } else {
+        DEFAULT_LAYERS_BELOW_GROUND * h
+    };
     let origin = d
         .origin
-        .unwrap_or(Vec3::new(-0.5 * size.x, 0.0, -0.5 * size.z));
+        .unwrap_or(Vec3::new(-0.5 * size.x, ground_y - below, -0.5 * size.z));
     let origin = if origin.is_finite() {
         origin
     } else {
         Vec3::ZERO
     };
-    let h = d
-        .voxel
-        .unwrap_or(size.max_element() / DEFAULT_VOXELS_ALONG_LONGEST);
 
     let fallback = GridSpec::from_domain(origin, size, size.max_element() / 16.0);
     if !(h.is_finite() && h > 0.0) {

@@ -114,7 +114,8 @@ fn defaults_fill_everything_that_has_one() {
     let s = ok("[domain]\nsize = [2.0, 1.0, 4.0]\n");
     assert_eq!(s.seed, 1);
     assert_eq!(s.name, "scene");
-    assert_eq!(s.domain.origin, Vec3::new(-1.0, 0.0, -2.0));
+    // Centred on x = z = 0, the floor two voxels below the ground at 0 (air under it).
+    assert_eq!(s.domain.origin, Vec3::new(-1.0, -2.0 * 4.0 / 256.0, -2.0));
     assert!((s.domain.voxel - 4.0 / 256.0).abs() < 1e-7);
     assert_eq!(s.domain.dims.nz, 256);
     assert!(matches!(s.ground, Ground::Plane { height: 0.0, .. }));

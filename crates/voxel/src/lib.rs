@@ -1,7 +1,9 @@
 //! Voxelize a scene's ground and obstacles into the labelled solid grid.
 //!
 //! Promise: [`voxelize`] labels voxel `(i, j, k)` by its centre `spec.center(i, j, k)`:
-//! [`SolidGrid::GROUND`] when the centre lies strictly below the ground surface, and
+//! [`SolidGrid::GROUND`] when the centre lies strictly below the ground surface or the voxel
+//! is in the bottom layer (`j = 0`) and there is ground (the floor stands for ground that
+//! lies at or below it, so snow never falls out through a floor with ground under it), and
 //! `SolidGrid::object_label(n)` when it lies inside object `n` (exact centre-in-shape tests;
 //! meshes by the generalized winding number ≥ 0.5). Objects overwrite the ground, and on
 //! overlap the **later** object in the list wins. Each part only visits the voxels inside
@@ -65,7 +67,7 @@ pub fn voxelize(
     }
 }
 
-/// Labels the voxels of slab `i` whose centres lie below the ground.
+/// Labels the voxels of slab `i` whose centres lie below the ground, and the bottom layer.
 fn fill_ground_slab(ground: &Ground, spec: &GridSpec, i: usize, out: &mut [u16]) {
     if matches!(ground, Ground::None) {
         return;
@@ -74,6 +76,11 @@ fn fill_ground_slab(ground: &Ground, spec: &GridSpec, i: usize, out: &mut [u16])
     for k in 0..nz {
         let c = spec.center(i, 0, k);
         let top = ground.height_at(c.x, c.z);
+        // The floor is ground where the ground lies on or below it (at most one voxel
+        // higher than the true ground there; the default domain leaves room below).
+        if ny > 0 {
+            out[k] = SolidGrid::GROUND;
+        }
         for j in 0..ny {
             if spec.center(i, j, k).y < top {
                 out[j * nz + k] = SolidGrid::GROUND;
