@@ -319,13 +319,7 @@ fn flatten(b: &BuildNode, mesh: &TriMesh, nodes: &mut Vec<Node>, tris: &mut Vec<
                 count_axis: prims.len() as u32,
             });
             for &t in prims {
-                let [a, b, c] = mesh.corners(t as usize);
-                tris.push(Tri {
-                    v0: a,
-                    e1: b - a,
-                    e2: c - a,
-                    id: t,
-                });
+                tris.push(Tri::of(mesh, t));
             }
         }
         BuildNode::Inner { bounds, axis, kids } => {
@@ -351,13 +345,7 @@ mod tests {
     fn brute(mesh: &TriMesh, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         for t in 0..mesh.len() {
-            let [a, b, c] = mesh.corners(t);
-            let tri = Tri {
-                v0: a,
-                e1: b - a,
-                e2: c - a,
-                id: t as u32,
-            };
+            let tri = Tri::of(mesh, t as u32);
             if let Some((th, u, v)) = tri.intersect(ray, t_min, best.map_or(t_max, |h| h.t)) {
                 best = Some(Hit {
                     t: th,

@@ -5,30 +5,38 @@
 use glam::Vec3;
 use snowscape_core::{Ray, TriMesh};
 
-/// A triangle as first corner plus two edge vectors, with its index in the mesh.
+/// A triangle as first corner plus two edge vectors, with its index in the mesh. Made by
+/// [`Tri::new`] (or [`Tri::of`]), the one place its edges are computed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tri {
     /// Corner 0.
-    pub v0: Vec3,
+    v0: Vec3,
     /// Corner 1 − corner 0.
-    pub e1: Vec3,
+    e1: Vec3,
     /// Corner 2 − corner 0.
-    pub e2: Vec3,
+    e2: Vec3,
     /// Index of the triangle in its mesh.
     pub id: u32,
 }
 
 impl Tri {
-    /// Triangle `id` of `mesh`.
+    /// The triangle with corners `a`, `b`, `c` (in the mesh's order) and index `id` in its
+    /// mesh, prepared for [`Tri::intersect`]: corner `a` and the edges `b − a`, `c − a`.
     #[inline]
-    pub fn of(mesh: &TriMesh, id: u32) -> Tri {
-        let [a, b, c] = mesh.corners(id as usize);
+    pub fn new(a: Vec3, b: Vec3, c: Vec3, id: u32) -> Tri {
         Tri {
             v0: a,
             e1: b - a,
             e2: c - a,
             id,
         }
+    }
+
+    /// Triangle `id` of `mesh`.
+    #[inline]
+    pub fn of(mesh: &TriMesh, id: u32) -> Tri {
+        let [a, b, c] = mesh.corners(id as usize);
+        Tri::new(a, b, c, id)
     }
 
     /// Möller–Trumbore (1997) with inclusive edges, so a ray through a shared edge hits:

@@ -58,7 +58,30 @@ impl LatticeGrid {
     /// Buckets `mesh` into cubic cells of edge `h` whose corners lie on the lattice through
     /// `anchor` (for marching tetrahedra on a grid spec: `spec.origin + 0.5 h`, a voxel centre).
     pub fn build(mesh: &TriMesh, anchor: Vec3, h: f32) -> Self {
-        let empty = Self {
+        let Some(cells) = CellBox::around(mesh, anchor, h) else {
+            return Self::empty(anchor, h);
+        };
+        let refs = cell_references(mesh, &cells, h);
+        let (m_start, by_macro) = sort_by_macro(refs, cells.n_macro());
+        let (slot, blocks) = macro_slots(&m_start);
+        let (starts, order) = sort_by_cell(by_macro, &blocks);
+        let skip = chebyshev_distance(&slot, cells.mdims);
+        let tris = copy_triangles(mesh, &order);
+        Self {
+            origin: cells.origin,
+            h,
+            dims: cells.dims,
+            mdims: cells.mdims,
+            slot,
+            skip,
+            starts,
+            tris,
+        }
+    }
+
+    /// The grid without cells (no ray hits anything).
+    fn empty(anchor: Vec3, h: f32) -> Self {
+        Self {
             origin: anchor,
             h: h.max(f32::MIN_POSITIVE),
             dims: [0; 3],
@@ -67,162 +90,6 @@ impl LatticeGrid {
             skip: Vec::new(),
             starts: Vec::new(),
             tris: Vec::new(),
-        };
-        let b = mesh
-            .positions
-            .par_chunks(1 << 14)
-            .map(|c| snowscape_core::Aabb::from_points(c.iter().copied()))
-            .reduce(|| snowscape_core::Aabb::EMPTY, snowscape_core::Aabb::union);
-        if mesh.triangles.is_empty() || b.is_empty() || !(h.is_finite() && h > 0.0) {
-            return empty;
-        }
-        // The cell box: the mesh's bounds snapped outward to the lattice.
-        let lo = ((b.min - anchor) / h).floor() - Vec3::ONE;
-        let hi = ((b.max - anchor) / h).floor() + Vec3::splat(2.0);
-        let n = hi - lo;
-        if !n.is_finite() || n.max_element() > MAX_CELLS_PER_AXIS as f32 {
-            return empty;
-        }
-        let origin = anchor + lo * h;
-        let dims = [n.x as i32, n.y as i32, n.z as i32];
-        let mdims = dims.map(|d| (d + MACRO - 1) / MACRO);
-        let inv_h = 1.0 / h;
-        let clampc = |c: Vec3| -> [i32; 3] {
-            [
-                floor_i(c.x).clamp(0, dims[0] - 1),
-                floor_i(c.y).clamp(0, dims[1] - 1),
-                floor_i(c.z).clamp(0, dims[2] - 1),
-            ]
-        };
-        // Cell coordinates are ≥ 0, so the macro / local split is a shift and a mask.
-        const _: () = assert!(MACRO == 4);
-        let key = |c: [i32; 3]| -> u64 {
-            let m = c.map(|v| (v >> 2) as u64);
-            let l = c.map(|v| (v & 3) as u64);
-            let macro_id = (m[0] * mdims[1] as u64 + m[1]) * mdims[2] as u64 + m[2];
-            macro_id * MACRO_CELLS as u64 + ((l[0] * 4 + l[1]) * 4 + l[2])
-        };
-        // (cell key, triangle) for every cell a triangle's box overlaps (shrunk by a hair so
-        // a triangle on a cell face stays in one cell), in triangle order.
-        let eps = 1e-4;
-        let per_tri: Vec<Vec<(u64, u32)>> = mesh
-            .triangles
-            .par_chunks(4096)
-            .enumerate()
-            .map(|(chunk, tris)| {
-                let mut out = Vec::with_capacity(tris.len());
-                for (i, t) in tris.iter().enumerate() {
-                    let id = (chunk * 4096 + i) as u32;
-                    let [a, bb, c] = t.map(|v| mesh.positions[v as usize]);
-                    let tmin = (a.min(bb).min(c) - origin) * inv_h + Vec3::splat(eps);
-                    let tmax = (a.max(bb).max(c) - origin) * inv_h - Vec3::splat(eps);
-                    if !(tmin.is_finite() && tmax.is_finite()) {
-                        continue;
-                    }
-                    let c0 = clampc(tmin.min(tmax));
-                    let c1 = clampc(tmax.max(tmin));
-                    if c0 == c1 {
-                        out.push((key(c0), id));
-                        continue;
-                    }
-                    for x in c0[0]..=c1[0] {
-                        for y in c0[1]..=c1[1] {
-                            for z in c0[2]..=c1[2] {
-                                out.push((key([x, y, z]), id));
-                            }
-                        }
-                    }
-                }
-                out
-            })
-            .collect();
-        let refs: Vec<(u64, u32)> = per_tri.concat();
-        // A stable counting sort by macro cell, then by cell within each macro cell: the
-        // references end in (cell key, triangle) order, as a full sort would leave them.
-        let n_macro = mdims.iter().map(|&d| d as usize).product::<usize>();
-        let mut m_start = vec![0u32; n_macro + 1];
-        for r in &refs {
-            m_start[(r.0 / MACRO_CELLS as u64) as usize + 1] += 1;
-        }
-        for m in 0..n_macro {
-            m_start[m + 1] += m_start[m];
-        }
-        let mut by_macro = vec![(0u8, 0u32); refs.len()];
-        {
-            let mut fill = m_start.clone();
-            for &(k, id) in &refs {
-                let m = (k / MACRO_CELLS as u64) as usize;
-                by_macro[fill[m] as usize] = ((k % MACRO_CELLS as u64) as u8, id);
-                fill[m] += 1;
-            }
-        }
-        drop(refs);
-        // Macro table and per-macro cell offsets; each occupied macro cell's references are
-        // then counted into its cells (in triangle order), independently of the others.
-        let mut slot = vec![EMPTY; n_macro];
-        let mut blocks: Vec<(usize, usize)> = Vec::new();
-        for m in 0..n_macro {
-            let (a, b) = (m_start[m] as usize, m_start[m + 1] as usize);
-            if a < b {
-                slot[m] = blocks.len() as u32;
-                blocks.push((a, b));
-            }
-        }
-        let mut starts = vec![0u32; blocks.len() * (MACRO_CELLS + 1)];
-        let mut order = vec![0u32; by_macro.len()];
-        let mut parts: Vec<&mut [u32]> = Vec::with_capacity(blocks.len());
-        {
-            let mut rest = order.as_mut_slice();
-            for &(a, b) in &blocks {
-                let (part, tail) = rest.split_at_mut(b - a);
-                parts.push(part);
-                rest = tail;
-            }
-        }
-        starts
-            .par_chunks_mut(MACRO_CELLS + 1)
-            .zip(parts.into_par_iter())
-            .zip(blocks.par_iter())
-            .for_each(|((cells, part), &(a, b))| {
-                for &(local, _) in &by_macro[a..b] {
-                    cells[local as usize + 1] += 1;
-                }
-                cells[0] = a as u32;
-                for l in 0..MACRO_CELLS {
-                    cells[l + 1] += cells[l];
-                }
-                let mut fill = [0u32; MACRO_CELLS];
-                for (f, &c) in fill.iter_mut().zip(cells.iter()) {
-                    *f = c - a as u32;
-                }
-                for &(local, id) in &by_macro[a..b] {
-                    part[fill[local as usize] as usize] = id;
-                    fill[local as usize] += 1;
-                }
-            });
-        drop(by_macro);
-        let skip = chebyshev_distance(&slot, mdims);
-        let tris = order
-            .par_iter()
-            .map(|&id| {
-                let [a, b, c] = mesh.corners(id as usize);
-                Tri {
-                    v0: a,
-                    e1: b - a,
-                    e2: c - a,
-                    id,
-                }
-            })
-            .collect();
-        Self {
-            origin,
-            h,
-            dims,
-            mdims,
-            slot,
-            skip,
-            starts,
-            tris,
         }
     }
 
@@ -345,6 +212,195 @@ impl LatticeGrid {
     }
 }
 
+/// The box of cells a mesh is bucketed into, and its macro cells.
+#[derive(Clone, Copy, Debug)]
+struct CellBox {
+    /// Min corner of cell (0, 0, 0).
+    origin: Vec3,
+    /// Cells per axis.
+    dims: [i32; 3],
+    /// Macro cells per axis.
+    mdims: [i32; 3],
+}
+
+impl CellBox {
+    /// The mesh's bounds snapped outward to the lattice through `anchor` (cell edge `h`),
+    /// with a cell to spare on each side; `None` for an empty mesh, a bad `h`, or a box that
+    /// is not finite or exceeds [`MAX_CELLS_PER_AXIS`].
+    fn around(mesh: &TriMesh, anchor: Vec3, h: f32) -> Option<Self> {
+        let b = mesh
+            .positions
+            .par_chunks(1 << 14)
+            .map(|c| snowscape_core::Aabb::from_points(c.iter().copied()))
+            .reduce(|| snowscape_core::Aabb::EMPTY, snowscape_core::Aabb::union);
+        if mesh.triangles.is_empty() || b.is_empty() || !(h.is_finite() && h > 0.0) {
+            return None;
+        }
+        let lo = ((b.min - anchor) / h).floor() - Vec3::ONE;
+        let hi = ((b.max - anchor) / h).floor() + Vec3::splat(2.0);
+        let n = hi - lo;
+        if !n.is_finite() || n.max_element() > MAX_CELLS_PER_AXIS as f32 {
+            return None;
+        }
+        let dims = [n.x as i32, n.y as i32, n.z as i32];
+        Some(Self {
+            origin: anchor + lo * h,
+            dims,
+            mdims: dims.map(|d| (d + MACRO - 1) / MACRO),
+        })
+    }
+
+    /// Number of macro cells.
+    fn n_macro(&self) -> usize {
+        self.mdims.iter().map(|&d| d as usize).product::<usize>()
+    }
+
+    /// The cell at cell coordinates `c` (in cell edges from `origin`), clamped into the box.
+    #[inline]
+    fn clamp_cell(&self, c: Vec3) -> [i32; 3] {
+        let dims = self.dims;
+        [
+            floor_i(c.x).clamp(0, dims[0] - 1),
+            floor_i(c.y).clamp(0, dims[1] - 1),
+            floor_i(c.z).clamp(0, dims[2] - 1),
+        ]
+    }
+
+    /// The sort key of cell `c`: its macro cell, then its cell within that (local order x,
+    /// y, z with z fastest).
+    #[inline]
+    fn key(&self, c: [i32; 3]) -> u64 {
+        // Cell coordinates are ≥ 0, so the macro / local split is a shift and a mask.
+        const _: () = assert!(MACRO == 4);
+        let mdims = self.mdims;
+        let m = c.map(|v| (v >> 2) as u64);
+        let l = c.map(|v| (v & 3) as u64);
+        let macro_id = (m[0] * mdims[1] as u64 + m[1]) * mdims[2] as u64 + m[2];
+        macro_id * MACRO_CELLS as u64 + ((l[0] * 4 + l[1]) * 4 + l[2])
+    }
+}
+
+/// (cell key, triangle) for every cell of `cells` a triangle's box overlaps (shrunk by a
+/// hair so a triangle on a cell face stays in one cell), in triangle order.
+fn cell_references(mesh: &TriMesh, cells: &CellBox, h: f32) -> Vec<(u64, u32)> {
+    let (origin, inv_h) = (cells.origin, 1.0 / h);
+    let eps = 1e-4;
+    let per_tri: Vec<Vec<(u64, u32)>> = mesh
+        .triangles
+        .par_chunks(4096)
+        .enumerate()
+        .map(|(chunk, tris)| {
+            let mut out = Vec::with_capacity(tris.len());
+            for (i, t) in tris.iter().enumerate() {
+                let id = (chunk * 4096 + i) as u32;
+                let [a, bb, c] = t.map(|v| mesh.positions[v as usize]);
+                let tmin = (a.min(bb).min(c) - origin) * inv_h + Vec3::splat(eps);
+                let tmax = (a.max(bb).max(c) - origin) * inv_h - Vec3::splat(eps);
+                if !(tmin.is_finite() && tmax.is_finite()) {
+                    continue;
+                }
+                let c0 = cells.clamp_cell(tmin.min(tmax));
+                let c1 = cells.clamp_cell(tmax.max(tmin));
+                if c0 == c1 {
+                    out.push((cells.key(c0), id));
+                    continue;
+                }
+                for x in c0[0]..=c1[0] {
+                    for y in c0[1]..=c1[1] {
+                        for z in c0[2]..=c1[2] {
+                            out.push((cells.key([x, y, z]), id));
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    per_tri.concat()
+}
+
+/// A stable counting sort of `refs` by macro cell: the `n_macro + 1` offsets of the macro
+/// cells' runs, and the references as (local cell, triangle) in macro-cell order (in
+/// triangle order within each).
+fn sort_by_macro(refs: Vec<(u64, u32)>, n_macro: usize) -> (Vec<u32>, Vec<(u8, u32)>) {
+    let mut m_start = vec![0u32; n_macro + 1];
+    for r in &refs {
+        m_start[(r.0 / MACRO_CELLS as u64) as usize + 1] += 1;
+    }
+    for m in 0..n_macro {
+        m_start[m + 1] += m_start[m];
+    }
+    let mut by_macro = vec![(0u8, 0u32); refs.len()];
+    let mut fill = m_start.clone();
+    for &(k, id) in &refs {
+        let m = (k / MACRO_CELLS as u64) as usize;
+        by_macro[fill[m] as usize] = ((k % MACRO_CELLS as u64) as u8, id);
+        fill[m] += 1;
+    }
+    (m_start, by_macro)
+}
+
+/// The macro table from the runs' offsets: per macro cell its block number (its rank among
+/// the occupied ones) or [`EMPTY`], and per block its run `a..b` of references.
+fn macro_slots(m_start: &[u32]) -> (Vec<u32>, Vec<(usize, usize)>) {
+    let n_macro = m_start.len() - 1;
+    let mut slot = vec![EMPTY; n_macro];
+    let mut blocks: Vec<(usize, usize)> = Vec::new();
+    for m in 0..n_macro {
+        let (a, b) = (m_start[m] as usize, m_start[m + 1] as usize);
+        if a < b {
+            slot[m] = blocks.len() as u32;
+            blocks.push((a, b));
+        }
+    }
+    (slot, blocks)
+}
+
+/// Counts each block's references into its cells (in triangle order, independently of the
+/// other blocks, in parallel): per block `MACRO_CELLS + 1` offsets into the triangle order,
+/// and the triangle order itself (the triangles' ids in (cell key, triangle) order, as a
+/// full sort would leave them).
+fn sort_by_cell(by_macro: Vec<(u8, u32)>, blocks: &[(usize, usize)]) -> (Vec<u32>, Vec<u32>) {
+    let mut starts = vec![0u32; blocks.len() * (MACRO_CELLS + 1)];
+    let mut order = vec![0u32; by_macro.len()];
+    let mut parts: Vec<&mut [u32]> = Vec::with_capacity(blocks.len());
+    {
+        let mut rest = order.as_mut_slice();
+        for &(a, b) in blocks {
+            let (part, tail) = rest.split_at_mut(b - a);
+            parts.push(part);
+            rest = tail;
+        }
+    }
+    starts
+        .par_chunks_mut(MACRO_CELLS + 1)
+        .zip(parts.into_par_iter())
+        .zip(blocks.par_iter())
+        .for_each(|((cells, part), &(a, b))| {
+            for &(local, _) in &by_macro[a..b] {
+                cells[local as usize + 1] += 1;
+            }
+            cells[0] = a as u32;
+            for l in 0..MACRO_CELLS {
+                cells[l + 1] += cells[l];
+            }
+            let mut fill = [0u32; MACRO_CELLS];
+            for (f, &c) in fill.iter_mut().zip(cells.iter()) {
+                *f = c - a as u32;
+            }
+            for &(local, id) in &by_macro[a..b] {
+                part[fill[local as usize] as usize] = id;
+                fill[local as usize] += 1;
+            }
+        });
+    (starts, order)
+}
+
+/// The triangles of `order` (ids into `mesh`) copied in that order, prepared for ray tests.
+fn copy_triangles(mesh: &TriMesh, order: &[u32]) -> Vec<Tri> {
+    order.par_iter().map(|&id| Tri::of(mesh, id)).collect()
+}
+
 /// Ray parameter where the ray leaves the cube of cells `c − r ..= c + r` (cell edge `h`).
 #[inline]
 fn cube_exit(origin: Vec3, h: f32, c: [i32; 3], r: i32, ray: &Ray, inv: Vec3) -> f32 {
@@ -432,9 +488,10 @@ fn chebyshev_distance(slot: &[u32], mdims: [i32; 3]) -> Vec<u8> {
     out
 }
 
-/// `floor` as an integer without a libm call (x86-64 baseline has no rounding instruction).
+/// `floor` as an integer without a libm call (x86-64 baseline has no rounding instruction),
+/// for the cell coordinates here and the pixel spans of [`crate::primary`].
 #[inline(always)]
-fn floor_i(x: f32) -> i32 {
+pub(crate) fn floor_i(x: f32) -> i32 {
     let i = x as i32;
     i - i32::from(x < i as f32)
 }
@@ -533,13 +590,7 @@ mod tests {
     fn brute(mesh: &TriMesh, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
         let mut best: Option<f32> = None;
         for i in 0..mesh.triangles.len() {
-            let [a, b, c] = mesh.corners(i);
-            let tri = Tri {
-                v0: a,
-                e1: b - a,
-                e2: c - a,
-                id: i as u32,
-            };
+            let tri = Tri::of(mesh, i as u32);
             if let Some((t, _, _)) = tri.intersect(ray, t_min, best.unwrap_or(t_max)) {
                 best = Some(t);
             }

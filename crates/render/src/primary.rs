@@ -17,6 +17,8 @@ use rayon::prelude::*;
 use snowscape_core::{Camera, Ray, TriMesh};
 use snowscape_geometry::{Hit, Tri};
 
+use crate::lattice::floor_i;
+
 /// A clip plane's signed value at a point and the scale of its rounding error.
 type PlaneFn = fn(&View, Vec3) -> (f32, f32);
 
@@ -44,13 +46,6 @@ pub fn pixel_rays(camera: &Camera) -> Vec<Ray> {
         .into_par_iter()
         .map(|i| camera.ray((i % w) as f32 + 0.5, (i / w) as f32 + 0.5))
         .collect()
-}
-
-/// `floor` as an integer without a libm call (x86-64 baseline), saturating.
-#[inline(always)]
-fn floor_i(x: f32) -> i32 {
-    let i = x as i32;
-    i - i32::from(x < i as f32)
 }
 
 /// The camera as the projection sees it.
@@ -180,12 +175,7 @@ pub fn primary_hits(mesh: &TriMesh, camera: &Camera, rays: &[Ray]) -> Option<Vec
                 let id = (c * chunk + i) as u32;
                 let tri = || {
                     let [a, b, cc] = t.map(|v| mesh.positions[v as usize]);
-                    Tri {
-                        v0: a,
-                        e1: b - a,
-                        e2: cc - a,
-                        id,
-                    }
+                    Tri::new(a, b, cc, id)
                 };
                 let mut test = |tri: &Tri, y: i32, x0: i32, x1: i32| {
                     for x in x0..=x1 {

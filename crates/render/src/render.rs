@@ -1,11 +1,13 @@
 //! The entry point: snow grid, obstacles, camera and sun in; picture(s), the rendered snow
 //! mesh and statistics out.
 //!
-//! Stages, each timed in [`RenderStats`]: check the inputs; blur the snow ∪ solid field and
-//! extract the snow's surface ([`crate::cover`], seed 6.2) and build the surround
-//! ([`crate::surround`]); bucket the snow mesh and build the obstacles' BVH; in full mode make
-//! the 1/f noise, the ice grains and the sun-transmittance grid; trace the film; scale by the
-//! exposure.
+//! [`render`] is the stage's pipeline: check the inputs; then, each step timed in
+//! [`RenderStats`], in two branches at once, blur the snow ∪ solid field and extract its
+//! surface ([`crate::cover`], seed 6.2) beside what does not depend on that surface (the
+//! surround, [`crate::surround`], the obstacles' and surround's BVHs, the sky-visibility grid,
+//! the ice grains and, unless in polygon mode, the 1/f noise); in two more, cut the snow's
+//! part out of the surface and bucket it in its lattice grid beside, unless in polygon mode,
+//! the sun-transmittance grid; trace the film; scale by the exposure.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -15,8 +17,9 @@ use snowscape_core::{
 };
 use std::time::Instant;
 
+use crate::cover::RawCover;
 use crate::error::RenderError;
-use crate::film::render_film;
+use crate::film::{Film, render_film};
 use crate::grain::Grains;
 use crate::integrator::{Integrator, Terms};
 use crate::lattice::LatticeGrid;
@@ -105,7 +108,8 @@ pub struct RenderOutput {
     pub stats: RenderStats,
 }
 
-/// What the second branch of the first stage builds (see [`render`]).
+/// What the second branch of the first stage builds (see [`render`]): everything that does
+/// not depend on the snow's surface.
 struct Side<'a> {
     surround_triangles: usize,
     surround_depth: f32,
@@ -120,9 +124,75 @@ struct Side<'a> {
     texture_seconds: f64,
 }
 
+impl<'a> Side<'a> {
+    /// The surround, the obstacles' and surround's BVHs, the sky-visibility cells, the ice
+    /// grains, the 1/f noise (unless in polygon mode) and where snow is near, each timed.
+    fn build(input: &RenderInput<'a>) -> Self {
+        let t0 = Instant::now();
+        let (surround, surround_depth) = surround(input);
+        let surround_triangles = surround.len();
+        let surround_seconds = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let obstacles = obstacles(input, surround);
+        let obstacle_seconds = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let sky_vis = sky_visibility(input);
+        let cells_seconds = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let grains = Grains::new(input.params, input.seed).map_err(RenderError::from);
+        let noise = (input.params.mode != RenderMode::Polygon).then(|| noise_volume(input));
+        let snow_near = SnowNear::new(input.snow);
+        Side {
+            surround_triangles,
+            surround_depth,
+            surround_seconds,
+            obstacles,
+            obstacle_seconds,
+            sky_vis,
+            cells_seconds,
+            grains,
+            noise,
+            snow_near,
+            texture_seconds: t0.elapsed().as_secs_f64(),
+        }
+    }
+}
+
+/// The snow's part of the surface and its lattice grid (the first branch of the second
+/// stage, see [`render`]).
+struct SnowSurface {
+    mesh: TriMesh,
+    grid: LatticeGrid,
+    cut_seconds: f64,
+    lattice_seconds: f64,
+}
+
+impl SnowSurface {
+    /// Cuts the snow's triangles (`keep`) out of the whole iso-surface `mesh` of the field on
+    /// `f_spec`, and buckets them in the lattice grid of the field's voxel centres.
+    fn build(mesh: TriMesh, keep: Option<&[bool]>, f_spec: &GridSpec) -> Self {
+        let t0 = Instant::now();
+        let mesh = crate::cover::snow_part(mesh, keep);
+        let cut_seconds = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let grid = LatticeGrid::build(
+            &mesh,
+            f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
+            f_spec.voxel,
+        );
+        SnowSurface {
+            mesh,
+            grid,
+            cut_seconds,
+            lattice_seconds: t0.elapsed().as_secs_f64(),
+        }
+    }
+}
+
 /// Most cells of the transmittance grid (64 MiB of f32); larger snow grids get coarser cells.
 const MAX_TRANSMITTANCE_CELLS: usize = 1 << 24;
 
+/// The first invalid entry of the `[render]` table, as an error.
 fn first_invalid(params: &RenderParams) -> Result<(), RenderError> {
     let mut c = Checker::new();
     params.check(&mut c);
@@ -236,10 +306,99 @@ impl SnowNear {
 /// Renders the snow scene by equation (26) (see the crate documentation).
 pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutput, RenderError> {
     let p = input.params;
-    let spec = input.spec;
+    let sun_dir = check_input(input)?;
 
-    // Check the inputs.
-    first_invalid(p)?;
+    // Two branches at once (one is mostly serial, so the other fills the idle core):
+    // (a) the snow ∪ solid field, blur and the snow's surface (seed 6.2 steps 1-4);
+    // (b) what does not depend on that surface (`Side`).
+    let ((cover, cover_seconds), side) = rayon::join(|| raw_cover(input), || Side::build(input));
+    let cover = cover?;
+    let mesh_bounds = cover.kept_bounds();
+    let has_mesh = mesh_bounds.min.x <= mesh_bounds.max.x;
+    let grains = side.grains?;
+    let noise = side.noise.transpose()?;
+    let want_volume = noise.is_some() && has_mesh;
+    let noise = noise.filter(|_| want_volume);
+
+    // Two more at once: (a) the snow's part cut out of the surface, and the snow mesh in its
+    // lattice grid; (b) the transmittance toward the sun (unless in polygon mode).
+    let f_spec = cover.spec;
+    let blurred = &cover.field;
+    let (snow, trans) = rayon::join(
+        || SnowSurface::build(cover.mesh, cover.keep.as_deref(), &f_spec),
+        || {
+            let noise = noise.as_ref()?;
+            Some(sun_transmittance(
+                input,
+                sun_dir,
+                blurred,
+                &f_spec,
+                noise,
+                mesh_bounds,
+                &side.snow_near,
+            ))
+        },
+    );
+    let (trans, trans_seconds) = trans.unzip();
+    let world = World::from_parts(&snow.mesh, snow.grid, side.obstacles);
+
+    // Trace. The sky visibility (ambient occlusion) and the obstacles' shadows in the
+    // transmittance grid are computed as the trace reads their cells.
+    let t0 = Instant::now();
+    let sky = Sky::clear(sun_dir);
+    let terms = terms(input, &sky, want_volume);
+    let integ = Integrator {
+        world: &world,
+        sky,
+        noise: noise.as_ref(),
+        trans: trans.as_ref(),
+        field: want_volume.then_some((blurred, f_spec)),
+        grains: &grains,
+        sky_vis: Some(&side.sky_vis),
+        terms,
+    };
+    let film = render_film(
+        &integ,
+        &input.camera,
+        p.samples,
+        p.exposure,
+        input.seed,
+        progress,
+    );
+    let trace_seconds = t0.elapsed().as_secs_f64();
+    drop(world);
+
+    let stats = RenderStats {
+        width: input.camera.width,
+        height: input.camera.height,
+        triangles: snow.mesh.len(),
+        surround_triangles: side.surround_triangles,
+        surround_depth: side.surround_depth,
+        mode: p.mode,
+        surface_seconds: cover_seconds + snow.cut_seconds + side.surround_seconds,
+        bvh_seconds: snow.lattice_seconds + side.obstacle_seconds,
+        sky_visibility_seconds: side.cells_seconds,
+        volume_setup_seconds: trans_seconds.map_or(0.0, |secs| side.texture_seconds + secs),
+        trace_seconds,
+        camera_rays: film.rays,
+        refined_pixels: film.refined,
+        transmittance_cells: trans.as_ref().map_or(0, |t| t.spec.dims.len()),
+    };
+    let (image, polygon_image) = expose(film, input);
+    progress.set(1.0);
+    Ok(RenderOutput {
+        image,
+        polygon_image,
+        snow_mesh: snow.mesh,
+        stats,
+    })
+}
+
+/// Checks the inputs: the `[render]` table, the camera, the snow grid against its spec, the
+/// spec and the sun. Returns the unit direction toward the sun.
+fn check_input(input: &RenderInput) -> Result<Vec3, RenderError> {
+    let spec = input.spec;
+    first_invalid(input.params)?;
     if input.camera.is_degenerate() {
         return Err(RenderError::Camera);
     }
@@ -259,179 +418,127 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
     if !(sun_dir.is_finite() && sun_dir.length() > 1e-6) {
         return Err(RenderError::Sun(sun_dir.to_array()));
     }
-    let sun_dir = sun_dir.normalize();
-    let mut stats = RenderStats {
-        width: input.camera.width,
-        height: input.camera.height,
-        mode: p.mode,
-        ..Default::default()
-    };
+    Ok(sun_dir.normalize())
+}
 
-    // Two branches at once (one is mostly serial, so the other fills the idle core):
-    // (a) the snow ∪ solid field, blur and the snow's surface (seed 6.2 steps 1-4);
-    // (b) what does not depend on that surface: the surround, the obstacles' and surround's
-    //     BVHs, the sky-visibility cells, the ice grains and the 1/f noise.
-    let sv_cell = (6.0 * spec.voxel).max(spec.size().max_element() / 48.0);
-    let noise_wanted = p.mode != RenderMode::Polygon;
-    let (cover, side) = rayon::join(
-        || {
-            let t0 = Instant::now();
-            let c = crate::cover::snow_cover_raw(
-                input.snow,
-                input.solid,
-                &spec,
-                p.blur_passes,
-                p.threshold,
-            );
-            (c, t0.elapsed().as_secs_f64())
-        },
-        || {
-            let t0 = Instant::now();
-            let (surround, depth) = match input.ground {
-                Some(g) => {
-                    let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
-                    let d =
-                        crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
-                    let reach = 50.0 * spec.size().max_element();
-                    (
-                        crate::surround::surround_mesh(g, &spec, &depths, d, reach),
-                        d,
-                    )
-                }
-                None => (TriMesh::default(), 0.0),
-            };
-            let surround_triangles = surround.len();
-            let surround_seconds = t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            let b = spec.bounds();
-            let hole = (Vec2::new(b.min.x, b.min.z), Vec2::new(b.max.x, b.max.z));
-            let settled = crate::surround::blend_length(&spec) + 4.0 * spec.voxel;
-            let obstacles = Obstacles::new(input.objects, surround, Some((hole, settled)));
-            let obstacle_seconds = t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            // Cells near a surface: matter (snow over half full, or solid) beside air.
-            let d = spec.dims;
-            let matter_row = |i: usize, j: usize, row: &mut [u8]| {
-                let at = (i * d.ny + j) * d.nz;
-                let snow = &input.snow.as_slice()[at..at + d.nz];
-                match input.solid {
-                    Some(s) => {
-                        let lab = &s.labels.as_slice()[at..at + d.nz];
-                        for ((m, &v), &l) in row.iter_mut().zip(snow).zip(lab) {
-                            *m = u8::from(v > 0.5) | u8::from(l != snowscape_core::SolidGrid::AIR);
-                        }
-                    }
-                    None => {
-                        for (m, &v) in row.iter_mut().zip(snow) {
-                            *m = u8::from(v > 0.5);
-                        }
-                    }
-                }
-            };
-            let cells = crate::skyvis::surface_cells(&spec, sv_cell, matter_row);
-            let sky_vis =
-                crate::skyvis::SkyVisibility::new(&spec, sv_cell, 16.0 * sv_cell, |i, j, k| {
-                    *cells.get(i, j, k)
-                });
-            let cells_seconds = t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            let grains = Grains::new(p, input.seed).map_err(RenderError::from);
-            let noise = noise_wanted.then(|| {
-                let tex = snowscape_texture::NoiseTexture::generate(
-                    p.noise_size as usize,
-                    p.beta,
-                    snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
-                )?;
-                let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)?;
-                Ok::<_, RenderError>(NoiseVolume::from_tiled(&tiled))
-            });
-            let snow_near = SnowNear::new(input.snow);
-            Side {
-                surround_triangles,
-                surround_depth: depth,
-                surround_seconds,
-                obstacles,
-                obstacle_seconds,
-                sky_vis,
-                cells_seconds,
-                grains,
-                noise,
-                snow_near,
-                texture_seconds: t0.elapsed().as_secs_f64(),
-            }
-        },
-    );
-    let (cover, cover_seconds) = cover;
-    let cover = cover?;
-    let mesh_bounds = cover.kept_bounds();
-    let has_mesh = mesh_bounds.min.x <= mesh_bounds.max.x;
-    stats.surround_triangles = side.surround_triangles;
-    stats.surround_depth = side.surround_depth;
-    let grains = side.grains?;
-    let noise = side.noise.transpose()?;
-    let want_volume = noise.is_some() && has_mesh;
-    let noise = noise.filter(|_| want_volume);
-
-    // Two more at once: (a) the snow's part cut out of the surface, and the snow mesh in its
-    // lattice grid; (b) the transmittance toward the sun (the obstacles' shadows in it are
-    // found as the trace reads its cells).
-    let obstacles = side.obstacles;
-    let snow_near = &side.snow_near;
-    let f_spec = cover.spec;
-    let blurred = &cover.field;
-    let ((cover_out, snow_grid, cut_seconds, lattice_seconds), trans) = rayon::join(
-        || {
-            let t0 = Instant::now();
-            let mesh = crate::cover::snow_part(cover.mesh, cover.keep.as_deref());
-            let cut_seconds = t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            let g = LatticeGrid::build(
-                &mesh,
-                f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
-                f_spec.voxel,
-            );
-            (mesh, g, cut_seconds, t0.elapsed().as_secs_f64())
-        },
-        || {
-            let t0 = Instant::now();
-            let noise = noise.as_ref()?;
-            let t_spec = transmittance_spec(mesh_bounds, &f_spec, p.max_depth);
-            let (gamma, thr) = (p.gamma, p.threshold);
-            let sigma_t = |x: Vec3| {
-                let snow = snow_fraction(trilinear(blurred, &f_spec, x), thr);
-                if snow > 0.0 {
-                    gamma * snow * noise.sample(x).0.max(0.0)
-                } else {
-                    0.0
-                }
-            };
-            let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
-            // Obstacle shadows, where light can still reach and there is snow nearby.
-            // (Their shadow rays are cast as the trace reads the cells.)
-            trans.defer_visibility(|t, x| t > 1e-3 && snow_near.at(&spec, x));
-            Some((trans, t0.elapsed().as_secs_f64()))
-        },
-    );
-    let snow_mesh = cover_out;
-    stats.triangles = snow_mesh.len();
-    stats.surface_seconds = cover_seconds + cut_seconds + side.surround_seconds;
-    stats.bvh_seconds = lattice_seconds + side.obstacle_seconds;
-    let trans = trans.map(|(t, secs)| {
-        stats.transmittance_cells = t.spec.dims.len();
-        stats.volume_setup_seconds = side.texture_seconds + secs;
-        t
-    });
-    let world = World::from_parts(&snow_mesh, snow_grid, obstacles);
-
-    // Sky visibility near surfaces (ambient occlusion): its cells are computed as the trace
-    // reads them.
-    let sky_vis = side.sky_vis;
-    stats.sky_visibility_seconds = side.cells_seconds;
-
-    // Trace.
+/// The snow ∪ solid field, blurred, and its whole iso-surface with the snow's triangles
+/// marked ([`crate::cover::snow_cover_raw`]), and the seconds it took.
+fn raw_cover(input: &RenderInput) -> (Result<RawCover, RenderError>, f64) {
     let t0 = Instant::now();
-    let sky = Sky::clear(sun_dir);
-    let terms = Terms {
+    let p = input.params;
+    let c = crate::cover::snow_cover_raw(
+        input.snow,
+        input.solid,
+        &input.spec,
+        p.blur_passes,
+        p.threshold,
+    );
+    (c, t0.elapsed().as_secs_f64())
+}
+
+/// The surround (the snow on the ground outside the domain, [`crate::surround`]) and its
+/// depth; none without a ground.
+fn surround(input: &RenderInput) -> (TriMesh, f32) {
+    let spec = input.spec;
+    match input.ground {
+        Some(g) => {
+            let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
+            let d = crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
+            let reach = 50.0 * spec.size().max_element();
+            (
+                crate::surround::surround_mesh(g, &spec, &depths, d, reach),
+                d,
+            )
+        }
+        None => (TriMesh::default(), 0.0),
+    }
+}
+
+/// The obstacles and the surround with their BVHs; rays that keep away from the domain's
+/// settled edge skip the surround's.
+fn obstacles<'a>(input: &RenderInput<'a>, surround: TriMesh) -> Obstacles<'a> {
+    let spec = input.spec;
+    let b = spec.bounds();
+    let hole = (Vec2::new(b.min.x, b.min.z), Vec2::new(b.max.x, b.max.z));
+    let settled = crate::surround::blend_length(&spec) + 4.0 * spec.voxel;
+    Obstacles::new(input.objects, surround, Some((hole, settled)))
+}
+
+/// The sky-visibility grid (ambient occlusion), with the cells near a surface (matter: snow
+/// over half full, or solid, beside air) still to compute.
+fn sky_visibility(input: &RenderInput) -> crate::skyvis::SkyVisibility {
+    let spec = input.spec;
+    let sv_cell = (6.0 * spec.voxel).max(spec.size().max_element() / 48.0);
+    let d = spec.dims;
+    let matter_row = |i: usize, j: usize, row: &mut [u8]| {
+        let at = (i * d.ny + j) * d.nz;
+        let snow = &input.snow.as_slice()[at..at + d.nz];
+        match input.solid {
+            Some(s) => {
+                let lab = &s.labels.as_slice()[at..at + d.nz];
+                for ((m, &v), &l) in row.iter_mut().zip(snow).zip(lab) {
+                    *m = u8::from(v > 0.5) | u8::from(l != snowscape_core::SolidGrid::AIR);
+                }
+            }
+            None => {
+                for (m, &v) in row.iter_mut().zip(snow) {
+                    *m = u8::from(v > 0.5);
+                }
+            }
+        }
+    };
+    let cells = crate::skyvis::surface_cells(&spec, sv_cell, matter_row);
+    crate::skyvis::SkyVisibility::new(&spec, sv_cell, 16.0 * sv_cell, |i, j, k| {
+        *cells.get(i, j, k)
+    })
+}
+
+/// The tiled 1/f noise as a density-and-gradient volume.
+fn noise_volume(input: &RenderInput) -> Result<NoiseVolume, RenderError> {
+    let p = input.params;
+    let tex = snowscape_texture::NoiseTexture::generate(
+        p.noise_size as usize,
+        p.beta,
+        snowscape_core::rng::mix64(input.seed ^ 0x6e6f697365),
+    )?;
+    let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)?;
+    Ok(NoiseVolume::from_tiled(&tiled))
+}
+
+/// The transmittance toward the sun through the snow (the `blurred` field on `f_spec` times
+/// the noise) over the snow mesh's box, and the seconds it took; the obstacles' shadows in it
+/// are left to be found as the trace reads its cells, where light still reaches and there is
+/// snow nearby.
+fn sun_transmittance(
+    input: &RenderInput,
+    sun_dir: Vec3,
+    blurred: &Grid3<f32>,
+    f_spec: &GridSpec,
+    noise: &NoiseVolume,
+    mesh_bounds: snowscape_core::Aabb,
+    snow_near: &SnowNear,
+) -> (TransmittanceGrid, f64) {
+    let t0 = Instant::now();
+    let p = input.params;
+    let t_spec = transmittance_spec(mesh_bounds, f_spec, p.max_depth);
+    let (gamma, thr) = (p.gamma, p.threshold);
+    let sigma_t = |x: Vec3| {
+        let snow = snow_fraction(trilinear(blurred, f_spec, x), thr);
+        if snow > 0.0 {
+            gamma * snow * noise.sample(x).0.max(0.0)
+        } else {
+            0.0
+        }
+    };
+    let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
+    trans.defer_visibility(|t, x| t > 1e-3 && snow_near.at(&input.spec, x));
+    (trans, t0.elapsed().as_secs_f64())
+}
+
+/// The constants of equation (26) from the `[render]` table, the sky and the camera.
+fn terms(input: &RenderInput, sky: &Sky, volume: bool) -> Terms {
+    let p = input.params;
+    Terms {
         sun: p.i_0 * sky.sun,
         ambient: p.i_a * sky.ambient,
         i_a: p.i_a,
@@ -444,55 +551,28 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
             k_s: p.scatter_k_s,
             n_s: p.scatter_n,
         },
-        eps: 0.02 * spec.voxel,
+        eps: 0.02 * input.spec.voxel,
         pixel_angle: input.camera.fov.to_radians() / input.camera.height.max(1) as f32,
-        volume: want_volume,
+        volume,
         threshold: p.threshold,
-    };
-    let field = want_volume.then_some((blurred, f_spec));
-    let integ = Integrator {
-        world: &world,
-        sky,
-        noise: noise.as_ref(),
-        trans: trans.as_ref(),
-        field,
-        grains: &grains,
-        sky_vis: Some(&sky_vis),
-        terms,
-    };
-    let film = render_film(
-        &integ,
-        &input.camera,
-        p.samples,
-        p.exposure,
-        input.seed,
-        progress,
-    );
-    stats.camera_rays = film.rays;
-    stats.refined_pixels = film.refined;
-    stats.trace_seconds = t0.elapsed().as_secs_f64();
+    }
+}
 
-    drop(world);
-
-    // Exposure.
+/// The film's picture(s) of the requested mode, scaled by the exposure: the full one (or
+/// the polygon one in polygon mode), and the polygon one in mode both.
+fn expose(film: Film, input: &RenderInput) -> (LinearImage, Option<LinearImage>) {
+    let p = input.params;
     let (w, h) = (input.camera.width, input.camera.height);
     let to_image = |v: Vec<Vec3>| LinearImage {
         width: w,
         height: h,
         rgb: v.into_iter().map(|c| (c * p.exposure).to_array()).collect(),
     };
-    let (image, polygon_image) = match p.mode {
+    match p.mode {
         RenderMode::Full => (to_image(film.full), None),
         RenderMode::Polygon => (to_image(film.polygon), None),
         RenderMode::Both => (to_image(film.full), Some(to_image(film.polygon))),
-    };
-    progress.set(1.0);
-    Ok(RenderOutput {
-        image,
-        polygon_image,
-        snow_mesh,
-        stats,
-    })
+    }
 }
 
 /// Peak memory of a render of a snow grid of `snow_dims` (besides the input grid itself).
