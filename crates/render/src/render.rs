@@ -443,10 +443,11 @@ fn surround(input: &RenderInput) -> (TriMesh, f32) {
     match input.ground {
         Some(g) => {
             let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
+            let offsets = crate::surround::column_ground_offsets(input.solid, g, &spec);
             let d = crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
             let reach = 50.0 * spec.size().max_element();
             (
-                crate::surround::surround_mesh(g, &spec, &depths, d, reach),
+                crate::surround::surround_mesh(g, &spec, &depths, &offsets, d, reach),
                 d,
             )
         }

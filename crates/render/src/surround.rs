@@ -7,7 +7,10 @@
 //! rectangle the surround surface stands at `ground(x, z) + depth(x, z)`, where `depth` starts
 //! at the (3×3-smoothed) depth of the nearest border column and eases to `D` over
 //! [`blend_length`], so it meets the simulated snow at the edge without a step and settles to a
-//! level field. The mesh covers the plane out to `reach` from the domain on a grid whose lines
+//! level field. The ground under it likewise starts at the grid's ground top at the border
+//! (the voxelized ground lies up to half a voxel off the true surface, and a full voxel above
+//! it where the domain's floor stands for the ground) and eases to the true ground over the
+//! same length, so the simulated snow and the surround meet without a seam. The mesh covers the plane out to `reach` from the domain on a grid whose lines
 //! follow the domain's edges exactly (no piece of the surround lies inside the domain) and
 //! grow geometrically outward. It is shaded as snow (see [`crate::integrator`]).
 //! Promises: no surround (empty mesh) without ground or when `D` and every border depth is 0.
@@ -75,6 +78,37 @@ pub fn column_depths(snow: &Grid3<f32>, solid: Option<&SolidGrid>, spec: &GridSp
     out
 }
 
+/// Per column (`nx × nz`, x-major), how far the solid grid's ground top lies above the true
+/// ground surface at the column's centre, metres (0 without a solid grid or where the column
+/// has no ground voxel).
+pub fn column_ground_offsets(
+    solid: Option<&SolidGrid>,
+    ground: &Ground,
+    spec: &GridSpec,
+) -> Vec<f32> {
+    let d = spec.dims;
+    let mut out = vec![0.0f32; d.nx * d.nz];
+    let Some(solid) = solid else {
+        return out;
+    };
+    if matches!(ground, Ground::None) || d.is_empty() {
+        return out;
+    }
+    out.par_chunks_mut(d.nz).enumerate().for_each(|(i, row)| {
+        for (k, off) in row.iter_mut().enumerate() {
+            let layers = (0..d.ny)
+                .take_while(|&j| *solid.labels.get(i, j, k) == SolidGrid::GROUND)
+                .count();
+            if layers > 0 {
+                let c = spec.center(i, 0, k);
+                let top = spec.origin.y + spec.voxel * layers as f32;
+                *off = top - ground.height_at(c.x, c.z);
+            }
+        }
+    });
+    out
+}
+
 /// Median depth of the border columns of a `nx × nz` depth map.
 pub fn median_border_depth(depths: &[f32], nx: usize, nz: usize) -> f32 {
     if nx == 0 || nz == 0 {
@@ -119,6 +153,7 @@ pub fn surround_mesh(
     ground: &Ground,
     spec: &GridSpec,
     depths: &[f32],
+    ground_offsets: &[f32],
     d_median: f32,
     reach: f32,
 ) -> TriMesh {
@@ -128,6 +163,7 @@ pub fn surround_mesh(
         || d.nx == 0
         || d.nz == 0
         || depths.len() != d.nx * d.nz
+        || ground_offsets.len() != d.nx * d.nz
         || !(reach.is_finite() && reach > 0.0)
         || (d_median <= 0.0 && depths.iter().all(|&v| v <= 0.0))
     {
@@ -138,8 +174,8 @@ pub fn surround_mesh(
     let (xs, x0, x1) = lines(b.min.x, b.max.x, step, reach);
     let (zs, z0, z1) = lines(b.min.z, b.max.z, step, reach);
     let blend = blend_length(spec);
-    // Border depth at the nearest domain column, smoothed over its 3×3 neighbourhood.
-    let edge_depth = |x: f32, z: f32| -> f32 {
+    // A border value at the nearest domain column, smoothed over its 3×3 neighbourhood.
+    let edge = |values: &[f32], x: f32, z: f32| -> f32 {
         let c = spec.voxel_of(Vec3::new(x, b.min.y, z));
         let (ci, ck) = (c.x.clamp(0, d.nx as i32 - 1), c.z.clamp(0, d.nz as i32 - 1));
         let (mut sum, mut n) = (0.0, 0);
@@ -147,7 +183,7 @@ pub fn surround_mesh(
             for dk in -1..=1 {
                 let (i, k) = (ci + di, ck + dk);
                 if i >= 0 && k >= 0 && i < d.nx as i32 && k < d.nz as i32 {
-                    sum += depths[i as usize * d.nz + k as usize];
+                    sum += values[i as usize * d.nz + k as usize];
                     n += 1;
                 }
             }
@@ -161,9 +197,10 @@ pub fn surround_mesh(
             let dist = ((x - cx).powi(2) + (z - cz).powi(2)).sqrt();
             let w = (dist / blend).clamp(0.0, 1.0);
             let w = w * w * (3.0 - 2.0 * w);
-            let depth = edge_depth(cx, cz) * (1.0 - w) + d_median * w;
+            let depth = edge(depths, cx, cz) * (1.0 - w) + d_median * w;
+            let offset = edge(ground_offsets, cx, cz) * (1.0 - w);
             mesh.positions
-                .push(Vec3::new(x, ground.height_at(x, z) + depth, z));
+                .push(Vec3::new(x, ground.height_at(x, z) + offset + depth, z));
         }
     }
     let id = |ix: usize, iz: usize| (ix * nzl + iz) as u32;
@@ -220,7 +257,12 @@ mod tests {
             height: 0.0,
             slope: glam::Vec2::ZERO,
         };
-        let m = surround_mesh(&ground, &spec, &depths, d, 50.0);
+        let offsets = column_ground_offsets(Some(&solid), &ground, &spec);
+        assert!(
+            offsets.iter().all(|&o| o.abs() < 1e-6),
+            "the grid's ground top is at 0"
+        );
+        let m = surround_mesh(&ground, &spec, &depths, &offsets, d, 50.0);
         assert!(!m.is_empty());
         let b = spec.bounds();
         for t in 0..m.len() {
@@ -249,6 +291,32 @@ mod tests {
         );
         assert!((near(30.0, 5.0) - 0.3).abs() < 1e-4);
         // No ground, no surround.
-        assert!(surround_mesh(&Ground::None, &spec, &depths, d, 50.0).is_empty());
+        assert!(surround_mesh(&Ground::None, &spec, &depths, &offsets, d, 50.0).is_empty());
+        // A ground a voxel below the grid's ground top (the floor standing for it): the
+        // surround starts a voxel up at the border and comes down to the true ground far out.
+        let low = Ground::Plane {
+            height: -0.1,
+            slope: glam::Vec2::ZERO,
+        };
+        let offsets = column_ground_offsets(Some(&solid), &low, &spec);
+        assert!(offsets.iter().all(|&o| (o - 0.1).abs() < 1e-5));
+        let m = surround_mesh(&low, &spec, &depths, &offsets, d, 50.0);
+        let near = |x: f32, z: f32| {
+            m.positions
+                .iter()
+                .min_by(|a, b| {
+                    let da = (a.x - x).powi(2) + (a.z - z).powi(2);
+                    let db = (b.x - x).powi(2) + (b.z - z).powi(2);
+                    da.total_cmp(&db)
+                })
+                .unwrap()
+                .y
+        };
+        assert!(
+            (near(-1.0, 0.0) - 0.3).abs() < 0.02,
+            "meets the grid: {}",
+            near(-1.0, 0.0)
+        );
+        assert!((near(30.0, 5.0) - 0.2).abs() < 1e-4, "true ground far out");
     }
 }
