@@ -37,7 +37,7 @@ use crate::wind_grid::{WindGrid, WindGridOptions};
 use glam::Vec3;
 use rand::RngExt;
 use rayon::prelude::*;
-use snowscape_core::{Checker, Grid3, GridSpec, MemoryEstimate, Progress, SolidGrid, rng};
+use snowscape_core::{Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, SolidGrid, rng};
 use snowscape_params::SnowfallParams;
 
 /// The result of accumulation: the snow grid and its figures.
@@ -85,6 +85,10 @@ pub fn accumulate(
 }
 
 /// Accumulates snow from `source` on `solid`.
+///
+/// The steps: check the inputs, derive the flakes and the snow rules from the two
+/// temperatures, sample the wind, count the parcels and where they start, then fly and
+/// settle them batch by batch (see the module documentation) and report.
 pub fn accumulate_from(
     solid: &SolidGrid,
     params: &SnowfallParams,
@@ -92,13 +96,42 @@ pub fn accumulate_from(
     source: Source,
     progress: &dyn Progress,
 ) -> Result<Accumulation, SnowfallError> {
+    check_inputs(solid, params)?;
+    let spec = solid.spec;
+    let p = params.effective();
+    let m = p.parcels_per_voxel.clamp(2, 8) as u8;
+    let flake = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
+    let rules = SnowRules::from_ground(p.ground_temperature);
+    let tiling = Tiling::new(solid);
+    let state = SnowState::new(solid, &tiling, VoxelRules::new(&rules, spec.voxel, m));
+    let (wind, period) = sample_wind(&p, solid, seed);
+    let n_parcels = count_parcels(&spec, &p, m, source)?;
+    let releases = Releases::new(&spec, source, seed, period);
+    let ctx = Flying {
+        spec,
+        wind: wind.as_ref(),
+        flake,
+        dt_far: 2.0 * flake.flutter_tau,
+        t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
+        m,
+        seed,
+        release: &releases,
+        tiling: &tiling,
+    };
+    let mut settler = Settler::new(solid, state);
+    fly_and_settle(&ctx, &mut settler, n_parcels, progress);
+    Ok(settler.finish(&ctx, solid, &p, &rules, n_parcels))
+}
+
+/// Refuses parameters out of range and a grid that does not match its labels or is too
+/// large to index (column tops are `u16`, voxel indices `u32`).
+fn check_inputs(solid: &SolidGrid, params: &SnowfallParams) -> Result<(), SnowfallError> {
     let mut c = Checker::new();
     params.check(&mut c);
     if !c.is_ok() {
         return Err(SnowfallError::Params(c.found));
     }
-    let spec = solid.spec;
-    let d = spec.dims;
+    let d = solid.spec.dims;
     if d.is_empty() || solid.labels.dims() != d {
         return Err(SnowfallError::Grid(format!(
             "labels {:?} do not match the spec {:?}",
@@ -109,18 +142,17 @@ pub fn accumulate_from(
     if d.ny > u16::MAX as usize - 16 || d.len() >= (1usize << 31) {
         return Err(SnowfallError::Grid(format!("grid {:?} is too large", d)));
     }
-    let p = params.effective();
-    let h = spec.voxel;
-    let m = p.parcels_per_voxel.clamp(2, 8) as u8;
-    let flake = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
-    let rules = SnowRules::from_ground(p.ground_temperature);
-    let tiling = Tiling::new(solid);
-    let state = SnowState::new(solid, &tiling, VoxelRules::new(&rules, h, m));
+    Ok(())
+}
 
-    // The wind: vortex field sampled on a coarse grid (none in still air).
-    let mut field = VortexField::for_solid(&p, solid, seed);
+/// The wind: the vortex field sampled on a coarse grid ([`WindGrid::build`]), none in still
+/// air, with frames as far apart as the mean wind at the top, which carries the eddies,
+/// allows ([`WindGridOptions::for_wind`]). Returns it and its period, seconds (1 s in still
+/// air).
+fn sample_wind(p: &SnowfallParams, solid: &SolidGrid, seed: u64) -> (Option<WindGrid>, f32) {
+    let spec = solid.spec;
+    let mut field = VortexField::for_solid(p, solid, seed);
     let still = p.wind.length() < 1e-6 && !field.is_unsteady();
-    // Frames as far apart as the mean wind at the top, which carries the eddies, allows.
     let u_carry = {
         let u = field.mean_velocity(spec.origin + spec.size() * Vec3::new(0.5, 1.0, 0.5));
         Vec3::new(u.x, 0.0, u.z).length()
@@ -131,12 +163,23 @@ pub fn accumulate_from(
         .as_ref()
         .map(|w| w.dt_frame * w.frames.len() as f32)
         .unwrap_or(1.0);
+    (wind, period)
+}
 
-    // How many parcels, released where.
-    let top = spec.origin.y + spec.size().y;
-    let n_cols = (d.nx * d.nz) as u64;
+/// How many parcels fall: from the sky, enough for `depth` on open level ground,
+/// N = round(depth / h · m · nx · nz) (see the module documentation); from a point, as
+/// many as it pours. At most 4 × 10⁹.
+fn count_parcels(
+    spec: &GridSpec,
+    p: &SnowfallParams,
+    m: u8,
+    source: Source,
+) -> Result<u64, SnowfallError> {
+    let n_cols = (spec.dims.nx * spec.dims.nz) as u64;
     let n_parcels = match source {
-        Source::Sky => (p.depth as f64 / h as f64 * m as f64 * n_cols as f64).round() as u64,
+        Source::Sky => {
+            (p.depth as f64 / spec.voxel as f64 * m as f64 * n_cols as f64).round() as u64
+        }
         Source::Point { parcels, .. } => parcels,
     };
     if n_parcels > 4_000_000_000 {
@@ -144,117 +187,131 @@ pub fn accumulate_from(
             "{n_parcels} parcels are too many; use a larger domain.voxel"
         )));
     }
-    let stride = scramble_stride(n_cols);
-    let release = |pi: u64, r: &mut rng::Rng| -> Release {
+    Ok(n_parcels)
+}
+
+/// Where and when each parcel starts.
+struct Releases {
+    source: Source,
+    spec: GridSpec,
+    seed: u64,
+    /// The wind's period, seconds.
+    period: f32,
+    /// Release height for the sky, metres: just under the domain top.
+    top: f32,
+    /// Top columns, nx · nz.
+    n_cols: u64,
+    /// [`scramble_stride`] of `n_cols`.
+    stride: u64,
+}
+
+impl Releases {
+    fn new(spec: &GridSpec, source: Source, seed: u64, period: f32) -> Self {
+        let n_cols = (spec.dims.nx * spec.dims.nz) as u64;
+        Self {
+            source,
+            spec: *spec,
+            seed,
+            period,
+            top: spec.origin.y + spec.size().y - 0.01 * spec.voxel,
+            n_cols,
+            stride: scramble_stride(n_cols),
+        }
+    }
+
+    /// Parcel `pi`'s release, its random numbers drawn from `r`. From the sky: round
+    /// pi / (nx · nz), a column of that round's scrambled order (a stride coprime with the
+    /// column count, from an offset drawn per round), a uniform point inside the column.
+    #[inline]
+    fn release(&self, pi: u64, r: &mut rng::Rng) -> Release {
+        let (spec, n_cols) = (&self.spec, self.n_cols);
         // Release time: parcels follow one another through the wind's period (the sky
         // snows all the time), so a work item's flights read the same few wind frames.
-        let t0 = (((pi % SWEEP) as f32 + r.random::<f32>()) / SWEEP as f32) * period;
-        match source {
+        let t0 = (((pi % SWEEP) as f32 + r.random::<f32>()) / SWEEP as f32) * self.period;
+        match self.source {
             Source::Sky => {
                 let round = pi / n_cols;
-                let off = rng::mix64(seed ^ rng::mix64(round.wrapping_add(0x5EED))) % n_cols;
-                let col = ((pi % n_cols) as u128 * stride as u128 + off as u128) % n_cols as u128;
-                let (ci, ck) = (
-                    (col as u64 / d.nz as u64) as f32,
-                    (col as u64 % d.nz as u64) as f32,
-                );
+                let off = rng::mix64(self.seed ^ rng::mix64(round.wrapping_add(0x5EED))) % n_cols;
+                let col =
+                    ((pi % n_cols) as u128 * self.stride as u128 + off as u128) % n_cols as u128;
+                let nz = spec.dims.nz as u64;
+                let (ci, ck) = ((col as u64 / nz) as f32, (col as u64 % nz) as f32);
                 let x = spec.origin
-                    + h * Vec3::new(ci + r.random::<f32>(), 0.0, ck + r.random::<f32>());
+                    + spec.voxel * Vec3::new(ci + r.random::<f32>(), 0.0, ck + r.random::<f32>());
                 Release {
-                    x: Vec3::new(x.x, top - 0.01 * h, x.z),
+                    x: Vec3::new(x.x, self.top, x.z),
                     t0,
                 }
             }
             Source::Point { at, .. } => Release { x: at, t0 },
         }
-    };
+    }
+}
 
-    // Batches, pipelined: the flights of batch n are traced in parallel while batch n − 1
-    // settles (in index order) on one thread, so the serial settling hides behind tracing.
-    // Batch n is traced against the grid as it was after batch n − 2 (the view), and a
-    // flight that snow of batches n − 1 or n would change is traced again at its turn.
-    let n_bricks = d.nx.div_ceil(crate::transport::BRICK) * d.nz.div_ceil(crate::transport::BRICK);
-    let ctx = Flying {
-        spec,
-        wind: wind.as_ref(),
-        flake,
-        dt_far: 2.0 * flake.flutter_tau,
-        t_max: 20.0 * spec.size().y / flake.terminal_speed + 4.0 * period,
-        m,
-        seed,
-        release: &release,
-        tiling: &tiling,
+/// Flies and settles parcels 0..n_parcels in batches, pipelined: the flights of batch n are
+/// traced in parallel while batch n − 1 settles (in index order) on one thread, so the
+/// serial settling hides behind tracing. Batch n is traced against the grid as it was after
+/// batch n − 2 (the view), and a flight that snow of batches n − 1 or n would change is
+/// traced again at its turn.
+fn fly_and_settle(
+    ctx: &Flying<'_>,
+    settler: &mut Settler<'_>,
+    n_parcels: u64,
+    progress: &dyn Progress,
+) {
+    let d = ctx.spec.dims;
+    let mut view = View {
+        occ: settler.occ.clone(),
+        top: settler.state.col_top.clone(),
     };
-    let mut settler = Settler {
-        occ: Occupancy::new(solid.labels.as_slice(), &state.count),
-        state,
-        stamps: vec![0u32; n_bricks],
-        settled: 0,
-        escaped: 0,
-        retraced: 0,
-        changed: Vec::new(),
-    };
-    let mut view_occ = settler.occ.clone();
-    let mut view_top = settler.state.col_top.clone();
     let n_batches = n_parcels.div_ceil(BATCH as u64);
     let range = |b: u64| (b * BATCH as u64, ((b + 1) * BATCH as u64).min(n_parcels));
     // (batch, its clearance map, its flights) waiting to settle.
     let mut pending: Option<(u64, ClearMap, Vec<Flights>)> = None;
     for batch in 0..=n_batches {
-        let clear = ClearMap::build(d, &view_top);
+        let clear = ClearMap::build(d, &view.top);
         let (traced, ()) = rayon::join(
             || {
                 (batch < n_batches).then(|| {
-                    let tracer = ctx.tracer(&view_occ, &clear, None);
+                    let tracer = ctx.tracer(&view.occ, &clear, None);
                     let (b0, b1) = range(batch);
-                    trace_batch(&ctx, &tracer, b0, b1)
+                    trace_batch(ctx, &tracer, b0, b1)
                 })
             },
             || {
                 if let Some((b, clear_b, flights)) = pending.take() {
-                    settler.settle_batch(&ctx, b, &clear_b, flights);
+                    settler.settle_batch(ctx, b, &clear_b, flights);
                 }
             },
         );
-        // The view catches up with the batch just settled.
-        for &idx in &settler.changed {
-            view_occ.copy_from(&settler.occ, idx as usize);
-            let col = (idx as usize / (d.ny * d.nz)) * d.nz + idx as usize % d.nz;
-            view_top[col] = settler.state.col_top[col];
-        }
-        settler.changed.clear();
+        view.catch_up(settler, d);
         if let Some(flights) = traced {
             pending = Some((batch, clear, flights));
         }
         let done = range(batch.min(n_batches.saturating_sub(1))).1;
         progress.set((done as f32 / n_parcels.max(1) as f32).min(1.0));
     }
-    let Settler {
-        state,
-        settled,
-        escaped,
-        retraced,
-        ..
-    } = settler;
+}
 
-    let snow = state.fill();
-    let report = AccumulateReport::new(
-        solid,
-        &snow,
-        &p,
-        &flake,
-        &rules,
-        AccumulateCounts {
-            launched: n_parcels,
-            settled,
-            escaped,
-            retraced,
-            forced: state.forced,
-            parcels_per_voxel: m,
-        },
-        wind.as_ref(),
-    );
-    Ok(Accumulation { snow, report })
+/// The grid as the flights of the next batch see it: the live grid as it was two batches
+/// ago.
+struct View {
+    occ: Occupancy,
+    /// Column tops, as [`SnowState::col_top`].
+    top: Vec<u16>,
+}
+
+impl View {
+    /// Catches up with the batch just settled: copies the voxels that received snow
+    /// (`settler.changed`, emptied) and their columns' tops from the live grid.
+    fn catch_up(&mut self, settler: &mut Settler<'_>, d: Dims) {
+        for &idx in &settler.changed {
+            self.occ.copy_from(&settler.occ, idx as usize);
+            let col = (idx as usize / (d.ny * d.nz)) * d.nz + idx as usize % d.nz;
+            self.top[col] = settler.state.col_top[col];
+        }
+        settler.changed.clear();
+    }
 }
 
 /// Parcel bookkeeping handed to the report.
@@ -269,7 +326,7 @@ pub(crate) struct AccumulateCounts {
 }
 
 /// What every flight of one accumulation shares.
-struct Flying<'a, R> {
+struct Flying<'a> {
     spec: GridSpec,
     wind: Option<&'a WindGrid>,
     flake: FlakeType,
@@ -280,12 +337,12 @@ struct Flying<'a, R> {
     m: u8,
     seed: u64,
     /// Parcel index → its start.
-    release: &'a R,
+    release: &'a Releases,
     /// How the domain's sides join.
     tiling: &'a Tiling,
 }
 
-impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
+impl Flying<'_> {
     /// A tracer over occupancy `occ`.
     fn tracer<'t>(
         &'t self,
@@ -311,18 +368,13 @@ impl<R: Fn(u64, &mut rng::Rng) -> Release + Sync> Flying<'_, R> {
     /// Parcel `pi`'s release, and its random stream after the release has been drawn.
     fn start(&self, pi: u64) -> (Release, rng::Rng) {
         let mut r = rng::stream(self.seed, "accumulate", pi);
-        let rel = (self.release)(pi, &mut r);
+        let rel = self.release.release(pi, &mut r);
         (rel, r)
     }
 }
 
 /// Flights of parcels b0..b1, traced in parallel work items of [`CHUNK`] parcels.
-fn trace_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
-    ctx: &Flying<'_, R>,
-    tracer: &Tracer<'_>,
-    b0: u64,
-    b1: u64,
-) -> Vec<Flights> {
+fn trace_batch(ctx: &Flying<'_>, tracer: &Tracer<'_>, b0: u64, b1: u64) -> Vec<Flights> {
     (b0..b1)
         .step_by(CHUNK)
         .collect::<Vec<_>>()
@@ -356,13 +408,52 @@ struct Settler<'a> {
     changed: Vec<u32>,
 }
 
-impl Settler<'_> {
+impl<'a> Settler<'a> {
+    /// A settler over `state`, the occupancy read from `solid` and the state's counts.
+    fn new(solid: &SolidGrid, state: SnowState<'a>) -> Self {
+        let d = solid.spec.dims;
+        let n_bricks =
+            d.nx.div_ceil(crate::transport::BRICK) * d.nz.div_ceil(crate::transport::BRICK);
+        Settler {
+            occ: Occupancy::new(solid.labels.as_slice(), &state.count),
+            state,
+            stamps: vec![0u32; n_bricks],
+            settled: 0,
+            escaped: 0,
+            retraced: 0,
+            changed: Vec::new(),
+        }
+    }
+
+    /// The snow grid (fill fractions) and the report, once every parcel of `launched` has
+    /// settled or escaped.
+    fn finish(
+        self,
+        ctx: &Flying<'_>,
+        solid: &SolidGrid,
+        p: &SnowfallParams,
+        rules: &SnowRules,
+        launched: u64,
+    ) -> Accumulation {
+        let snow = self.state.fill();
+        let counts = AccumulateCounts {
+            launched,
+            settled: self.settled,
+            escaped: self.escaped,
+            retraced: self.retraced,
+            forced: self.state.forced,
+            parcels_per_voxel: ctx.m,
+        };
+        let report = AccumulateReport::new(solid, &snow, p, &ctx.flake, rules, counts, ctx.wind);
+        Accumulation { snow, report }
+    }
+
     /// Settles the flights of batch `batch` (traced with clearance map `clear` against the
     /// grid after batch − 2) in parcel order; a flight that snow settled since would have
     /// changed is traced again against the live grid.
-    fn settle_batch<R: Fn(u64, &mut rng::Rng) -> Release + Sync>(
+    fn settle_batch(
         &mut self,
-        ctx: &Flying<'_, R>,
+        ctx: &Flying<'_>,
         batch: u64,
         clear: &ClearMap,
         flights: Vec<Flights>,

@@ -324,35 +324,121 @@ fn coarse_solid(solid: &SolidGrid, spec: &GridSpec) -> Vec<bool> {
 
 /// The mean wind on the coarse grid, projected to be divergence-free with closed solid faces;
 /// returns cell-centre velocities and the relative divergence left.
+///
+/// Chorin's projection on a staggered (MAC) grid (Bridson, *Fluid Simulation for Computer
+/// Graphics*, 2nd ed., ch. 5): sample u* on the faces, solve ∇²p = ∇·u*, set u = u* − ∇p
+/// (differences in cell units, not divided by the cell edge).
 fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Vec3>, f32) {
-    let d = spec.dims;
-    let (nx, ny, nz) = (d.nx, d.ny, d.nz);
+    let mac = Mac {
+        d: spec.dims,
+        solid,
+    };
+    let mut u = sample_mean_on_faces(field, spec, &mac);
+    if u.any_flow() {
+        let div = divergence(&mac, &u);
+        let p = solve_pressure(&mac, &div);
+        subtract_pressure_gradient(&mac, &p, &mut u);
+    }
+    let residual = relative_divergence(&mac, &u);
+    (cell_centre_velocities(&mac, &u), residual)
+}
+
+/// The coarse grid seen as a MAC grid: which faces are open, where face values are stored.
+struct Mac<'a> {
+    d: Dims,
+    /// Solid flag per cell, C order over `d`.
+    solid: &'a [bool],
+}
+
+/// Velocity components on the faces of a [`Mac`] grid: `ux` on the (nx+1)·ny·nz faces normal
+/// to x, `uy` on nx·(ny+1)·nz, `uz` on nx·ny·(nz+1); zero on closed faces.
+struct FaceVelocities {
+    ux: Vec<f32>,
+    uy: Vec<f32>,
+    uz: Vec<f32>,
+}
+
+impl FaceVelocities {
+    /// Whether any face carries wind.
+    fn any_flow(&self) -> bool {
+        self.ux
+            .iter()
+            .chain(&self.uy)
+            .chain(&self.uz)
+            .any(|&v| v != 0.0)
+    }
+
+    /// The largest |component| on any face.
+    fn max_abs(&self) -> f32 {
+        self.ux
+            .iter()
+            .chain(&self.uy)
+            .chain(&self.uz)
+            .fold(0.0f32, |m, &v| m.max(v.abs()))
+    }
+}
+
+impl Mac<'_> {
+    #[inline]
+    fn is_solid(&self, i: usize, j: usize, k: usize) -> bool {
+        self.solid[self.d.index(i, j, k)]
+    }
+
+    /// Index of the x face at the low side of cell (i, j, k).
+    #[inline]
+    fn ix(&self, i: usize, j: usize, k: usize) -> usize {
+        (i * self.d.ny + j) * self.d.nz + k
+    }
+
+    /// Index of the y face at the low side of cell (i, j, k).
+    #[inline]
+    fn iy(&self, i: usize, j: usize, k: usize) -> usize {
+        (i * (self.d.ny + 1) + j) * self.d.nz + k
+    }
+
+    /// Index of the z face at the low side of cell (i, j, k).
+    #[inline]
+    fn iz(&self, i: usize, j: usize, k: usize) -> usize {
+        (i * self.d.ny + j) * (self.d.nz + 1) + k
+    }
+
+    // A face is open unless a solid cell or the bottom wall is on either side.
+
+    /// Whether the x face at the low side of cell (i, j, k) is open.
+    #[inline]
+    fn open_x(&self, i: usize, j: usize, k: usize) -> bool {
+        !((i > 0 && self.is_solid(i - 1, j, k)) || (i < self.d.nx && self.is_solid(i, j, k)))
+    }
+
+    /// Whether the y face at the low side of cell (i, j, k) is open (never at the bottom).
+    #[inline]
+    fn open_y(&self, i: usize, j: usize, k: usize) -> bool {
+        j > 0 && !(self.is_solid(i, j - 1, k) || (j < self.d.ny && self.is_solid(i, j, k)))
+    }
+
+    /// Whether the z face at the low side of cell (i, j, k) is open.
+    #[inline]
+    fn open_z(&self, i: usize, j: usize, k: usize) -> bool {
+        !((k > 0 && self.is_solid(i, j, k - 1)) || (k < self.d.nz && self.is_solid(i, j, k)))
+    }
+}
+
+/// Samples the mean wind u* on every open face (its normal component at the face centre),
+/// slowed by [`VortexField::wake_factor`] on the horizontal faces; closed faces stay 0,
+/// which is the solid boundary condition u·n = 0.
+fn sample_mean_on_faces(field: &VortexField, spec: &GridSpec, mac: &Mac) -> FaceVelocities {
+    let (nx, ny, nz) = (mac.d.nx, mac.d.ny, mac.d.nz);
     let h = spec.voxel;
     let o = spec.origin;
-    let is_solid = |i: usize, j: usize, k: usize| solid[d.index(i, j, k)];
-    // Face velocities: ux on (nx+1)·ny·nz faces, uy on nx·(ny+1)·nz, uz on nx·ny·(nz+1).
-    let ix = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
-    let iy = |i: usize, j: usize, k: usize| (i * (ny + 1) + j) * nz + k;
-    let iz = |i: usize, j: usize, k: usize| (i * ny + j) * (nz + 1) + k;
     let mut ux = vec![0.0f32; (nx + 1) * ny * nz];
     let mut uy = vec![0.0f32; nx * (ny + 1) * nz];
     let mut uz = vec![0.0f32; nx * ny * (nz + 1)];
-    // A face is open unless a solid cell or the bottom wall is on either side.
-    let open_x = |i: usize, j: usize, k: usize| {
-        !((i > 0 && is_solid(i - 1, j, k)) || (i < nx && is_solid(i, j, k)))
-    };
-    let open_y = |i: usize, j: usize, k: usize| {
-        j > 0 && !(is_solid(i, j - 1, k) || (j < ny && is_solid(i, j, k)))
-    };
-    let open_z = |i: usize, j: usize, k: usize| {
-        !((k > 0 && is_solid(i, j, k - 1)) || (k < nz && is_solid(i, j, k)))
-    };
     for i in 0..=nx {
         for j in 0..ny {
             for k in 0..nz {
-                if open_x(i, j, k) {
+                if mac.open_x(i, j, k) {
                     let p = o + h * Vec3::new(i as f32, j as f32 + 0.5, k as f32 + 0.5);
-                    ux[ix(i, j, k)] = field.mean_velocity(p).x * field.wake_factor(p);
+                    ux[mac.ix(i, j, k)] = field.mean_velocity(p).x * field.wake_factor(p);
                 }
             }
         }
@@ -360,9 +446,9 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
     for i in 0..nx {
         for j in 0..=ny {
             for k in 0..nz {
-                if open_y(i, j, k) {
+                if mac.open_y(i, j, k) {
                     let p = o + h * Vec3::new(i as f32 + 0.5, j as f32, k as f32 + 0.5);
-                    uy[iy(i, j, k)] = field.mean_velocity(p).y;
+                    uy[mac.iy(i, j, k)] = field.mean_velocity(p).y;
                 }
             }
         }
@@ -370,181 +456,217 @@ fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Ve
     for i in 0..nx {
         for j in 0..ny {
             for k in 0..=nz {
-                if open_z(i, j, k) {
+                if mac.open_z(i, j, k) {
                     let p = o + h * Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32);
-                    uz[iz(i, j, k)] = field.mean_velocity(p).z * field.wake_factor(p);
+                    uz[mac.iz(i, j, k)] = field.mean_velocity(p).z * field.wake_factor(p);
                 }
             }
         }
     }
-    let divergence = |ux: &[f32], uy: &[f32], uz: &[f32]| -> Vec<f32> {
-        (0..d.len())
-            .map(|c| {
-                let (i, j, k) = d.coords(c);
-                if solid[c] {
-                    0.0
-                } else {
-                    ux[ix(i + 1, j, k)] - ux[ix(i, j, k)] + uy[iy(i, j + 1, k)] - uy[iy(i, j, k)]
-                        + uz[iz(i, j, k + 1)]
-                        - uz[iz(i, j, k)]
-                }
-            })
-            .collect()
-    };
-    let div = divergence(&ux, &uy, &uz);
-    let any_flow = ux.iter().chain(&uy).chain(&uz).any(|&v| v != 0.0);
-    if any_flow {
-        // Solve A p = div, (A p)_c = Σ_open faces (p_n − p_c), p = 0 beyond the open boundary.
-        // CG on the SPD operator M = −A (Jacobi preconditioned).
-        let n = d.len();
-        let mut diag = vec![0.0f32; n];
-        for c in 0..n {
-            if solid[c] {
-                continue;
+    FaceVelocities { ux, uy, uz }
+}
+
+/// Discrete divergence per cell, ∇·u = Σ (outflow − inflow) over its faces (in cell units:
+/// not divided by the cell edge); 0 in solid cells.
+fn divergence(mac: &Mac, u: &FaceVelocities) -> Vec<f32> {
+    let d = mac.d;
+    let (ux, uy, uz) = (&u.ux, &u.uy, &u.uz);
+    (0..d.len())
+        .map(|c| {
+            let (i, j, k) = d.coords(c);
+            if mac.solid[c] {
+                0.0
+            } else {
+                ux[mac.ix(i + 1, j, k)] - ux[mac.ix(i, j, k)] + uy[mac.iy(i, j + 1, k)]
+                    - uy[mac.iy(i, j, k)]
+                    + uz[mac.iz(i, j, k + 1)]
+                    - uz[mac.iz(i, j, k)]
+            }
+        })
+        .collect()
+}
+
+/// The diagonal of the pressure operator M = −A: the number of open faces of each fluid cell
+/// (the top face always counts: p = 0 above the domain); 0 in solid cells.
+fn pressure_diagonal(mac: &Mac) -> Vec<f32> {
+    let d = mac.d;
+    (0..d.len())
+        .map(|c| {
+            if mac.solid[c] {
+                return 0.0;
             }
             let (i, j, k) = d.coords(c);
             let faces = [
-                open_x(i, j, k),
-                open_x(i + 1, j, k),
-                open_y(i, j, k),
-                open_y(i, j + 1, k) || j + 1 == ny,
-                open_z(i, j, k),
-                open_z(i, j, k + 1),
+                mac.open_x(i, j, k),
+                mac.open_x(i + 1, j, k),
+                mac.open_y(i, j, k),
+                mac.open_y(i, j + 1, k) || j + 1 == d.ny,
+                mac.open_z(i, j, k),
+                mac.open_z(i, j, k + 1),
             ];
-            diag[c] = faces.iter().filter(|&&f| f).count() as f32;
+            faces.iter().filter(|&&f| f).count() as f32
+        })
+        .collect()
+}
+
+/// out = M p, the negated 7-point Laplacian over open faces, (M p)_c = Σ_open faces
+/// (p_c − p_n), with p = 0 beyond the open sides and top (Dirichlet) and no term across
+/// closed faces (Neumann, ∂p/∂n = 0).
+fn apply_pressure_operator(mac: &Mac, diag: &[f32], p: &[f32], out: &mut [f32]) {
+    let d = mac.d;
+    let (nx, ny, nz) = (d.nx, d.ny, d.nz);
+    out.par_iter_mut().enumerate().for_each(|(c, out)| {
+        if mac.solid[c] || diag[c] == 0.0 {
+            *out = 0.0;
+            return;
         }
-        let apply = |p: &[f32], out: &mut [f32]| {
-            out.par_iter_mut().enumerate().for_each(|(c, out)| {
-                if solid[c] || diag[c] == 0.0 {
-                    *out = 0.0;
-                    return;
-                }
-                let (i, j, k) = d.coords(c);
-                let mut s = diag[c] * p[c];
-                if i > 0 && open_x(i, j, k) {
-                    s -= p[d.index(i - 1, j, k)];
-                }
-                if i + 1 < nx && open_x(i + 1, j, k) {
-                    s -= p[d.index(i + 1, j, k)];
-                }
-                if j > 0 && open_y(i, j, k) {
-                    s -= p[d.index(i, j - 1, k)];
-                }
-                if j + 1 < ny && open_y(i, j + 1, k) {
-                    s -= p[d.index(i, j + 1, k)];
-                }
-                if k > 0 && open_z(i, j, k) {
-                    s -= p[d.index(i, j, k - 1)];
-                }
-                if k + 1 < nz && open_z(i, j, k + 1) {
-                    s -= p[d.index(i, j, k + 1)];
-                }
-                *out = s;
-            })
-        };
-        let b: Vec<f32> = div
-            .iter()
-            .enumerate()
-            .map(|(c, &v)| if diag[c] > 0.0 { -v } else { 0.0 })
-            .collect();
-        let mut p = vec![0.0f32; n];
-        let mut r = b.clone();
-        let precond = |r: &[f32]| -> Vec<f32> {
-            r.iter()
-                .zip(&diag)
-                .map(|(&r, &m)| if m > 0.0 { r / m } else { 0.0 })
-                .collect()
-        };
-        let mut z = precond(&r);
-        let mut s = z.clone();
-        let mut rz: f64 = r.iter().zip(&z).map(|(&a, &b)| a as f64 * b as f64).sum();
-        let b_norm: f64 = b.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt();
-        let mut a_s = vec![0.0f32; n];
-        for _ in 0..1000 {
-            let r_norm: f64 = r.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt();
-            if r_norm <= 1e-6 * b_norm || b_norm == 0.0 {
-                break;
-            }
-            apply(&s, &mut a_s);
-            let s_as: f64 = s.iter().zip(&a_s).map(|(&a, &b)| a as f64 * b as f64).sum();
-            if s_as <= 0.0 {
-                break;
-            }
-            let alpha = rz / s_as;
-            for c in 0..n {
-                p[c] += (alpha * s[c] as f64) as f32;
-                r[c] -= (alpha * a_s[c] as f64) as f32;
-            }
-            z = precond(&r);
-            let rz_new: f64 = r.iter().zip(&z).map(|(&a, &b)| a as f64 * b as f64).sum();
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for c in 0..n {
-                s[c] = z[c] + (beta as f32) * s[c];
-            }
+        let (i, j, k) = d.coords(c);
+        let mut s = diag[c] * p[c];
+        if i > 0 && mac.open_x(i, j, k) {
+            s -= p[d.index(i - 1, j, k)];
         }
-        // Subtract the pressure gradient on every open face (p = 0 outside the open sides).
-        let pc = |i: i64, j: i64, k: i64| -> f32 {
-            if i < 0 || k < 0 || i >= nx as i64 || k >= nz as i64 || j >= ny as i64 || j < 0 {
-                0.0
-            } else {
-                p[d.index(i as usize, j as usize, k as usize)]
-            }
-        };
-        for i in 0..=nx {
-            for j in 0..ny {
-                for k in 0..nz {
-                    if open_x(i, j, k) {
-                        let (a, b) = (i as i64, j as i64);
-                        ux[ix(i, j, k)] -= pc(a, b, k as i64) - pc(a - 1, b, k as i64);
-                    }
-                }
-            }
+        if i + 1 < nx && mac.open_x(i + 1, j, k) {
+            s -= p[d.index(i + 1, j, k)];
         }
-        for i in 0..nx {
-            for j in 0..=ny {
-                for k in 0..nz {
-                    if open_y(i, j, k) {
-                        let (a, b) = (i as i64, j as i64);
-                        uy[iy(i, j, k)] -= pc(a, b, k as i64) - pc(a, b - 1, k as i64);
-                    }
-                }
-            }
+        if j > 0 && mac.open_y(i, j, k) {
+            s -= p[d.index(i, j - 1, k)];
         }
-        for i in 0..nx {
-            for j in 0..ny {
-                for k in 0..=nz {
-                    if open_z(i, j, k) {
-                        let (a, b) = (i as i64, j as i64);
-                        uz[iz(i, j, k)] -= pc(a, b, k as i64) - pc(a, b, k as i64 - 1);
-                    }
+        if j + 1 < ny && mac.open_y(i, j + 1, k) {
+            s -= p[d.index(i, j + 1, k)];
+        }
+        if k > 0 && mac.open_z(i, j, k) {
+            s -= p[d.index(i, j, k - 1)];
+        }
+        if k + 1 < nz && mac.open_z(i, j, k + 1) {
+            s -= p[d.index(i, j, k + 1)];
+        }
+        *out = s;
+    })
+}
+
+/// Solves A p = ∇·u*, (A p)_c = Σ_open faces (p_n − p_c), for the pressure: conjugate
+/// gradients on the symmetric positive definite M = −A with a Jacobi preconditioner
+/// (Saad, *Iterative Methods for Sparse Linear Systems*, 2nd ed., algorithm 9.1), to a
+/// relative residual of 10⁻⁶ or 1000 iterations.
+fn solve_pressure(mac: &Mac, div: &[f32]) -> Vec<f32> {
+    let n = mac.d.len();
+    let diag = pressure_diagonal(mac);
+    let b: Vec<f32> = div
+        .iter()
+        .enumerate()
+        .map(|(c, &v)| if diag[c] > 0.0 { -v } else { 0.0 })
+        .collect();
+    let mut p = vec![0.0f32; n];
+    let mut r = b.clone();
+    let precond = |r: &[f32]| -> Vec<f32> {
+        r.iter()
+            .zip(&diag)
+            .map(|(&r, &m)| if m > 0.0 { r / m } else { 0.0 })
+            .collect()
+    };
+    let dot =
+        |x: &[f32], y: &[f32]| -> f64 { x.iter().zip(y).map(|(&a, &b)| a as f64 * b as f64).sum() };
+    let norm = |x: &[f32]| -> f64 { x.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt() };
+    let mut z = precond(&r);
+    let mut s = z.clone();
+    let mut rz = dot(&r, &z);
+    let b_norm = norm(&b);
+    let mut a_s = vec![0.0f32; n];
+    for _ in 0..1000 {
+        let r_norm = norm(&r);
+        if r_norm <= 1e-6 * b_norm || b_norm == 0.0 {
+            break;
+        }
+        apply_pressure_operator(mac, &diag, &s, &mut a_s);
+        let s_as = dot(&s, &a_s);
+        if s_as <= 0.0 {
+            break;
+        }
+        let alpha = rz / s_as;
+        for c in 0..n {
+            p[c] += (alpha * s[c] as f64) as f32;
+            r[c] -= (alpha * a_s[c] as f64) as f32;
+        }
+        z = precond(&r);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for c in 0..n {
+            s[c] = z[c] + (beta as f32) * s[c];
+        }
+    }
+    p
+}
+
+/// u = u* − ∇p on every open face (p = 0 outside the open sides and top), so the wind is
+/// divergence-free; closed faces stay 0.
+fn subtract_pressure_gradient(mac: &Mac, p: &[f32], u: &mut FaceVelocities) {
+    let d = mac.d;
+    let (nx, ny, nz) = (d.nx, d.ny, d.nz);
+    let pc = |i: i64, j: i64, k: i64| -> f32 {
+        if i < 0 || k < 0 || i >= nx as i64 || k >= nz as i64 || j >= ny as i64 || j < 0 {
+            0.0
+        } else {
+            p[d.index(i as usize, j as usize, k as usize)]
+        }
+    };
+    for i in 0..=nx {
+        for j in 0..ny {
+            for k in 0..nz {
+                if mac.open_x(i, j, k) {
+                    let (a, b) = (i as i64, j as i64);
+                    u.ux[mac.ix(i, j, k)] -= pc(a, b, k as i64) - pc(a - 1, b, k as i64);
                 }
             }
         }
     }
-    let div = divergence(&ux, &uy, &uz);
-    let u_max = ux
-        .iter()
-        .chain(&uy)
-        .chain(&uz)
-        .fold(0.0f32, |m, &v| m.max(v.abs()));
+    for i in 0..nx {
+        for j in 0..=ny {
+            for k in 0..nz {
+                if mac.open_y(i, j, k) {
+                    let (a, b) = (i as i64, j as i64);
+                    u.uy[mac.iy(i, j, k)] -= pc(a, b, k as i64) - pc(a, b - 1, k as i64);
+                }
+            }
+        }
+    }
+    for i in 0..nx {
+        for j in 0..ny {
+            for k in 0..=nz {
+                if mac.open_z(i, j, k) {
+                    let (a, b) = (i as i64, j as i64);
+                    u.uz[mac.iz(i, j, k)] -= pc(a, b, k as i64) - pc(a, b, k as i64 - 1);
+                }
+            }
+        }
+    }
+}
+
+/// The projection's check: max |∇·u| over the cells divided by max |u| over the faces
+/// (0 in still air).
+fn relative_divergence(mac: &Mac, u: &FaceVelocities) -> f32 {
+    let div = divergence(mac, u);
+    let u_max = u.max_abs();
     let div_max = div.iter().fold(0.0f32, |m, &v| m.max(v.abs()));
-    let residual = if u_max > 0.0 { div_max / u_max } else { 0.0 };
-    // Cell-centre velocities: the mean of the two faces on each axis.
-    let centre = (0..d.len())
+    if u_max > 0.0 { div_max / u_max } else { 0.0 }
+}
+
+/// Cell-centre velocities: the mean of the two faces on each axis; zero in solid cells.
+fn cell_centre_velocities(mac: &Mac, u: &FaceVelocities) -> Vec<Vec3> {
+    let d = mac.d;
+    (0..d.len())
         .map(|c| {
-            if solid[c] {
+            if mac.solid[c] {
                 return Vec3::ZERO;
             }
             let (i, j, k) = d.coords(c);
             0.5 * Vec3::new(
-                ux[ix(i, j, k)] + ux[ix(i + 1, j, k)],
-                uy[iy(i, j, k)] + uy[iy(i, j + 1, k)],
-                uz[iz(i, j, k)] + uz[iz(i, j, k + 1)],
+                u.ux[mac.ix(i, j, k)] + u.ux[mac.ix(i + 1, j, k)],
+                u.uy[mac.iy(i, j, k)] + u.uy[mac.iy(i, j + 1, k)],
+                u.uz[mac.iz(i, j, k)] + u.uz[mac.iz(i, j, k + 1)],
             )
         })
-        .collect();
-    (centre, residual)
+        .collect()
 }
 
 #[cfg(test)]
