@@ -143,7 +143,7 @@ fn snow_that_falls_through_is_a_warning_in_the_report_not_an_error() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("warning[parcels-escaped] domain.origin"),
+        String::from_utf8_lossy(&o.stderr).contains("warning[parcels-escaped] ground"),
         "{}",
         text(&o)
     );
@@ -151,13 +151,8 @@ fn snow_that_falls_through_is_a_warning_in_the_report_not_an_error() {
         serde_json::from_str(&fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let w = &r["warnings"][0];
     assert_eq!(w["code"], "parcels-escaped", "{r}");
-    assert_eq!(w["key"], "domain.origin");
-    assert!(
-        w["message"]
-            .as_str()
-            .unwrap()
-            .contains("fell out of the domain")
-    );
+    assert_eq!(w["key"], "ground");
+    assert!(w["message"].as_str().unwrap().contains("through the floor"));
 }
 
 #[test]

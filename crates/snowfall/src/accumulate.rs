@@ -31,7 +31,7 @@ use crate::habit::FlakeType;
 use crate::report::AccumulateReport;
 use crate::snow::{Settled, SnowState, VoxelRules};
 use crate::tiling::Tiling;
-use crate::transport::{ClearMap, FAR, Landing, Occupancy, Release, Tracer};
+use crate::transport::{ClearMap, Exit, FAR, Landing, Occupancy, Release, Tracer};
 use crate::wind::VortexField;
 use crate::wind_grid::{WindGrid, WindGridOptions};
 use glam::Vec3;
@@ -320,6 +320,10 @@ pub(crate) struct AccumulateCounts {
     pub launched: u64,
     pub settled: u64,
     pub escaped: u64,
+    /// Of `escaped`, out through the floor.
+    pub escaped_bottom: u64,
+    /// Of `escaped`, out over the top.
+    pub escaped_top: u64,
     pub retraced: u64,
     pub forced: u64,
     pub parcels_per_voxel: u8,
@@ -403,9 +407,23 @@ struct Settler<'a> {
     stamps: Vec<u32>,
     settled: u64,
     escaped: u64,
+    escaped_bottom: u64,
+    escaped_top: u64,
     retraced: u64,
     /// Voxels that received snow since the view was last brought up to date.
     changed: Vec<u32>,
+}
+
+impl Settler<'_> {
+    /// Counts a parcel that left the domain through `exit`.
+    fn escape(&mut self, exit: Exit) {
+        self.escaped += 1;
+        match exit {
+            Exit::Bottom => self.escaped_bottom += 1,
+            Exit::Top => self.escaped_top += 1,
+            Exit::Lost => {}
+        }
+    }
 }
 
 impl<'a> Settler<'a> {
@@ -420,6 +438,8 @@ impl<'a> Settler<'a> {
             stamps: vec![0u32; n_bricks],
             settled: 0,
             escaped: 0,
+            escaped_bottom: 0,
+            escaped_top: 0,
             retraced: 0,
             changed: Vec::new(),
         }
@@ -440,6 +460,8 @@ impl<'a> Settler<'a> {
             launched,
             settled: self.settled,
             escaped: self.escaped,
+            escaped_bottom: self.escaped_bottom,
+            escaped_top: self.escaped_top,
             retraced: self.retraced,
             forced: self.state.forced,
             parcels_per_voxel: ctx.m,
@@ -484,9 +506,9 @@ impl<'a> Settler<'a> {
                     landing
                 };
                 match landing {
-                    Landing::Escaped => self.escaped += 1,
+                    Landing::Escaped(exit) => self.escape(exit),
                     Landing::Voxel(v) => match self.state.settle(v as usize, pi, ctx.seed) {
-                        Settled::Escaped => self.escaped += 1,
+                        Settled::Escaped => self.escape(Exit::Bottom),
                         Settled::Into { idx, first } => {
                             self.settled += 1;
                             self.occ.set(idx, self.state.count[idx]);

@@ -27,6 +27,10 @@ pub struct AccumulateReport {
     /// Parcels that left the domain: out of the bottom where there is no ground, or never
     /// came down (the sides join up, so nothing leaves through them).
     pub parcels_escaped: u64,
+    /// Of those, out through the floor where no ground is under it.
+    pub parcels_escaped_bottom: u64,
+    /// Of those, carried up and out over the top.
+    pub parcels_escaped_top: u64,
     /// Parcels per voxel (each parcel is this fraction of a voxel's volume, inverted).
     pub parcels_per_voxel: u32,
     /// Flights traced again because snow of their batch crossed their path.
@@ -91,6 +95,8 @@ impl AccumulateReport {
             parcels_launched: counts.launched,
             parcels_settled: counts.settled,
             parcels_escaped: counts.escaped,
+            parcels_escaped_bottom: counts.escaped_bottom,
+            parcels_escaped_top: counts.escaped_top,
             parcels_per_voxel: counts.parcels_per_voxel as u32,
             parcels_retraced: counts.retraced,
             parcels_forced: counts.forced,
@@ -130,14 +136,40 @@ impl AccumulateReport {
         let launched = self.parcels_launched.max(1) as f64;
         let share = self.parcels_escaped as f64 / launched;
         if share > ESCAPED_TOO_MANY {
+            let (bottom, top) = (self.parcels_escaped_bottom, self.parcels_escaped_top);
+            let lost = self.parcels_escaped.saturating_sub(bottom + top);
+            let mut why = Vec::new();
+            if bottom > 0 {
+                why.push(format!(
+                    "{bottom} through the floor, where no ground is under it (`[ground] none`, \
+                     or snow on objects with nothing below them): put ground under the domain"
+                ));
+            }
+            if top > 0 {
+                why.push(format!(
+                    "{top} carried up and out over the top: calm the updrafts \
+                     (`snowfall.vortex`, `snowfall.turbulence`) or make the domain taller"
+                ));
+            }
+            if lost > 0 {
+                why.push(format!(
+                    "{lost} never came down within the step limit (a vortex holding them aloft)"
+                ));
+            }
+            let key = if bottom >= top {
+                "ground"
+            } else {
+                "snowfall.vortex"
+            };
             w.push(Warning::after_run(
                 "parcels-escaped",
-                "domain.origin",
+                key,
                 format!(
-                    "{:.1} % of the snow ({} of {} parcels) fell out of the domain instead of                      settling: through the bottom where no ground is under it (`[ground] none`),                      or carried up and out by the wind; put ground under the domain or calm the                      wind's updrafts (`snowfall.vortex`, `snowfall.turbulence`)",
+                    "{:.1} % of the snow ({} of {} parcels) left the domain instead of settling: {}",
                     100.0 * share,
                     self.parcels_escaped,
-                    self.parcels_launched
+                    self.parcels_launched,
+                    why.join("; ")
                 ),
             ));
         }
@@ -147,7 +179,10 @@ impl AccumulateReport {
                 "open-ground-thin",
                 "snowfall.depth",
                 format!(
-                    "open level ground holds {:.3} m of snow on average, {:.0} % of the {target} m                      asked for (`snowfall.depth`), though nothing in the scene removes snow;                      snow went elsewhere (escaped, or blown into drifts): see parcels_escaped                      in report.json",
+                    "open level ground holds {:.3} m of snow on average, {:.0} % of the {target} m \
+                     asked for (`snowfall.depth`), though nothing in the scene removes snow: it \
+                     went elsewhere (escaped, or blown into drifts; see parcels_escaped in \
+                     report.json)",
                     self.mean_depth_open_m,
                     100.0 * self.mean_depth_open_m / target
                 ),
@@ -219,5 +254,50 @@ pub fn mean_depth_open(solid: &SolidGrid, snow: &Grid3<f32>) -> (f64, u64) {
         (0.0, 0)
     } else {
         (sum / n as f64 * solid.spec.voxel as f64, n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+    use snowscape_core::NoProgress;
+
+    /// Open ground at full depth and nothing escaped: no warning; the same figures with a
+    /// thin cover or escaped parcels: the warning, naming where they went.
+    #[test]
+    fn warnings_name_thin_snow_and_where_parcels_went() {
+        let solid = crate::testbed::ground(Vec3::new(0.4, 0.3, 0.4), 0.02, 0.04);
+        let p = SnowfallParams {
+            depth: 0.06,
+            ..Default::default()
+        };
+        let r = crate::accumulate(&solid, &p, 3, &NoProgress)
+            .unwrap()
+            .report;
+        assert_eq!(r.parcels_escaped, 0);
+        assert!(r.warnings(p.depth).is_empty(), "{:?}", r.warnings(p.depth));
+        let thin = AccumulateReport {
+            mean_depth_open_m: 0.8 * p.depth as f64,
+            ..r.clone()
+        };
+        let w = thin.warnings(p.depth);
+        assert_eq!(w.len(), 1);
+        assert_eq!(
+            (w[0].code, w[0].key.as_str()),
+            ("open-ground-thin", "snowfall.depth")
+        );
+        assert!(w[0].message.contains("80 %"), "{}", w[0].message);
+        let escaped = AccumulateReport {
+            parcels_escaped: r.parcels_launched / 10,
+            parcels_escaped_top: r.parcels_launched / 10,
+            ..r
+        };
+        let w = escaped.warnings(p.depth);
+        assert_eq!(
+            (w[0].code, w[0].key.as_str()),
+            ("parcels-escaped", "snowfall.vortex")
+        );
+        assert!(w[0].message.contains("over the top"), "{}", w[0].message);
     }
 }

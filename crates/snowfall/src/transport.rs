@@ -104,8 +104,19 @@ impl ClearMap {
 pub(crate) enum Landing {
     /// At this voxel (free, or holding some snow).
     Voxel(u32),
-    /// Out of the domain.
-    Escaped,
+    /// Out of the domain, through `Exit`.
+    Escaped(Exit),
+}
+
+/// Where an escaped parcel left the domain (the sides join up, so never through them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Exit {
+    /// Out through the floor, where no ground is under it.
+    Bottom,
+    /// Carried up and out over the top (or onto a column filled to the top).
+    Top,
+    /// Never came down within the step limit, or left the numbers (not finite).
+    Lost,
 }
 
 /// [`Occupancy::get`] of a solid voxel.
@@ -208,7 +219,7 @@ enum Walk {
     /// Through without a hit; the last free voxel in the grid it passed, if any.
     Free(Option<u32>),
     Hit(u32),
-    Escaped,
+    Escaped(Exit),
 }
 
 impl Tracer<'_> {
@@ -260,15 +271,18 @@ impl Tracer<'_> {
         let far_step = FlutterStep::new(&ft, self.dt_far);
         for _ in 0..1_000_000 {
             let mut q = self.to_voxel(f.x);
-            if q.y < 0.0 || q.y > 3.0 * ny + 10.0 {
-                return Landing::Escaped;
+            if q.y < 0.0 {
+                return Landing::Escaped(Exit::Bottom);
+            }
+            if q.y > 3.0 * ny + 10.0 {
+                return Landing::Escaped(Exit::Top);
             }
             if !(q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz) {
                 // Beside the domain (a pour released there): into it, as from a tile beside.
                 f.x = self.wrapped(f.x, self.tiling.wrap_shift(q));
                 q = self.to_voxel(f.x);
                 if !(q.x >= 0.0 && q.z >= 0.0 && q.x < nx && q.z < nz) {
-                    return Landing::Escaped; // not finite
+                    return Landing::Escaped(Exit::Lost); // not finite
                 }
             }
             if t >= self.t_max {
@@ -348,7 +362,7 @@ impl Tracer<'_> {
             let last = match self.walk(q0, q1, None, path) {
                 Walk::Free(last) => last,
                 Walk::Hit(v) => return Landing::Voxel(v),
-                Walk::Escaped => return Landing::Escaped,
+                Walk::Escaped(e) => return Landing::Escaped(e),
             };
             if !inside1 {
                 // Out through a side: the rest of the step comes in through the opposite
@@ -358,12 +372,12 @@ impl Tracer<'_> {
                 match self.walk(q0 + shift, q1 + shift, last, path) {
                     Walk::Free(_) => {}
                     Walk::Hit(v) => return Landing::Voxel(v),
-                    Walk::Escaped => return Landing::Escaped,
+                    Walk::Escaped(e) => return Landing::Escaped(e),
                 }
                 f.x = self.wrapped(f.x, shift);
             }
         }
-        Landing::Escaped
+        Landing::Escaped(Exit::Lost)
     }
 
     /// Walks the voxels of the segment a → b (voxel coordinates), recording free ones;
@@ -474,7 +488,7 @@ impl Tracer<'_> {
                 && cell.x < d.nx as i32
                 && cell.z < d.nz as i32
             {
-                return Walk::Escaped;
+                return Walk::Escaped(Exit::Bottom);
             }
             if !d.contains(cell) {
                 // Beside the grid the last free voxel stays (the wrapped step goes on from
@@ -517,6 +531,6 @@ impl Tracer<'_> {
             }
             cell.y += 1;
         }
-        Walk::Escaped
+        Walk::Escaped(Exit::Top)
     }
 }
