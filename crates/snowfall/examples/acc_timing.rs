@@ -1,10 +1,14 @@
-//! Times one accumulation of 25 cm of snow on the stone lantern per case (the bench's
-//! weather): `cargo run --release -p snowscape-snowfall --example acc_timing -- [2cm|1cm|all] [calm|wind|both]`.
+//! Times one accumulation of 25 cm of snow on the built-in lantern scene per case (the
+//! accumulate bench's solid and weather):
+//! `cargo run --release -p snowscape-snowfall --example acc_timing -- [2cm|1cm|all] [calm|wind|both]`.
 
 use snowscape_core::NoProgress;
 use snowscape_snowfall::accumulate;
-use snowscape_snowfall::testbed::{bench_weather as weather, lantern};
+use snowscape_snowfall::testbed::bench_weather as weather;
 use std::time::Instant;
+
+#[path = "../benches/common/lantern.rs"]
+mod lantern;
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "all".into());
@@ -13,7 +17,7 @@ fn main() {
         if which != "all" && which != name {
             continue;
         }
-        let solid = lantern(h);
+        let solid = lantern::builtin_lantern(h);
         for windy in [false, true] {
             if cases != "both" && (cases == "wind") != windy {
                 continue;

@@ -1,12 +1,16 @@
-//! Writes side sections and height maps of test scenes as PNG, to look at the snow:
+//! Writes side sections and height maps of test scenes (a plate on a post, the built-in
+//! lantern at 2 cm, a wall in the wind) as PNG, to look at the snow:
 //! `cargo run --release -p snowscape-snowfall --example snow_views -- OUT_DIR [scene]`.
 //! Sections: solid grey, snow white (by fill), air dark blue. Height maps: snow depth.
 
 use image::{Rgb, RgbImage};
 use snowscape_core::{Grid3, NoProgress, SolidGrid, Vec3};
-use snowscape_snowfall::testbed::{fill, ground, in_box, lantern, plate_on_post};
+use snowscape_snowfall::testbed::{fill, ground, in_box, plate_on_post};
 use snowscape_snowfall::{SnowfallParams, accumulate};
 use std::time::Instant;
+
+#[path = "../benches/common/lantern.rs"]
+mod lantern;
 
 fn section(solid: &SolidGrid, snow: &Grid3<f32>, k: usize, scale: u32) -> RgbImage {
     let d = solid.spec.dims;
@@ -105,7 +109,7 @@ fn main() {
         run(&out, "plate_dry", &s, &dry, 3);
     }
     if want("lantern") {
-        let s = lantern(0.02);
+        let s = lantern::builtin_lantern(0.02);
         let wet = SnowfallParams {
             depth: 0.25,
             ..wet.clone()

@@ -10,7 +10,8 @@
 //! - [`accumulate`]: parcels released, flown and settled into the snow grid;
 //! - [`snow`]: the stability rules (support, lateral hold, repose, sliding);
 //! - [`report`]: the figures for `report.json`;
-//! - [`testbed`]: solid grids of test and benchmark scenes (plate, roof, wall, lantern).
+//! - [`testbed`]: solid grids of test and benchmark scenes (ground, box fills, a plate on a
+//!   post) and the bench weather; the benches' lantern is the built-in scene.
 //!
 //! Entry points: [`accumulate()`] and [`estimate_memory`].
 // Unsafe code only in `wind_grid::prefetch_line`, a cache hint that reads nothing.

@@ -1,7 +1,11 @@
 //! Solid grids of test and benchmark scenes, built directly (no scene file needed): open
-//! ground, a plate on a post, a roof on posts, a wall, and a stone lantern (yukimi-dōrō).
+//! ground, voxels filled by an inside test (a box, for a wall or a roof), a plate on a post,
+//! and the weather of the accumulate bench.
 //!
-//! These are plain fixtures, public so tests, benchmarks and examples share them.
+//! These are plain fixtures, public so tests, benchmarks and examples share them. The stone
+//! lantern is not here: benches and examples voxelize the built-in scene
+//! (`crates/scene/scenes/lantern.toml`, the one `snowscape demo` runs) through
+//! `benches/common/lantern.rs`.
 
 use snowscape_core::{Grid3, GridSpec, SolidGrid, Vec3};
 
@@ -39,34 +43,6 @@ pub fn in_box(p: Vec3, lo: Vec3, hi: Vec3) -> bool {
     p.cmpge(lo).all() && p.cmplt(hi).all()
 }
 
-/// A stone lantern (yukimi-dōrō, 雪見灯籠) on level ground in a 2.4 × 1.6 × 2.4 m domain
-/// centred on the origin: a base slab, a post, a fire box and a wide, low-pitched roof with a
-/// knob, about 0.9 m tall.
-pub fn lantern(h: f32) -> SolidGrid {
-    let size = Vec3::new(2.4, 1.6, 2.4);
-    let mut s = ground(size, h, 0.1);
-    s.spec.origin = Vec3::new(-1.2, -0.1, -1.2);
-    // Base slab, post, fire box.
-    fill(&mut s, 2, |p| {
-        in_box(p, Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 0.1, 0.2))
-    });
-    fill(&mut s, 3, |p| {
-        p.y >= 0.1 && p.y < 0.5 && p.x * p.x + p.z * p.z < 0.08 * 0.08
-    });
-    fill(&mut s, 4, |p| {
-        in_box(p, Vec3::new(-0.16, 0.5, -0.16), Vec3::new(0.16, 0.7, 0.16))
-    });
-    // Roof: a wide square plate whose top slopes up gently to the centre, then a knob.
-    fill(&mut s, 5, |p| {
-        let r = p.x.abs().max(p.z.abs());
-        p.y >= 0.7 && r < 0.36 && p.y < 0.74 + 0.25 * (0.36 - r).max(0.0)
-    });
-    fill(&mut s, 6, |p| {
-        (p - Vec3::new(0.0, 0.87, 0.0)).length() < 0.05
-    });
-    s
-}
-
 /// A plate `w` wide (square) and 3 voxels thick, its top at `y_top`, on a thin post,
 /// centred in a domain of `size`.
 pub fn plate_on_post(size: Vec3, h: f32, w: f32, y_top: f32) -> SolidGrid {
@@ -87,8 +63,8 @@ pub fn plate_on_post(size: Vec3, h: f32, w: f32, y_top: f32) -> SolidGrid {
 }
 
 /// The weather of the lantern benchmark (issue 4: 25 cm of snow), calm or with a 0.3 m/s
-/// wind and one vortex; shared by the criterion bench and the `acc_timing` example so both
-/// time the same case.
+/// wind and one vortex; shared by the criterion bench and the
+/// `acc_timing` example so both time the same case.
 pub fn bench_weather(windy: bool) -> crate::SnowfallParams {
     let mut p = crate::SnowfallParams {
         cloud_temperature: -2.0,

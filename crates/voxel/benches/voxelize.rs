@@ -1,30 +1,27 @@
-//! Voxelizing the stone lantern on level ground at 5 mm in a 2.0 × 1.6 × 2.0 m domain
-//! (400 × 320 × 400 voxels). Target: under 2 s on 2 cores.
+//! Voxelizing the built-in lantern scene (`crates/scene/scenes/lantern.toml`, what
+//! `snowscape demo` runs: the lantern of 21 primitives and two garden stones on level ground)
+//! over its own 2.4 × 1.6 × 2.4 m domain at 5 mm (480 × 320 × 480 voxels, twice as fine as
+//! the scene's 1 cm). Target: under 2 s on 2 cores.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use glam::{Vec2, Vec3};
 use snowscape_core::{GridSpec, NoProgress};
-use snowscape_geometry::Ground;
-use snowscape_voxel::{lantern::lantern, voxelize};
+use snowscape_voxel::voxelize;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let spec = GridSpec::from_domain(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(2.0, 1.6, 2.0), 0.005);
-    let ground = Ground::Plane {
-        height: 0.05,
-        slope: Vec2::ZERO,
-    };
-    let objects = vec![lantern(0.05)];
+    let scene = snowscape_scene::resolve("lantern").expect("built-in lantern");
+    let spec = GridSpec::from_domain(scene.domain.origin, scene.domain_size, 0.005);
+    let primitives: usize = scene.objects.iter().map(|o| o.parts.len()).sum();
     eprintln!(
-        "grid {:?}, {} primitives",
+        "grid {:?}, {} objects, {primitives} primitives",
         spec.dims,
-        objects[0].parts.len()
+        scene.objects.len()
     );
-    let mut g = c.benchmark_group("voxelize");
+    let mut g = c.benchmark_group("voxelize_builtin_lantern");
     g.sample_size(10);
-    g.bench_function("lantern_5mm_400x320x400", |b| {
+    g.bench_function("domain_2.4x1.6x2.4m_5mm_480x320x480", |b| {
         b.iter(|| {
-            black_box(voxelize(&ground, &objects, &spec, &NoProgress))
+            black_box(voxelize(&scene.ground, &scene.objects, &spec, &NoProgress))
                 .labels
                 .dims()
         })

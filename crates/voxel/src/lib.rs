@@ -13,7 +13,6 @@
 #![warn(missing_docs)]
 
 pub mod column;
-pub mod lantern;
 
 use rayon::prelude::*;
 use snowscape_core::{Grid3, GridSpec, MemoryEstimate, Progress, SolidGrid};

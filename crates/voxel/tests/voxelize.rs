@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3};
 use snowscape_core::{GridSpec, Material, NoProgress, SolidGrid, TriMesh};
 use snowscape_geometry::*;
-use snowscape_voxel::{estimate_memory, lantern::lantern, voxelize};
+use snowscape_voxel::{estimate_memory, voxelize};
 
 fn object(shape: Shape, transform: Transform) -> Object {
     Object {
@@ -296,7 +296,10 @@ fn later_objects_win_and_objects_cover_ground() {
 
 #[test]
 fn identical_with_one_and_two_threads() {
-    let spec = GridSpec::from_domain(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(2.0, 1.6, 2.0), 0.02);
+    // The built-in lantern scene's objects (the lantern first, then two garden stones) over
+    // its domain at 2 cm, on a sloped ground, with a mesh ball added.
+    let scene = snowscape_scene::resolve("lantern").expect("built-in lantern");
+    let spec = GridSpec::from_domain(scene.domain.origin, scene.domain_size, 0.02);
     let ground = Ground::Plane {
         height: 0.05,
         slope: Vec2::new(0.02, 0.0),
@@ -311,7 +314,9 @@ fn identical_with_one_and_two_threads() {
             ..Transform::default()
         },
     );
-    let objects = vec![lantern(0.05), ball];
+    let mut objects = scene.objects.clone();
+    assert_eq!(objects[0].name, "lantern");
+    objects.push(ball);
     let run = |n: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -321,17 +326,31 @@ fn identical_with_one_and_two_threads() {
     };
     let (one, two) = (run(1), run(2));
     assert!(one.labels == two.labels);
-    // The lantern is there and about its analytic size (parts overlap, so below their sum).
-    let lantern_voxels = one
-        .labels
-        .as_slice()
-        .iter()
-        .filter(|&&l| l == SolidGrid::object_label(0))
-        .count();
-    let v = lantern_voxels as f64 * spec.voxel_volume();
+    // The lantern is there and about its analytic size: its parts overlap, so at least its
+    // largest part and less than the sum of its parts.
+    let voxels = |n: usize| {
+        one.labels
+            .as_slice()
+            .iter()
+            .filter(|&&l| l == SolidGrid::object_label(n))
+            .count() as f64
+            * spec.voxel_volume()
+    };
+    let lantern = &objects[0];
+    let largest = (0..lantern.parts.len())
+        .map(|i| {
+            let o = Object {
+                parts: vec![lantern.parts[i].clone()],
+                ..lantern.clone()
+            };
+            o.volume_sum().unwrap()
+        })
+        .fold(0.0, f64::max);
+    let (v, sum) = (voxels(0), lantern.volume_sum().unwrap());
+    // 0.1315 m³ against 0.0689 and 0.1386 m³ at 2 cm.
     assert!(
-        v > 0.02 && v < objects[0].volume_sum().unwrap(),
-        "lantern volume {v}"
+        v > largest && v < sum,
+        "lantern volume {v}, largest part {largest}, sum {sum}"
     );
 }
 
