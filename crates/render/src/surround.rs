@@ -226,6 +226,19 @@ mod tests {
     use super::*;
     use snowscape_core::Dims;
 
+    /// Height of the mesh vertex nearest `(x, z)` in plan.
+    fn nearest_height(m: &TriMesh, x: f32, z: f32) -> f32 {
+        m.positions
+            .iter()
+            .min_by(|a, b| {
+                let da = (a.x - x).powi(2) + (a.z - z).powi(2);
+                let db = (b.x - x).powi(2) + (b.z - z).powi(2);
+                da.total_cmp(&db)
+            })
+            .unwrap()
+            .y
+    }
+
     #[test]
     fn depths_median_and_mesh_meet_the_domain() {
         let spec = GridSpec {
@@ -273,17 +286,7 @@ mod tests {
             assert!(n.y > 0.0, "faces up");
         }
         // At the edge it meets the border's depth; far away it is D.
-        let near = |x: f32, z: f32| {
-            m.positions
-                .iter()
-                .min_by(|a, b| {
-                    let da = (a.x - x).powi(2) + (a.z - z).powi(2);
-                    let db = (b.x - x).powi(2) + (b.z - z).powi(2);
-                    da.total_cmp(&db)
-                })
-                .unwrap()
-                .y
-        };
+        let near = |x: f32, z: f32| nearest_height(&m, x, z);
         assert!((near(-1.0, 0.0) - 0.3).abs() < 0.02);
         assert!(
             (near(1.0, 0.0) - 0.4).abs() < 0.02,
@@ -301,17 +304,7 @@ mod tests {
         let offsets = column_ground_offsets(Some(&solid), &low, &spec);
         assert!(offsets.iter().all(|&o| (o - 0.1).abs() < 1e-5));
         let m = surround_mesh(&low, &spec, &depths, &offsets, d, 50.0);
-        let near = |x: f32, z: f32| {
-            m.positions
-                .iter()
-                .min_by(|a, b| {
-                    let da = (a.x - x).powi(2) + (a.z - z).powi(2);
-                    let db = (b.x - x).powi(2) + (b.z - z).powi(2);
-                    da.total_cmp(&db)
-                })
-                .unwrap()
-                .y
-        };
+        let near = |x: f32, z: f32| nearest_height(&m, x, z);
         assert!(
             (near(-1.0, 0.0) - 0.3).abs() < 0.02,
             "meets the grid: {}",
