@@ -177,7 +177,7 @@ pub(crate) fn describe(s: &Scene, voxels: Option<&[u64]>) -> String {
         );
     }
     let r = &s.render;
-    let mode = format!("{:?}", r.mode).to_lowercase();
+    let mode = r.mode.name();
     let _ = writeln!(
         o,
         "render: mode {mode}, blur passes {}, threshold {}",
