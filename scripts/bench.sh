@@ -60,7 +60,7 @@ print(f"accumulate {sys.argv[2]:18s} dims {r['grid']['dims']}: {a['seconds']:.2f
       f"{a['wind_frames']} wind frames, open depth {a['mean_depth_open_m']:.3f} m")
 PY
 done
-cargo run --release -q -p snowscape-snowfall --example acc_timing -- 1cm wind | sed 's/^/accumulate bench weather 25 cm /'
+cargo run --release -q -p snowscape-snowfall --features bench --example acc_timing -- 1cm wind | sed 's/^/accumulate bench weather 25 cm /'
 
 # 3. Render the lantern, full mode, 640x360 (target <= 1 s) and 1280x720 (target <= 3 s).
 "$bin" run lantern --stages accumulate --out "$work/snow" >/dev/null
@@ -109,5 +109,7 @@ fi
 if [ "$quick" != "--quick" ]; then
   echo
   echo "== criterion benches (ours; compare with the peers above)"
-  cargo bench --workspace -q 2>&1 | grep -E '^[a-z].*time:|^[A-Za-z0-9_/ -]+ +time:' || true
+  # The benches sit behind each crate's `bench` feature, out of `cargo test`'s way.
+  feats=$(for c in geometry render snowfall surface texture voxel; do printf 'snowscape-%s/bench,' "$c"; done)
+  cargo bench --workspace --features "${feats%,}" -q 2>&1 | grep -E '^[a-z].*time:|^[A-Za-z0-9_/ -]+ +time:' || true
 fi

@@ -15,9 +15,32 @@ pub fn run(args: &[&str]) -> Output {
     snowscape().args(args).output().expect("the binary runs")
 }
 
-/// A fresh temporary folder.
-pub fn tempdir() -> tempfile::TempDir {
-    tempfile::tempdir().expect("a temp dir")
+/// A fresh folder under cargo's scratch space for tests (`target/tmp`), removed on drop.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A fresh temporary folder, unique to this process and call.
+pub fn tempdir() -> TempDir {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("snowscape-test-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a temp dir");
+    TempDir(dir)
 }
 
 /// Path of a fixture file.

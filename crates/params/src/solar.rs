@@ -32,6 +32,32 @@ pub struct ZonedTime {
     pub offset_minutes: i32,
 }
 
+impl ZonedTime {
+    /// The same clock `seconds` later (or earlier, when negative), in the same UTC offset.
+    pub fn plus_seconds(&self, seconds: f64) -> ZonedTime {
+        let local = days_from_civil(self.year, self.month, self.day) as f64 * 86400.0
+            + self.hour as f64 * 3600.0
+            + self.minute as f64 * 60.0
+            + self.second
+            + seconds;
+        let day = (local / 86400.0).floor();
+        let rest = local - day * 86400.0;
+        let (year, month, d) = civil_from_days(day as i64);
+        let hour = ((rest / 3600.0).floor() as u32).min(23);
+        let minute = (((rest - hour as f64 * 3600.0) / 60.0).floor() as u32).min(59);
+        let second = (rest - hour as f64 * 3600.0 - minute as f64 * 60.0).max(0.0);
+        ZonedTime {
+            year,
+            month,
+            day: d,
+            hour,
+            minute,
+            second,
+            offset_minutes: self.offset_minutes,
+        }
+    }
+}
+
 /// Sun position and the intermediate quantities of the formulas.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolarPosition {
@@ -355,5 +381,15 @@ mod tests {
             (a.azimuth_deg - b.azimuth_deg).abs() < 1e-9
                 && (a.elevation_deg - b.elevation_deg).abs() < 1e-9
         );
+    }
+
+    #[test]
+    fn plus_seconds_crosses_days_and_years() {
+        let t = parse_time("2026-12-31T23:30+09:00").unwrap();
+        let u = t.plus_seconds(3600.0);
+        assert_eq!((u.year, u.month, u.day, u.hour, u.minute), (2027, 1, 1, 0, 30));
+        let v = u.plus_seconds(-3600.0 * 24.0);
+        assert_eq!((v.year, v.month, v.day, v.hour, v.minute), (2026, 12, 31, 0, 30));
+        assert_eq!(v.offset_minutes, 540);
     }
 }

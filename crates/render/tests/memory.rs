@@ -1,8 +1,8 @@
 //! Peak memory of rendering a 512³ snow grid stays under 4 GiB (issue 3). Heavy, so ignored
-//! by default: `cargo test --release -p snowscape-render --test memory -- --ignored`.
+//! by default: `cargo test --release -p snowscape-render --test render memory -- --ignored`.
 //! The snow is a TEST FIXTURE: a wavy slab over the whole grid, made by a formula.
 
-mod common;
+use crate::common;
 
 use snowscape_core::{Camera, GridSpec, NoProgress, Vec3};
 use snowscape_render::{RenderInput, RenderMode, RenderParams, render};

@@ -1,7 +1,7 @@
 //! Renders of the test fixture: golden images per mode, the full method's fine structure,
 //! thread-count independence, bad input refused without panics.
 
-mod common;
+use crate::common;
 
 use common::*;
 use snowscape_core::NoProgress;

@@ -5,7 +5,15 @@ use glam::Vec3;
 use snowscape_core::Stage;
 use snowscape_geometry::{Ground, Shape};
 use snowscape_scene::{Scene, SceneError, load, parse};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// An empty folder of this test's own under cargo's scratch space (`target/tmp`).
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("scene-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    dir
+}
 
 const HEAD: &str = "[domain]\nsize = [1.0, 0.8, 1.0]\nvoxel = 0.05\n";
 
@@ -168,10 +176,10 @@ fn sun_from_place_and_time_or_angles() {
 
 #[test]
 fn meshes_and_height_fields_load_relative_to_the_scene_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = scratch("relative-paths");
     // A unit tetrahedron.
     std::fs::write(
-        dir.path().join("tet.obj"),
+        dir.join("tet.obj"),
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
     )
     .unwrap();
@@ -182,13 +190,13 @@ fn meshes_and_height_fields_load_relative_to_the_scene_file() {
         vec![0, 32768, 65535, 0, 32768, 65535],
     )
     .unwrap();
-    img.save(dir.path().join("hf.png")).unwrap();
+    img.save(dir.join("hf.png")).unwrap();
     let text = format!(
         "{HEAD}[ground]\nheightfield = {{ path = \"hf.png\", height_scale = 0.2, base = 0.1 }}\n\
          [[object]]\nname = \"rock\"\nmesh = \"tet.obj\"\nscale = [0.2, 0.2, 0.2]\n\
          [[object]]\nname = \"rock2\"\n[[object.part]]\nmesh = {{ path = \"tet.obj\" }}\n"
     );
-    let path = dir.path().join("scene.toml");
+    let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     let s = load(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.name, "scene");
@@ -218,8 +226,8 @@ fn unreadable_files_are_whole_file_errors() {
         e.to_string(),
         "/no/such/scene.toml: cannot read the scene file: no such file"
     );
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("bin.toml");
+    let dir = scratch("not-utf8");
+    let p = dir.join("bin.toml");
     std::fs::write(&p, b"name = \"\xff\xfe\"\n").unwrap();
     assert!(load(&p).unwrap_err().message().contains("not UTF-8"));
 }

@@ -1,6 +1,6 @@
 //! Accumulation against physical and geometric facts (issue 4, "Done when").
 
-mod scenes;
+use crate::scenes;
 
 use scenes::{boxed, column_snow, ground};
 use snowscape_core::NoProgress;
