@@ -1,0 +1,228 @@
+//! Phase change and meltwater: heat above 0 °C melts ice, cold snow refreezes water, water
+//! beyond what the snow holds runs down the column and drains out at the bottom of the snow.
+//!
+//! Promise: mass is conserved exactly in the account (ice + water held + drained) and so is
+//! energy (latent heat of melt and refreeze, and heat passed on). Per column, top to bottom:
+//! 1. a cell with positive heat melts `min(ice, heat / L_f)` of ice; its fill falls with its
+//!    ice at constant density; heat left in a cell with no ice passes down with its water;
+//! 2. a cell below 0 °C holding water refreezes `min(water, −heat / L_f)`; the new ice fills
+//!    the pores, so its density rises at constant fill (up to ice's 917 kg/m³);
+//! 3. water beyond [`WATER_HOLDING`] of the ice moves into the next snow cell down the column;
+//!    where the next voxel down is solid, or the grid ends, it drains (and heat in transit
+//!    passes into that solid). Through air it falls on to the snow below.
+//!
+//! Columns are independent, so they run in parallel with the same result on any thread count.
+
+use crate::physics::{L_F, RHO_ICE, WATER_HOLDING};
+use crate::state::{Cells, NONE};
+use rayon::prelude::*;
+use snowscape_core::SolidGrid;
+
+/// What one phase step did, per m³ of voxel summed over cells (multiply by the voxel volume).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WaterAccount {
+    /// Ice melted.
+    pub melted: f64,
+    /// Water refrozen.
+    pub refrozen: f64,
+    /// Water drained out of the snow.
+    pub drained: f64,
+    /// Heat passed into solid below cells that melted away.
+    pub to_ground: f64,
+    /// Cells that lost all their ice.
+    pub emptied: u64,
+}
+
+impl WaterAccount {
+    fn add(mut self, o: WaterAccount) -> WaterAccount {
+        self.melted += o.melted;
+        self.refrozen += o.refrozen;
+        self.drained += o.drained;
+        self.to_ground += o.to_ground;
+        self.emptied += o.emptied;
+        self
+    }
+}
+
+/// One cell's state, moved through a column.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    ice: f64,
+    fill: f64,
+    heat: f64,
+    water: f64,
+    wet: bool,
+}
+
+/// Melts, refreezes and percolates every column once.
+pub fn phase_step(cells: &mut Cells, solid: &SolidGrid) -> WaterAccount {
+    let d = cells.dims;
+    let columns: Vec<(usize, usize)> = (0..d.nx)
+        .flat_map(|i| (0..d.nz).map(move |k| (i, k)))
+        .collect();
+    // Each column reads and writes only its own cells: gather, update, scatter.
+    let results: Vec<(Vec<(u32, Cell)>, WaterAccount)> = columns
+        .par_iter()
+        .map(|&(i, k)| column(cells, solid, i, k))
+        .collect();
+    let mut total = WaterAccount::default();
+    for (updates, acc) in results {
+        total = total.add(acc);
+        for (c, s) in updates {
+            let c = c as usize;
+            cells.ice[c] = s.ice;
+            cells.fill[c] = s.fill;
+            cells.heat[c] = s.heat;
+            cells.water[c] = s.water;
+            cells.wet[c] = s.wet;
+        }
+    }
+    total
+}
+
+fn column(cells: &Cells, solid: &SolidGrid, i: usize, k: usize) -> (Vec<(u32, Cell)>, WaterAccount) {
+    let d = cells.dims;
+    let mut acc = WaterAccount::default();
+    let mut out = Vec::new();
+    let (mut carry_w, mut carry_h) = (0.0f64, 0.0f64);
+    for j in (0..d.ny).rev() {
+        let v = d.index(i, j, k);
+        if solid.is_solid(i, j, k) {
+            // Water and heat in transit reach a solid: drained, passed into it.
+            acc.drained += carry_w;
+            acc.to_ground += carry_h;
+            carry_w = 0.0;
+            carry_h = 0.0;
+            continue;
+        }
+        let c = cells.index[v];
+        if c == NONE {
+            continue;
+        }
+        let ci = c as usize;
+        if cells.ice[ci] <= 0.0 && cells.water[ci] <= 0.0 && carry_w <= 0.0 && carry_h <= 0.0 {
+            continue;
+        }
+        let mut s = Cell {
+            ice: cells.ice[ci],
+            fill: cells.fill[ci],
+            heat: cells.heat[ci] + carry_h,
+            water: cells.water[ci] + carry_w,
+            wet: cells.wet[ci],
+        };
+        carry_w = 0.0;
+        carry_h = 0.0;
+        let had_ice = s.ice > 0.0;
+        // 1. Melt.
+        if s.heat > 0.0 && s.ice > 0.0 {
+            let m = s.ice.min(s.heat / L_F);
+            let density = s.ice / s.fill;
+            s.heat -= m * L_F;
+            s.ice -= m;
+            s.water += m;
+            acc.melted += m;
+            if s.ice <= 1e-12 * density {
+                // The last of it: count the crumb as melted too.
+                acc.melted += s.ice;
+                s.water += s.ice;
+                s.heat -= s.ice * L_F;
+                s.ice = 0.0;
+                s.fill = 0.0;
+            } else {
+                s.fill = s.ice / density;
+            }
+        }
+        // 2. Refreeze.
+        if s.heat < 0.0 && s.water > 0.0 && s.ice > 0.0 {
+            let r = s.water.min(-s.heat / L_F);
+            s.water -= r;
+            s.ice += r;
+            s.heat += r * L_F;
+            acc.refrozen += r;
+            if s.ice > RHO_ICE * s.fill {
+                s.fill = (s.ice / RHO_ICE).min(1.0);
+            }
+        }
+        if s.water > 0.0 {
+            s.wet = true;
+        }
+        // 3. Percolate: water beyond the holding capacity, and all heat and water of a cell
+        // left without ice, go on down.
+        let hold = WATER_HOLDING * s.ice;
+        if s.water > hold {
+            carry_w = s.water - hold;
+            s.water = hold;
+        }
+        if s.ice <= 0.0 {
+            if had_ice {
+                acc.emptied += 1;
+            }
+            carry_h = s.heat.max(0.0);
+            carry_w += s.water;
+            s.water = 0.0;
+            s.heat = 0.0;
+        }
+        out.push((c, s));
+    }
+    // Out of the bottom of the grid.
+    acc.drained += carry_w;
+    acc.to_ground += carry_h;
+    (out, acc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use snowscape_core::{Dims, Grid3, GridSpec, Vec3};
+
+    fn column_world(n: usize, depth: usize) -> (Cells, SolidGrid) {
+        let spec = GridSpec::from_domain(Vec3::ZERO, Vec3::new(0.01, 0.01 * n as f32, 0.01), 0.01);
+        let mut labels = Grid3::new(spec.dims);
+        *labels.get_mut(0, 0, 0) = SolidGrid::GROUND;
+        let mut fill = Grid3::new(Dims::new(1, n, 1));
+        for j in 1..=depth {
+            *fill.get_mut(0, j, 0) = 1.0;
+        }
+        (
+            Cells::new(&fill, 0.01, 200.0, -2.0, 5e-4),
+            SolidGrid { spec, labels },
+        )
+    }
+
+    #[test]
+    fn surface_melt_refreezes_in_cold_snow_below_and_conserves_mass() {
+        let (mut cells, solid) = column_world(8, 5);
+        let top = cells.snow_at(0, 5, 0).unwrap();
+        // Enough heat to melt half of the top cell.
+        cells.heat[top] = 0.5 * 200.0 * L_F;
+        let before = cells.ice_kg() + cells.water_kg();
+        let acc = phase_step(&mut cells, &solid);
+        let v = cells.volume();
+        let after = cells.ice_kg() + cells.water_kg() + acc.drained * v;
+        assert!((before - after).abs() < 1e-12 * before);
+        assert!(acc.melted > 0.0);
+        // The top cell holds 5 % of its remaining ice; the rest runs down and refreezes until
+        // the cold content of the four cells below (c_i ρ ΔT each) is used up, then drains.
+        use crate::physics::C_ICE;
+        let cold = 4.0 * C_ICE * 200.0 * 2.0 / L_F;
+        assert!((acc.refrozen - cold).abs() < 1e-9 * cold, "{acc:?}");
+        assert!((acc.drained - (100.0 - 0.05 * 100.0 - cold - 4.0 * 0.05 * (200.0 + cold / 4.0))).abs() < 1e-6, "{acc:?}");
+        let below = cells.snow_at(0, 4, 0).unwrap();
+        assert!(cells.density(below) > 200.0 && cells.temperature(below) == 0.0);
+        assert!((cells.fill[top] - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_melted_column_drains_all_its_water() {
+        let (mut cells, solid) = column_world(8, 3);
+        for c in 0..cells.len() {
+            cells.heat[c] = 300.0 * L_F; // more than the ice needs
+        }
+        let ice = cells.ice_kg();
+        let acc = phase_step(&mut cells, &solid);
+        assert_eq!(cells.ice_kg(), 0.0);
+        assert!((acc.drained * cells.volume() - ice).abs() < 1e-12 * ice);
+        assert_eq!(acc.emptied, 3);
+        assert!(acc.to_ground > 0.0);
+    }
+}
