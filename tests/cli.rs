@@ -239,7 +239,9 @@ fn unavailable_stages_and_bad_flags_exit_2() {
     let t = fixture("tiny.toml");
     let t = t.to_str().unwrap();
     for args in [
+        // No [melt] table in the scene; the snowfall animation is not built yet.
         vec!["run", t, "--stages", "melt"],
+        vec!["run", t, "--stages", "snowfall"],
         vec!["run", t, "--stages", "sledging"],
         vec!["run", t, "--threads", "0"],
         vec!["run", t, "--quality", "ultra"],

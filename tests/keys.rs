@@ -1,13 +1,13 @@
 //! Every key of the stage tables is alive: changing it changes what the program writes.
 //!
 //! The keys come from the scene format itself (`snowscape_scene::schema::keys`, read off
-//! the serde structs), so a key added to `[snowfall]`, `[render]`, `[sun]` or `[camera]`
-//! fails here until it has a changed value below and that value changes a file. Each case
-//! runs the real binary on a small scene (the tiny post-and-plate scene with wind and a
-//! vortex) with one key changed, and compares the files with those of the unchanged scene:
-//! `snow.npy` for what accumulate reads, `image.png` (and whether `image.exr` exists) for
-//! what render reads. Keys reserved for a stage not built yet (`sun.irradiance`,
-//! `materials.*.emissivity`, for melt) must change nothing, until that stage reads them.
+//! the serde structs), so a key added to `[snowfall]`, `[melt]`, `[render]`, `[sun]` or
+//! `[camera]` fails here until it has a changed value below and that value changes a file.
+//! Each case runs the real binary on a small scene (the tiny post-and-plate scene with wind,
+//! a vortex, an hour of melt and a warm post) with one key changed, and compares the files
+//! with those of the unchanged scene: `snow.npy` for what accumulate reads,
+//! `snow_melted.npy` for what melt reads, `image.png` (and whether `image.exr` exists) for
+//! what render reads. A key reserved for a stage not built yet must change nothing.
 
 use crate::util::{run, tempdir, text};
 use snowscape_core::Stage;
@@ -69,6 +69,11 @@ fn base() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
                 ("strength", "0.3"),
                 ("radius", "0.15"),
             ],
+        ),
+        ("melt", vec![("hours", "1.0")]),
+        (
+            "[melt.heat]",
+            vec![("object", "\"post\""), ("temperature", "40.0")],
         ),
         ("sun", vec![("azimuth", "160"), ("elevation", "35")]),
         (
@@ -142,6 +147,18 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("materials.*.albedo", "[0.6, 0.2, 0.1]"),
         ("materials.*.roughness", "0.1"),
         ("materials.*.emissivity", "0.5"),
+        ("melt.hours", "2.0"),
+        ("melt.step", "300.0"),
+        ("melt.air_temperature", "6.0"),
+        ("melt.cloudiness", "0.8"),
+        ("melt.humidity", "0.2"),
+        ("melt.wind", "6.0"),
+        ("melt.snow_temperature", "-4.0"),
+        ("melt.snow_age", "5.0"),
+        ("melt.ground_flux", "20.0"),
+        ("melt.sky_samples", "16"),
+        ("melt.heat.object", "\"plate\""),
+        ("melt.heat.temperature", "200.0"),
     ])
 }
 
@@ -153,6 +170,7 @@ fn scene_text(change: Option<(&str, &str)>) -> String {
         let table = match table {
             "materials.*" => "materials.rock".to_string(),
             "snowfall.vortex" => "[snowfall.vortex]".to_string(),
+            "melt.heat" => "[melt.heat]".to_string(),
             t => t.to_string(),
         };
         let entry = tables
@@ -188,6 +206,7 @@ fn scene_text(change: Option<(&str, &str)>) -> String {
 #[derive(PartialEq, Eq)]
 struct Written {
     snow: Vec<u8>,
+    melted: Vec<u8>,
     image: Vec<u8>,
     exr: bool,
 }
@@ -205,20 +224,29 @@ fn run_scene(dir: &Path, tag: &str, text_: &str) -> Written {
     assert!(o.status.success(), "{tag}: {}\n{text_}", text(&o));
     Written {
         snow: std::fs::read(out.join("snow.npy")).unwrap(),
+        melted: std::fs::read(out.join("snow_melted.npy")).unwrap(),
         image: std::fs::read(out.join("image.png")).unwrap(),
         exr: out.join("image.exr").exists(),
     }
 }
 
 #[test]
-fn every_stage_key_changes_the_output_and_reserved_keys_do_not() {
+fn every_stage_key_changes_the_output() {
     let keys: Vec<String> = schema::keys()
         .into_iter()
         .filter(|k| {
-            ["snowfall.", "render.", "sun.", "camera.", "materials.*."]
-                .iter()
-                .any(|p| k.starts_with(p))
+            [
+                "snowfall.",
+                "melt.",
+                "render.",
+                "sun.",
+                "camera.",
+                "materials.*.",
+            ]
+            .iter()
+            .any(|p| k.starts_with(p))
                 && k != "snowfall.vortex"
+                && k != "melt.heat"
         })
         .collect();
     let changed = changed();
@@ -254,8 +282,10 @@ fn every_stage_key_changes_the_output_and_reserved_keys_do_not() {
             other => panic!("{key}: unexpected reader {other:?}"),
         };
         let changed_snow = got.snow != base.snow;
+        let changed_melt = got.melted != base.melted;
         let changed_render = got.image != base.image || got.exr != base.exr;
         let alive = (reads.contains(&Stage::Accumulate) && changed_snow)
+            || (reads.contains(&Stage::Melt) && changed_melt)
             || (reads.contains(&Stage::Render) && changed_render);
         if !alive {
             dead.push(format!("{key} = {value}"));

@@ -6,5 +6,6 @@ mod bad_scenes;
 mod cli;
 mod floor;
 mod keys;
+mod melt;
 mod util;
 mod warnings;

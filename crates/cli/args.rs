@@ -58,9 +58,13 @@ pub enum Command {
         /// Output folder (default out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Comma list of stages: voxelize, accumulate, render (melt and snowfall are not built yet). Default: every stage the scene configures.
+        /// Comma list of stages: voxelize, accumulate, melt, render (snowfall, the animation, is not built yet). Default: every stage the scene configures.
         #[arg(long, value_delimiter = ',')]
         stages: Option<Vec<String>>,
+        /// A snow grid (.npy, e.g. an earlier run's snow.npy) to start from instead of
+        /// accumulating: the stages after accumulate (melt, render) run on it.
+        #[arg(long, value_name = "FILE")]
+        snow: Option<PathBuf>,
         #[command(flatten)]
         run: RunFlags,
     },

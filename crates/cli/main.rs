@@ -12,7 +12,7 @@ use args::{Cli, Command, ModeArg, QualityArg, RunFlags};
 use clap::Parser;
 use error::CliError;
 use pipeline::{RunOptions, StageSet};
-use snowscape_core::MemoryBudget;
+use snowscape_core::{MemoryBudget, Stage};
 use snowscape_render::RenderMode;
 use snowscape_scene::{Quality, Scene};
 use std::io::Write;
@@ -117,6 +117,7 @@ fn run(command: Command) -> Result<(), CliError> {
             scene,
             out,
             stages,
+            snow,
             run,
         } => {
             let scene = load_scene(&scene, run.quality)?;
@@ -124,8 +125,21 @@ fn run(command: Command) -> Result<(), CliError> {
                 Some(list) => StageSet::parse(&list, &scene)?,
                 None => StageSet::configured(&scene),
             };
+            let stages = match &snow {
+                Some(_)
+                    if stages.contains(Stage::Accumulate)
+                        && stages != StageSet::configured(&scene) =>
+                {
+                    return Err(CliError::Usage(
+                        "--snow gives the snow, so --stages must not name accumulate".into(),
+                    ));
+                }
+                Some(_) => stages.without(Stage::Accumulate),
+                None => stages,
+            };
             let mut opts = run_options(&scene, out, None, &run)?;
             opts.stages = stages;
+            opts.snow_file = snow;
             finish(pipeline::run(&scene, &opts)?, &opts)
         }
         Command::Render {

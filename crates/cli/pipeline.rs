@@ -1,5 +1,6 @@
 //! The pipeline, stage after stage (docs/design.md section 1):
-//! scene → voxelize → solid grid → accumulate → snow grid → render → image.
+//! scene → voxelize → solid grid → accumulate → snow grid → melt → melted snow grid → render
+//! → image.
 //! Each stage's memory is estimated before anything is allocated; each stage's output is
 //! written (atomically) as soon as it exists, so a later failure loses nothing earlier.
 
@@ -46,8 +47,13 @@ impl StageSet {
                 )));
             }
             if !scene.configures(stage) {
+                let table = if stage == Stage::Melt {
+                    "melt"
+                } else {
+                    "snowfall"
+                };
                 return Err(CliError::Usage(format!(
-                    "--stages: the scene '{}' has no [snowfall] table, so {stage} has nothing to do",
+                    "--stages: the scene '{}' has no [{table}] table, so {stage} has nothing to do",
                     scene.name
                 )));
             }
@@ -56,6 +62,12 @@ impl StageSet {
         stages.sort();
         stages.dedup();
         Ok(Self(stages))
+    }
+
+    /// The same stages less `stage`.
+    pub fn without(mut self, stage: Stage) -> Self {
+        self.0.retain(|&s| s != stage);
+        self
     }
 
     /// Whether the run performs `stage`.
@@ -103,6 +115,16 @@ fn estimates(scene: &Scene, stages: &StageSet) -> Vec<MemoryEstimate> {
     if let (true, Some(p)) = (stages.contains(Stage::Accumulate), scene.snowfall.as_ref()) {
         v.push(snowscape_snowfall::estimate_memory(&scene.domain, p));
     }
+    if stages.contains(Stage::Melt) {
+        // Snow voxels: at most the open depth over the whole floor, twice over for caps.
+        let d = scene.domain.dims;
+        let depth = scene.snowfall.as_ref().map_or(0.5, |s| s.depth);
+        let layers = ((depth / scene.domain.voxel).ceil() as u64 * 2).min(d.ny as u64);
+        v.push(snowscape_melt::estimate_memory(
+            d,
+            layers * (d.nx * d.nz) as u64,
+        ));
+    }
     if stages.contains(Stage::Render) {
         v.push(snowscape_render::estimate_memory(
             scene.domain.dims,
@@ -142,6 +164,9 @@ struct Run<'a> {
     opts: &'a RunOptions,
     report: Report,
     summary: Summary,
+    /// The sun the picture is lit by: the scene's, or where a moving sun stands when the
+    /// melt ends (if it is still up then).
+    render_sun: snowscape_core::Sun,
 }
 
 /// Prints warnings on stderr; with `strict`, refuses to go on if there are any.
@@ -163,6 +188,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         opts,
         report: Report::new(scene, opts.seed),
         summary: Summary::default(),
+        render_sun: scene.sun,
     };
     run.warn(scene.warnings())?;
     check_memory(scene, &opts.stages, opts.budget)?;
@@ -173,6 +199,16 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
     let snow = match &opts.snow_file {
         Some(file) => Some(read_snow(file, &scene.domain, &solid)?),
         None if opts.stages.contains(Stage::Accumulate) => Some(run.accumulate(&solid)?),
+        None => None,
+    };
+    let snow = match snow {
+        Some(snow) if opts.stages.contains(Stage::Melt) => Some(run.melt(&solid, &snow)?),
+        Some(snow) => Some(snow),
+        None if opts.stages.contains(Stage::Melt) => {
+            return Err(CliError::Usage(
+                "--stages melt needs snow: run accumulate with it, or give --snow FILE".into(),
+            ));
+        }
         None => None,
     };
     if opts.stages.contains(Stage::Render) {
@@ -245,6 +281,92 @@ impl Run<'_> {
         Ok(acc.snow)
     }
 
+    /// Stage *melt*: sun, sky, warm objects and conduction melt the cover
+    /// (`snow_melted.npy` and the melt state: `melt_density.npy`, `melt_water.npy`,
+    /// `melt_temperature.npy`, `melt_grain.npy`).
+    fn melt(&mut self, solid: &SolidGrid, snow: &Grid3<f32>) -> Result<Grid3<f32>, CliError> {
+        let (scene, stage) = (self.scene, Stage::Melt);
+        let params = scene
+            .melt
+            .as_ref()
+            .ok_or_else(|| CliError::Usage("the scene has no [melt] table".into()))?;
+        let t0 = Instant::now();
+        let warm = params
+            .heat
+            .iter()
+            .filter_map(|h| {
+                let n = scene.objects.iter().position(|o| o.name == h.object)?;
+                Some(snowscape_melt::WarmObject {
+                    label: SolidGrid::object_label(n),
+                    temperature: h.temperature,
+                    emissivity: scene.objects[n].material.emissivity,
+                })
+            })
+            .collect();
+        // Emissivity by solid label: 0 air (unused), 1 the ground, n + 2 object n.
+        let emissivity = [0.0, scene.ground_material.emissivity]
+            .into_iter()
+            .chain(scene.objects.iter().map(|o| o.material.emissivity))
+            .collect();
+        let sun = match scene.sun_place {
+            Some(p) => snowscape_melt::SunPath::Clock {
+                latitude: p.latitude,
+                longitude: p.longitude,
+                start: p.time,
+            },
+            None => snowscape_melt::SunPath::Fixed(scene.sun.direction),
+        };
+        let (sun_end, elevation_end) = sun.at(params.hours as f64 * 3600.0);
+        if elevation_end > 0.0 {
+            self.render_sun.direction = sun_end;
+        }
+        // The snow as the accumulation made it: Anderson's fresh density at the ground's
+        // virtual temperature, and no warmer than 0 °C.
+        let t_ground = scene
+            .snowfall
+            .as_ref()
+            .map_or(-1.0, |s| s.ground_temperature);
+        let grain = snowscape_texture::GrainParams::for_type(scene.render.snow_type);
+        let input = snowscape_melt::MeltInput {
+            snow,
+            solid,
+            params,
+            sun,
+            irradiance: scene.sun.irradiance,
+            snow_density: snowscape_snowfall::density::fresh_density(t_ground),
+            snow_temperature: params.snow_temperature.unwrap_or(t_ground.min(0.0)),
+            grain_size: if scene.render.grain_size > 0.0 {
+                scene.render.grain_size
+            } else {
+                grain.grain_size_mm * 1e-3
+            },
+            warm,
+            emissivity,
+            forcing: snowscape_melt::Forcing::Weather,
+        };
+        let bar = StageBar::new(stage);
+        let melted = snowscape_melt::melt(&input, &bar).map_err(CliError::stage(stage))?;
+        bar.finish();
+        let s = &melted.state;
+        self.write_grid("snow_melted.npy", &s.fill)?;
+        self.write_grid("melt_density.npy", &s.density)?;
+        self.write_grid("melt_water.npy", &s.water)?;
+        self.write_grid("melt_temperature.npy", &s.temperature)?;
+        self.write_grid("melt_grain.npy", &s.grain)?;
+        let seconds = t0.elapsed().as_secs_f64();
+        let r = &melted.report;
+        self.summary.stage(
+            stage,
+            seconds,
+            format!(
+                "{} h, {:.2} kg of ice melted, snow {:.4} → {:.4} m³",
+                r.hours, r.meltwater_kg, r.snow_volume_before_m3, r.snow_volume_after_m3
+            ),
+        );
+        self.report.stage(stage, seconds, r);
+        Ok(melted.state.fill)
+    }
+
     /// Stage *render*: the snow cover with the obstacles and ground (`image.png`, the
     /// surface as `snow_surface.ply`, `image_polygon.png` in mode both, `image.exr` on request).
     fn render(&mut self, solid: &SolidGrid, snow: &Grid3<f32>) -> Result<(), CliError> {
@@ -258,7 +380,7 @@ impl Run<'_> {
             ground: Some(&scene.ground),
             objects: &objects,
             camera: scene.camera,
-            sun: scene.sun,
+            sun: self.render_sun,
             params: &scene.render,
             seed: self.opts.seed,
         };

@@ -15,7 +15,7 @@ pub enum Stage {
     Voxelize,
     /// Snow falling through the wind and settling into the snow grid (chapters 2–3).
     Accumulate,
-    /// Sun, sky and warm objects melting the cover (chapter 4). Not built yet.
+    /// Sun, sky and warm objects melting the cover (chapter 4).
     Melt,
     /// The snow cover rendered by the seed's equation (26) (chapter 6).
     Render,
@@ -46,7 +46,7 @@ impl Stage {
 
     /// Whether this version of snowscape can run the stage.
     pub const fn is_available(self) -> bool {
-        !matches!(self, Stage::Melt | Stage::Snowfall)
+        !matches!(self, Stage::Snowfall)
     }
 
     /// The names of the stages that can run, comma-separated, in pipeline order.
@@ -100,7 +100,10 @@ mod tests {
             assert_eq!(s.name().parse::<Stage>(), Ok(s));
         }
         assert!(Stage::ALL.windows(2).all(|w| w[0] < w[1]));
-        assert_eq!(Stage::available_names(), "voxelize, accumulate, render");
+        assert_eq!(
+            Stage::available_names(),
+            "voxelize, accumulate, melt, render"
+        );
         assert!("sledging".parse::<Stage>().is_err());
     }
 }

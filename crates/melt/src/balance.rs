@@ -46,7 +46,8 @@ impl Weather {
     ) -> Self {
         let flux = physics::solar_flux(irradiance, elev_deg, params.cloudiness as f64);
         let air_c = params.air_temperature as f64;
-        let eps_sky = physics::sky_emissivity(air_c, params.humidity as f64, params.cloudiness as f64);
+        let eps_sky =
+            physics::sky_emissivity(air_c, params.humidity as f64, params.cloudiness as f64);
         Self {
             sun,
             direct_normal: flux.direct_normal,
@@ -64,6 +65,7 @@ impl Weather {
     /// Energy (J per m² of surface) absorbed over `dt` seconds by a surface at `t_c` °C with
     /// normal `n`, albedo `albedo`, sunlit fraction `lit` (0 or 1), view `view`, whose heat
     /// capacity per m² of surface is `capacity` J/(m² K); with the terms, in J/m².
+    #[allow(clippy::too_many_arguments)] // one surface patch's plain numbers, named
     pub fn absorb(
         &self,
         n: Vec3,

@@ -137,6 +137,9 @@ mod tests {
         let links = Links::new(&cells);
         let dt = links.stable_step(&cells);
         let expected = 0.01f64.powi(2) * 200.0 * C_ICE / (6.0 * conductivity(200.0));
-        assert!((dt - expected).abs() < 1e-9 * expected, "{dt} vs {expected}");
+        assert!(
+            (dt - expected).abs() < 1e-9 * expected,
+            "{dt} vs {expected}"
+        );
     }
 }

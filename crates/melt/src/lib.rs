@@ -9,11 +9,11 @@
 //!    exposed faces' area divided by `‖n‖₁`, exact for a plane); cached per voxel, the
 //!    sky-view fraction and what the rest of the hemisphere sees, and the view factor to each
 //!    warm object, by rays through the voxel world ([`rays`]).
-//! 2. **Energy balance** ([`balance`]) at each surface voxel, W/m²:
-//!    `Q = (1−α)(S_dir max(0, n·s) V_sun + S_dif SVF) + ε L_sky SVF + ε Σ_j ε_j σT_j⁴ F_j
-//!    + ε σ(T_env⁴ F_env) + h (T_air − T_s) − ε σ T_s⁴`, plus the ground's heat under snow
-//!    lying on it. The terms that depend on the snow's own temperature are taken implicitly,
-//!    so a thin voxel cannot overshoot.
+//! 2. **Energy balance** ([`balance`]) at each surface voxel, W/m²: direct and diffuse sun,
+//!    long-wave from the sky, the surroundings and the warm objects, sensible heat, minus
+//!    the snow's emission (the equation is in [`balance`]), plus the ground's heat under
+//!    snow lying on it. The terms that depend on the snow's own temperature are taken
+//!    implicitly, so a thin voxel cannot overshoot.
 //! 3. **Conduction** ([`conduct`]) inside the snow, `ρc ∂T/∂t = ∇·(k(ρ)∇T)` with Sturm's
 //!    conductivity, explicit sub-steps under the positivity bound (each sub-step at most
 //!    `C_i / Σ_j G_ij` for every voxel: new temperatures are convex mixtures of old ones).

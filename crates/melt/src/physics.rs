@@ -136,8 +136,17 @@ mod tests {
     #[test]
     fn sturm_matches_the_sheet() {
         // literature.md section 4: 0.1 → 0.046, 0.2 → 0.065, 0.3 → 0.126, 0.4 → 0.251.
-        for (rho, k) in [(100.0, 0.046), (200.0, 0.065), (300.0, 0.126), (400.0, 0.251)] {
-            assert!((conductivity(rho) - k).abs() < 2e-3, "{rho}: {}", conductivity(rho));
+        for (rho, k) in [
+            (100.0, 0.046),
+            (200.0, 0.065),
+            (300.0, 0.126),
+            (400.0, 0.251),
+        ] {
+            assert!(
+                (conductivity(rho) - k).abs() < 2e-3,
+                "{rho}: {}",
+                conductivity(rho)
+            );
         }
     }
 

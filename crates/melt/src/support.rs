@@ -16,6 +16,7 @@ pub fn unsupported(cells: &Cells, solid: &SolidGrid) -> Vec<usize> {
     let d = cells.dims;
     let mut held = vec![false; cells.len()];
     let mut stack = Vec::new();
+    #[allow(clippy::needless_range_loop)] // `c` indexes several per-cell arrays
     for c in 0..cells.len() {
         if !cells.has_snow(c) {
             continue;

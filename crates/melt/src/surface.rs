@@ -54,7 +54,15 @@ pub struct View {
 /// Derivative weights of the twice box-blurred field along one axis, offsets −3..=3:
 /// `(w(a−1) − w(a+1)) / 2` with `w = [1, 2, 3, 2, 1] / 9`.
 const DERIV: [f32; 7] = {
-    let w = [0.0, 1.0 / 9.0, 2.0 / 9.0, 3.0 / 9.0, 2.0 / 9.0, 1.0 / 9.0, 0.0];
+    let w = [
+        0.0,
+        1.0 / 9.0,
+        2.0 / 9.0,
+        3.0 / 9.0,
+        2.0 / 9.0,
+        1.0 / 9.0,
+        0.0,
+    ];
     let mut d = [0.0f32; 7];
     let mut a = 0;
     while a < 7 {
@@ -66,7 +74,15 @@ const DERIV: [f32; 7] = {
     d
 };
 /// The twice box-blurred field's smoothing weights, offsets −3..=3.
-const SMOOTH: [f32; 7] = [0.0, 1.0 / 9.0, 2.0 / 9.0, 3.0 / 9.0, 2.0 / 9.0, 1.0 / 9.0, 0.0];
+const SMOOTH: [f32; 7] = [
+    0.0,
+    1.0 / 9.0,
+    2.0 / 9.0,
+    3.0 / 9.0,
+    2.0 / 9.0,
+    1.0 / 9.0,
+    0.0,
+];
 
 impl Surface {
     /// The surface of `cells` among `solid`.
@@ -86,12 +102,7 @@ impl Surface {
                     let (ni, nj, nk) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
                     let is_open = if nj >= d.ny as i64 {
                         true
-                    } else if ni < 0
-                        || nj < 0
-                        || nk < 0
-                        || ni >= d.nx as i64
-                        || nk >= d.nz as i64
-                    {
+                    } else if ni < 0 || nj < 0 || nk < 0 || ni >= d.nx as i64 || nk >= d.nz as i64 {
                         false
                     } else {
                         let (ni, nj, nk) = (ni as usize, nj as usize, nk as usize);
@@ -239,7 +250,8 @@ pub fn view(
 ) -> View {
     let (i, j, k) = cells.dims.coords(cells.voxel[cell] as usize);
     let p = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5);
-    let turn = (rng::hash01(0, "melt-sky", cells.voxel[cell] as u64) * std::f64::consts::TAU) as f32;
+    let turn =
+        (rng::hash01(0, "melt-sky", cells.voxel[cell] as u64) * std::f64::consts::TAU) as f32;
     let skip = 0.9;
     let w = 1.0 / sky_samples as f32;
     let mut v = View {
@@ -266,7 +278,9 @@ pub fn view(
         if dist <= r * 1.02 {
             // Inside the bounding sphere: the share of the cosine-weighted hemisphere.
             let hits = hemisphere(n, WARM_HEMISPHERE_SAMPLES, turn)
-                .filter(|&d| occ.trace_refined(p, d, skip, Some(w_obj.label)) == Hit::Solid(w_obj.label))
+                .filter(|&d| {
+                    occ.trace_refined(p, d, skip, Some(w_obj.label)) == Hit::Solid(w_obj.label)
+                })
                 .count();
             v.warm[o] = hits as f32 / WARM_HEMISPHERE_SAMPLES as f32;
             continue;
@@ -279,14 +293,23 @@ pub fn view(
         }
         let cos_max = (1.0 - sin_max * sin_max).max(0.0).sqrt();
         let omega = std::f32::consts::TAU * (1.0 - cos_max);
+        // Far objects (the cone narrower than about 9°) need fewer rays: their view factor
+        // is under 2 % and varies slowly.
+        let samples = if sin_max > 0.15 {
+            WARM_SAMPLES
+        } else {
+            WARM_SAMPLES / 4
+        };
         let mut f = 0.0f32;
-        for d in cone(axis, cos_max, WARM_SAMPLES, turn) {
+        for d in cone(axis, cos_max, samples, turn) {
             let cos_i = n.dot(d);
-            if cos_i > 0.0 && occ.trace_refined(p, d, skip, Some(w_obj.label)) == Hit::Solid(w_obj.label) {
+            if cos_i > 0.0
+                && occ.trace_refined(p, d, skip, Some(w_obj.label)) == Hit::Solid(w_obj.label)
+            {
                 f += cos_i;
             }
         }
-        v.warm[o] = f * omega / (WARM_SAMPLES as f32 * std::f32::consts::PI);
+        v.warm[o] = f * omega / (samples as f32 * std::f32::consts::PI);
     }
     v
 }

@@ -80,7 +80,12 @@ pub fn phase_step(cells: &mut Cells, solid: &SolidGrid) -> WaterAccount {
     total
 }
 
-fn column(cells: &Cells, solid: &SolidGrid, i: usize, k: usize) -> (Vec<(u32, Cell)>, WaterAccount) {
+fn column(
+    cells: &Cells,
+    solid: &SolidGrid,
+    i: usize,
+    k: usize,
+) -> (Vec<(u32, Cell)>, WaterAccount) {
     let d = cells.dims;
     let mut acc = WaterAccount::default();
     let mut out = Vec::new();
@@ -206,7 +211,11 @@ mod tests {
         use crate::physics::C_ICE;
         let cold = 4.0 * C_ICE * 200.0 * 2.0 / L_F;
         assert!((acc.refrozen - cold).abs() < 1e-9 * cold, "{acc:?}");
-        assert!((acc.drained - (100.0 - 0.05 * 100.0 - cold - 4.0 * 0.05 * (200.0 + cold / 4.0))).abs() < 1e-6, "{acc:?}");
+        assert!(
+            (acc.drained - (100.0 - 0.05 * 100.0 - cold - 4.0 * 0.05 * (200.0 + cold / 4.0))).abs()
+                < 1e-6,
+            "{acc:?}"
+        );
         let below = cells.snow_at(0, 4, 0).unwrap();
         assert!(cells.density(below) > 200.0 && cells.temperature(below) == 0.0);
         assert!((cells.fill[top] - 0.5).abs() < 1e-9);

@@ -80,7 +80,9 @@ impl World {
 
 /// A sun fixed toward `azimuth`, `elevation` degrees.
 pub fn sun(azimuth: f32, elevation: f32) -> SunPath {
-    SunPath::Fixed(snowscape_core::Sun::direction_from_angles(azimuth, elevation))
+    SunPath::Fixed(snowscape_core::Sun::direction_from_angles(
+        azimuth, elevation,
+    ))
 }
 
 /// No sun at all (it stands below the horizon).
@@ -101,7 +103,8 @@ pub fn ice_lost(w: &World, m: &Melted, density: f32, pick: impl Fn(Vec3) -> bool
                     continue;
                 }
                 let before = *w.snow.get(i, j, k) as f64 * density as f64;
-                let after = *m.state.fill.get(i, j, k) as f64 * *m.state.density.get(i, j, k) as f64;
+                let after =
+                    *m.state.fill.get(i, j, k) as f64 * *m.state.density.get(i, j, k) as f64;
                 lost += (before - after) * v;
             }
         }

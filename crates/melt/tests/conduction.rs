@@ -30,7 +30,9 @@ fn conduction_conserves_heat() {
         "heat {before} J became {after} J"
     );
     // And it spread: the coldest cell warmed.
-    let coldest = (0..cells.len()).map(|c| cells.temperature(c)).fold(0.0, f64::min);
+    let coldest = (0..cells.len())
+        .map(|c| cells.temperature(c))
+        .fold(0.0, f64::min);
     assert!(coldest > -19.0, "{coldest}");
 }
 
@@ -70,8 +72,14 @@ fn slab_heated_at_its_surface_matches_the_analytic_solution() {
         let num = cells.temperature(c) - t_i;
         worst = worst.max((num - analytic(x)).abs());
     }
-    assert!(rise > 2.0 && rise < 10.0, "surface rise {rise} K stays below melting");
-    assert!(worst < 0.01 * rise, "worst error {worst} K against a rise of {rise} K");
+    assert!(
+        rise > 2.0 && rise < 10.0,
+        "surface rise {rise} K stays below melting"
+    );
+    assert!(
+        worst < 0.01 * rise,
+        "worst error {worst} K against a rise of {rise} K"
+    );
 }
 
 /// erfc by the Abramowitz & Stegun 7.1.26 rational approximation (|error| < 1.5e-7).
@@ -79,7 +87,8 @@ fn erfc(x: f64) -> f64 {
     let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
     let y = t
         * (0.254_829_592
-            + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
     let e = y * (-x * x).exp();
     if x >= 0.0 { e } else { 2.0 - e }
 }

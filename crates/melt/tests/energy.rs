@@ -41,9 +41,14 @@ fn cold_snow_warms_before_it_melts() {
             ground_flux: 0.0,
             ..Default::default()
         };
-        w.melt(&p, sun(180.0, 40.0), -dt_c as f32, Forcing::Constant(q)).report
+        w.melt(&p, sun(180.0, 40.0), -dt_c as f32, Forcing::Constant(q))
+            .report
     };
-    assert_eq!(run(0.95 * t0).meltwater_kg, 0.0, "nothing melts before t0 = {t0} s");
+    assert_eq!(
+        run(0.95 * t0).meltwater_kg,
+        0.0,
+        "nothing melts before t0 = {t0} s"
+    );
     let r = run(3.0 * t0);
     let area = 0.04 * 0.04;
     let expected = q * area * 2.0 * t0 / L_F;
@@ -61,7 +66,9 @@ fn cold_snow_warms_before_it_melts() {
         ..Default::default()
     };
     let q = 100.0;
-    let r = w.melt(&p, sun(180.0, 40.0), -dt_c as f32, Forcing::Constant(q)).report;
+    let r = w
+        .melt(&p, sun(180.0, 40.0), -dt_c as f32, Forcing::Constant(q))
+        .report;
     let cold = C_ICE * rho * dt_c * area * 0.06;
     let expected = (q * area * 8.0 * 3600.0 - cold) / L_F;
     let net = r.ice_before_kg - r.ice_after_kg;
@@ -78,7 +85,9 @@ fn cold_snow_warms_before_it_melts() {
 fn energy_and_mass_close_under_the_weather() {
     let mut w = World::level([24, 30, 24], 0.02, 6);
     // A block casting a shadow, with snow on its top.
-    w.object(0, |p| p.x > 0.18 && p.x < 0.3 && p.z > 0.18 && p.z < 0.3 && p.y < 0.3);
+    w.object(0, |p| {
+        p.x > 0.18 && p.x < 0.3 && p.z > 0.18 && p.z < 0.3 && p.y < 0.3
+    });
     for i in 0..24 {
         for k in 0..24 {
             let c = w.solid.spec.center(i, 15, k);
@@ -96,7 +105,8 @@ fn energy_and_mass_close_under_the_weather() {
     };
     let m = w.melt(&p, sun(170.0, 35.0), -4.0, Forcing::Weather);
     let r = &m.report;
-    let budget = r.sensible_heat_change_j + r.latent_melt_j - r.latent_refreeze_j + r.passed_to_ground_j;
+    let budget =
+        r.sensible_heat_change_j + r.latent_melt_j - r.latent_refreeze_j + r.passed_to_ground_j;
     assert!(r.meltwater_kg > 0.0 && r.refrozen_kg > 0.0, "{r:?}");
     assert!(
         (r.energy_absorbed_j - budget).abs() < 0.01 * r.energy_absorbed_j.abs(),
@@ -127,7 +137,10 @@ fn one_and_two_threads_agree() {
         ..Default::default()
     };
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             w.melt_with(
                 &p,

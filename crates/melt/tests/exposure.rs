@@ -43,7 +43,10 @@ fn south_facing_snow_melts_more_than_north_facing() {
     let inner = |p: Vec3| p.x > 0.1 && p.x < 0.7 && p.y > 0.1;
     let south = ice_lost(&w, &m, 200.0, |p| inner(p) && p.z > 0.45);
     let north = ice_lost(&w, &m, 200.0, |p| inner(p) && p.z < 0.35);
-    assert!(south > 1.5 * north && south > 0.0, "south {south} kg, north {north} kg");
+    assert!(
+        south > 1.5 * north && south > 0.0,
+        "south {south} kg, north {north} kg"
+    );
 }
 
 /// Level snow in a wall's shadow loses less than level snow in the sun (at most 70 % of it).
@@ -60,7 +63,10 @@ fn shaded_snow_melts_less_than_sunlit_snow() {
     let band = |p: Vec3| p.x > 0.2 && p.x < 0.6;
     let shaded = ice_lost(&w, &m, 200.0, |p| band(p) && p.z > 0.1 && p.z < 0.3);
     let lit = ice_lost(&w, &m, 200.0, |p| band(p) && p.z > 0.5 && p.z < 0.7);
-    assert!(shaded < 0.7 * lit && lit > 0.0, "shaded {shaded} kg, sunlit {lit} kg");
+    assert!(
+        shaded < 0.7 * lit && lit > 0.0,
+        "shaded {shaded} kg, sunlit {lit} kg"
+    );
 }
 
 /// Around a warm object at night, melt falls with distance: each ring loses less than the ring
@@ -95,7 +101,10 @@ fn melt_around_a_warm_object_falls_with_distance() {
         .collect();
     assert!(rings[0] > 0.0, "{rings:?}");
     for pair in rings.windows(2) {
-        assert!(pair[1] < pair[0], "melt per area by ring, inner to outer: {rings:?}");
+        assert!(
+            pair[1] < pair[0],
+            "melt per area by ring, inner to outer: {rings:?}"
+        );
     }
 }
 
@@ -122,11 +131,31 @@ fn view_factor_of_a_sphere_is_r_over_d_squared() {
         let spheres = warm_spheres(&w.solid, &warm);
         let surface = Surface::find(&cells, &w.solid);
         let cell = cells.snow_at(n / 2, 1, n / 2).unwrap();
-        let s = surface.cells.iter().position(|&c| c as usize == cell).unwrap();
-        assert!((surface.normal[s] - Vec3::Y).length() < 1e-3, "{}", surface.normal[s]);
-        let v = view(&occ, &cells, cell, surface.normal[s], 64, &warm, &spheres, &[0.9; 4]);
+        let s = surface
+            .cells
+            .iter()
+            .position(|&c| c as usize == cell)
+            .unwrap();
+        assert!(
+            (surface.normal[s] - Vec3::Y).length() < 1e-3,
+            "{}",
+            surface.normal[s]
+        );
+        let v = view(
+            &occ,
+            &cells,
+            cell,
+            surface.normal[s],
+            64,
+            &warm,
+            &spheres,
+            &[0.9; 4],
+        );
         let expected = (radius / dist).powi(2);
-        println!("r = {dist} m: view factor {} against (R/r)² = {expected}", v.warm[0]);
+        println!(
+            "r = {dist} m: view factor {} against (R/r)² = {expected}",
+            v.warm[0]
+        );
         assert!(
             (v.warm[0] - expected).abs() < 0.02 * expected,
             "r = {dist} m: view factor {} against (R/r)² = {expected}",

@@ -45,5 +45,8 @@ fn a_clear_spring_day_melts_what_degree_days_say() {
         r.energy.sensible_j / area / 1e6,
         r.energy.ground_j / area / 1e6,
     );
-    assert!((lo..=hi).contains(&mm_we), "{mm_we} mm w.e. outside {lo}..{hi}");
+    assert!(
+        (lo..=hi).contains(&mm_we),
+        "{mm_we} mm w.e. outside {lo}..{hi}"
+    );
 }

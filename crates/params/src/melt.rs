@@ -80,7 +80,10 @@ impl MeltParams {
     /// Records every out-of-range value (paths relative to the `[melt]` table).
     pub fn check(&self, c: &mut Checker) {
         if !(self.hours > 0.0 && self.hours <= 240.0) {
-            c.fail("hours", format!("a number in 0 < hours <= 240, found {}", self.hours));
+            c.fail(
+                "hours",
+                format!("a number in 0 < hours <= 240, found {}", self.hours),
+            );
         }
         c.range("step", self.step as f64, 10.0, 3600.0);
         c.range("air_temperature", self.air_temperature as f64, -40.0, 40.0);
@@ -95,14 +98,18 @@ impl MeltParams {
         c.range("sky_samples", self.sky_samples as f64, 16.0, 1024.0);
         for (n, h) in self.heat.iter().enumerate() {
             c.within("heat", |c| {
-                c.within(n, |c| c.range("temperature", h.temperature as f64, -50.0, 1500.0))
+                c.within(n, |c| {
+                    c.range("temperature", h.temperature as f64, -50.0, 1500.0)
+                })
             });
         }
     }
 
     /// Number of melt steps: `hours` cut into steps of at most `step` seconds.
     pub fn steps(&self) -> u64 {
-        ((self.hours as f64 * 3600.0 / self.step as f64) - 1e-9).ceil().max(1.0) as u64
+        ((self.hours as f64 * 3600.0 / self.step as f64) - 1e-9)
+            .ceil()
+            .max(1.0) as u64
     }
 }
 

@@ -387,9 +387,15 @@ mod tests {
     fn plus_seconds_crosses_days_and_years() {
         let t = parse_time("2026-12-31T23:30+09:00").unwrap();
         let u = t.plus_seconds(3600.0);
-        assert_eq!((u.year, u.month, u.day, u.hour, u.minute), (2027, 1, 1, 0, 30));
+        assert_eq!(
+            (u.year, u.month, u.day, u.hour, u.minute),
+            (2027, 1, 1, 0, 30)
+        );
         let v = u.plus_seconds(-3600.0 * 24.0);
-        assert_eq!((v.year, v.month, v.day, v.hour, v.minute), (2026, 12, 31, 0, 30));
+        assert_eq!(
+            (v.year, v.month, v.day, v.hour, v.minute),
+            (2026, 12, 31, 0, 30)
+        );
         assert_eq!(v.offset_minutes, 540);
     }
 }

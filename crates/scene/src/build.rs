@@ -14,7 +14,7 @@ use crate::doc::{
     SHAPE_KEYS, SceneDoc, ShapeDoc, SunDoc,
 };
 use crate::solar::{parse_time, solar_position};
-use crate::{MAX_VOXELS, Quality, Scene, SceneError, SceneSource, SpanIndex};
+use crate::{MAX_VOXELS, Quality, Scene, SceneError, SceneSource, SpanIndex, SunPlace};
 use glam::{Vec2, Vec3};
 use snowscape_core::{Camera, Checker, GridSpec, Material, Sun};
 use snowscape_geometry::{Ground, HeightField, MeshShape, Object, Part, Shape, Transform};
@@ -159,7 +159,6 @@ impl Problems {
 pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
     let mut p = Problems::default();
 
-    refuse_melt(&doc, &mut p);
     let name = build_name(&doc, &ctx, &mut p);
     let seed = doc.seed.unwrap_or(1);
     let (domain, domain_size) = build_domain(&doc.domain, doc.ground.as_ref(), &mut p);
@@ -175,7 +174,8 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
     refuse_ground_below(&ground, &domain, &ctx, &mut p);
     let (objects, part_paths) = build_objects(&doc.object, &materials, &ctx, &mut p);
     check_stage_tables(&doc, &mut p);
-    let sun = build_sun(doc.sun.as_ref(), &mut p);
+    let (sun, sun_place) = build_sun(doc.sun.as_ref(), &mut p);
+    check_melt(&doc, &objects, &mut p);
     let camera = match &doc.camera {
         Some(cam) => {
             check_camera(cam, &mut p);
@@ -202,6 +202,8 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
             .as_ref()
             .map(|s| s.with_preset(|key| ctx.spans.contains(&format!("snowfall.{key}")))),
         sun,
+        sun_place,
+        melt: doc.melt.clone(),
         camera,
         render: doc.render.clone(),
         quality: Quality::Final,
@@ -216,14 +218,28 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
     })
 }
 
-/// `[melt]`: recognised, refused (the melt stage is not built yet).
-fn refuse_melt(doc: &SceneDoc, p: &mut Problems) {
-    if doc.melt.is_some() {
-        p.add_help(
-            "melt",
-            "the melt stage is not available in this version, so a [melt] table would be ignored",
-            "remove the [melt] table (and its [[melt.heat]] entries)",
-        );
+/// `[melt]`: its ranges, and each `[[melt.heat]]` names an object of the scene (once).
+fn check_melt(doc: &SceneDoc, objects: &[Object], p: &mut Problems) {
+    let Some(m) = &doc.melt else { return };
+    p.check("melt", |c| m.check(c));
+    let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
+    for (n, h) in m.heat.iter().enumerate() {
+        let key = format!("melt.heat.{n}.object");
+        if !names.contains(&h.object.as_str()) {
+            p.add_help(
+                &key,
+                format!("melt.heat.{n}.object: no object is named \"{}\"", h.object),
+                format!("name one of the scene's objects: {}", names.join(", ")),
+            );
+        } else if m.heat[..n].iter().any(|e| e.object == h.object) {
+            p.add(
+                &key,
+                format!(
+                    "melt.heat.{n}.object: \"{}\" is already warm (one entry per object)",
+                    h.object
+                ),
+            );
+        }
     }
 }
 
@@ -887,10 +903,14 @@ fn build_heightfield(
     })
 }
 
-fn build_sun(s: Option<&SunDoc>, p: &mut Problems) -> Sun {
+fn build_sun(s: Option<&SunDoc>, p: &mut Problems) -> (Sun, Option<SunPlace>) {
     let Some(s) = s else {
-        return Sun::from_angles(DEFAULT_SUN.0, DEFAULT_SUN.1, DEFAULT_IRRADIANCE);
+        return (
+            Sun::from_angles(DEFAULT_SUN.0, DEFAULT_SUN.1, DEFAULT_IRRADIANCE),
+            None,
+        );
     };
+    let mut place = None;
     let irradiance = s.irradiance.unwrap_or(DEFAULT_IRRADIANCE);
     if !(irradiance.is_finite() && irradiance > 0.0 && irradiance <= 1500.0) {
         p.add(
@@ -930,7 +950,7 @@ fn build_sun(s: Option<&SunDoc>, p: &mut Problems) -> Sun {
                     missing.join(", ")
                 ),
             );
-            return Sun::from_angles(az, el, irradiance);
+            return (Sun::from_angles(az, el, irradiance), None);
         }
         let (lat, lon) = (s.latitude.unwrap_or(0.0), s.longitude.unwrap_or(0.0));
         let mut c = Checker::new();
@@ -954,6 +974,11 @@ fn build_sun(s: Option<&SunDoc>, p: &mut Problems) -> Sun {
                 } else {
                     az = pos.azimuth_deg as f32;
                     el = pos.elevation_deg as f32;
+                    place = Some(SunPlace {
+                        latitude: lat,
+                        longitude: lon,
+                        time: t,
+                    });
                 }
             }
             Ok(_) => {}
@@ -972,7 +997,7 @@ fn build_sun(s: Option<&SunDoc>, p: &mut Problems) -> Sun {
     if !(az.is_finite() && el.is_finite()) {
         (az, el) = DEFAULT_SUN;
     }
-    Sun::from_angles(az, el, irradiance)
+    (Sun::from_angles(az, el, irradiance), place)
 }
 
 fn check_camera(cam: &Camera, p: &mut Problems) {

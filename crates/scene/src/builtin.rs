@@ -5,7 +5,7 @@
 //! format, so they are the documentation users start from.
 
 /// `(name, one-line description)` of every built-in scene.
-const BUILTINS: [(&str, &str); 3] = [
+const BUILTINS: [(&str, &str); 5] = [
     (
         "lantern",
         "a Japanese snow-viewing stone lantern (yukimi-doro) on level ground, wet snow",
@@ -18,9 +18,17 @@ const BUILTINS: [(&str, &str); 3] = [
         "garden",
         "a garden corner: a bench, a low wall and a tree stump, dry powder snow",
     ),
+    (
+        "lantern-sunny",
+        "the lantern's snow, then six hours of March sun melt its sunny side (melt)",
+    ),
+    (
+        "hut-chimney",
+        "the hut on an overcast day; its warm chimney melts a ring into the roof's snow (melt)",
+    ),
 ];
 
-const NAMES: [&str; 3] = ["lantern", "hut", "garden"];
+const NAMES: [&str; 5] = ["lantern", "hut", "garden", "lantern-sunny", "hut-chimney"];
 
 /// Every built-in scene as `(name, one-line description)`.
 pub fn builtins() -> &'static [(&'static str, &'static str)] {
@@ -38,6 +46,8 @@ pub fn builtin(name: &str) -> Option<&'static str> {
         "lantern" => Some(include_str!("../scenes/lantern.toml")),
         "hut" => Some(include_str!("../scenes/hut.toml")),
         "garden" => Some(include_str!("../scenes/garden.toml")),
+        "lantern-sunny" => Some(include_str!("../scenes/lantern-sunny.toml")),
+        "hut-chimney" => Some(include_str!("../scenes/hut-chimney.toml")),
         _ => None,
     }
 }

@@ -7,11 +7,11 @@
 //! (`[snowfall]`, `[render]`, `[camera]`, shapes) are embedded with their own serde types.
 
 use glam::{Vec2, Vec3};
-use serde::de::{self, IgnoredAny, MapAccess, Visitor};
+use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};
 use snowscape_core::Camera;
 use snowscape_geometry::{BoxShape, Capsule, Cone, Cylinder, Lathe, Prism, Sphere, Torus};
-use snowscape_params::{RenderParams, SnowfallParams};
+use snowscape_params::{MeltParams, RenderParams, SnowfallParams};
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -33,8 +33,7 @@ pub(crate) struct SceneDoc {
     pub camera: Option<Camera>,
     #[serde(default)]
     pub render: RenderParams,
-    /// Recognised so that it can be refused with a clear message (no melt stage yet).
-    pub melt: Option<IgnoredAny>,
+    pub melt: Option<MeltParams>,
 }
 
 /// `[domain]`: the simulated box and its voxel size.

@@ -32,7 +32,8 @@ pub use spans::SpanIndex;
 use glam::Vec3;
 use snowscape_core::{Camera, GridSpec, Material, Stage, Sun};
 use snowscape_geometry::{Ground, Object};
-use snowscape_params::{RenderParams, SnowfallParams};
+use snowscape_params::solar::ZonedTime;
+use snowscape_params::{MeltParams, RenderParams, SnowfallParams};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -61,8 +62,13 @@ pub struct Scene {
     /// Weather of the snowfall; `None` when the scene has no `[snowfall]` table (no
     /// snowfall or accumulate stage then).
     pub snowfall: Option<SnowfallParams>,
-    /// The sun.
+    /// The sun (where it stands at the start).
     pub sun: Sun,
+    /// The place and the moment the sun was given for, if it was (`[sun]` latitude,
+    /// longitude, time): the melt stage moves the sun from there.
+    pub sun_place: Option<SunPlace>,
+    /// The weather of the melt; `None` without a `[melt]` table (no melt stage then).
+    pub melt: Option<MeltParams>,
     /// The camera.
     pub camera: Camera,
     /// Snow-cover rendering parameters.
@@ -71,6 +77,17 @@ pub struct Scene {
     pub quality: Quality,
     /// The file, its text and the span index.
     pub source: SceneSource,
+}
+
+/// A place on the Earth and a moment, from which the sun's position follows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SunPlace {
+    /// Degrees north.
+    pub latitude: f64,
+    /// Degrees east.
+    pub longitude: f64,
+    /// Local time with its UTC offset.
+    pub time: ZonedTime,
 }
 
 /// Where a scene came from: file name, text and key spans.
@@ -172,12 +189,15 @@ impl Scene {
     }
 
     /// The stages a full run of this scene performs, in pipeline order: `voxelize`,
-    /// `accumulate` when the scene has a `[snowfall]` table, then `render` (melt and the
-    /// snowfall animation are not available in this version).
+    /// `accumulate` when the scene has a `[snowfall]` table, `melt` when it has a `[melt]`
+    /// table, then `render` (the snowfall animation is not available in this version).
     pub fn stages(&self) -> Vec<Stage> {
         let mut s = vec![Stage::Voxelize];
         if self.snowfall.is_some() {
             s.push(Stage::Accumulate);
+        }
+        if self.melt.is_some() {
+            s.push(Stage::Melt);
         }
         s.push(Stage::Render);
         s

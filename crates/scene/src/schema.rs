@@ -32,6 +32,8 @@ const GEOMETRY: &[Stage] = &[Stage::Voxelize, Stage::Render];
 const DOMAIN: &[Stage] = &[Stage::Voxelize, Stage::Accumulate, Stage::Render];
 const RENDER: &[Stage] = &[Stage::Render];
 const ACCUMULATE: &[Stage] = &[Stage::Accumulate];
+const MELT: &[Stage] = &[Stage::Melt];
+const RENDER_AND_MELT: &[Stage] = &[Stage::Melt, Stage::Render];
 
 /// Which stage reads `key` (a path as [`keys`] writes it), or `None` for a key that is not
 /// in the format.
@@ -43,7 +45,7 @@ pub fn reader(key: &str) -> Option<Reader> {
         ("ground", "material") => Reader::Stages(RENDER),
         ("ground", k) if ground_key(k) => Reader::Stages(GEOMETRY),
         ("materials", k) => match k.strip_prefix("*.")? {
-            "emissivity" => Reader::Reserved(Stage::Melt),
+            "emissivity" => Reader::Stages(MELT),
             "preset" | "albedo" | "roughness" => Reader::Stages(RENDER),
             _ => return None,
         },
@@ -58,15 +60,15 @@ pub fn reader(key: &str) -> Option<Reader> {
             }
         }
         ("snowfall", k) if SNOWFALL_KEYS.contains(&k) => Reader::Stages(ACCUMULATE),
-        ("sun", "irradiance") => Reader::Reserved(Stage::Melt),
+        ("sun", "irradiance") => Reader::Stages(MELT),
         ("sun", "azimuth" | "elevation" | "latitude" | "longitude" | "time") => {
-            Reader::Stages(RENDER)
+            Reader::Stages(RENDER_AND_MELT)
         }
         ("camera", "position" | "look_at" | "up" | "fov" | "width" | "height") => {
             Reader::Stages(RENDER)
         }
         ("render", k) if RENDER_KEYS.contains(&k) => Reader::Stages(RENDER),
-        ("melt", "") => Reader::Reserved(Stage::Melt),
+        ("melt", k) if MELT_KEYS.contains(&k) => Reader::Stages(MELT),
         _ => return None,
     };
     Some(r)
@@ -91,6 +93,23 @@ const SNOWFALL_KEYS: &[&str] = &[
     "vortex.span",
     "flutter",
     "parcels_per_voxel",
+];
+
+/// Keys of `[melt]` (all read by melt).
+const MELT_KEYS: &[&str] = &[
+    "hours",
+    "step",
+    "air_temperature",
+    "cloudiness",
+    "humidity",
+    "wind",
+    "snow_temperature",
+    "snow_age",
+    "ground_flux",
+    "sky_samples",
+    "heat",
+    "heat.object",
+    "heat.temperature",
 ];
 
 /// Keys of `[render]` (all read by render).
@@ -454,7 +473,8 @@ mod tests {
             "sun.time",
             "camera.up",
             "render.exr",
-            "melt",
+            "melt.heat.temperature",
+            "melt.sky_samples",
         ] {
             assert!(k.iter().any(|x| x == key), "{key} not in {k:?}");
         }
@@ -477,20 +497,15 @@ mod tests {
             .iter()
             .map(|s| format!("snowfall.{s}"))
             .chain(RENDER_KEYS.iter().map(|s| format!("render.{s}")))
+            .chain(MELT_KEYS.iter().map(|s| format!("melt.{s}")))
         {
             assert!(
                 k.contains(&key),
                 "{key} is listed as read but is not in the format"
             );
         }
-        assert_eq!(
-            reader("sun.irradiance"),
-            Some(Reader::Reserved(Stage::Melt))
-        );
-        assert_eq!(
-            reader("materials.*.emissivity"),
-            Some(Reader::Reserved(Stage::Melt))
-        );
+        assert_eq!(reader("sun.irradiance"), Some(Reader::Stages(MELT)));
+        assert_eq!(reader("materials.*.emissivity"), Some(Reader::Stages(MELT)));
         assert_eq!(reader("render.phong_n"), None);
     }
 }

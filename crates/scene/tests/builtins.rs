@@ -22,8 +22,11 @@ fn scene(name: &str) -> Scene {
 
 #[test]
 fn every_builtin_parses_and_validates() {
-    assert_eq!(builtin_names(), &["lantern", "hut", "garden"]);
-    assert_eq!(builtins().len(), 3);
+    assert_eq!(
+        builtin_names(),
+        &["lantern", "hut", "garden", "lantern-sunny", "hut-chimney"]
+    );
+    assert_eq!(builtins().len(), 5);
     for (name, about) in builtins() {
         let s = scene(name);
         assert_eq!(&s.name, name);
@@ -33,7 +36,12 @@ fn every_builtin_parses_and_validates() {
         assert!(n > 1_000_000 && n <= 40_000_000, "{name}: {n} voxels");
         assert!(s.snowfall.is_some(), "{name} has snow");
         let d = s.describe();
-        assert!(d.contains("stages: voxelize, accumulate, render"), "{d}");
+        let stages = if s.melt.is_some() {
+            "stages: voxelize, accumulate, melt, render"
+        } else {
+            "stages: voxelize, accumulate, render"
+        };
+        assert!(d.contains(stages), "{d}");
         println!("{d}");
     }
 }

@@ -95,9 +95,8 @@ fn snowscape_new_shows_every_key_of_every_table_it_prints() {
             }
             let mut want = keys_of(&all, &table);
             if table.is_empty() {
-                // Top level: the plain keys; the tables are checked on their own, and
-                // `[melt]` is refused until the melt stage lands.
-                want.retain(|k| !tables.contains(k.as_str()) && k != "melt");
+                // Top level: the plain keys; the tables are checked on their own.
+                want.retain(|k| !tables.contains(k.as_str()));
             }
             if table == "object" {
                 want.retain(|k| !SHAPES.contains(&k.as_str()) && k != "part");

@@ -1,10 +1,10 @@
 //! The snowfall crate's integration tests, one binary (one link) for all of them: each module
 //! is one file of this folder.
 
-mod scenes;
 mod accumulation;
 mod caps;
 mod determinism;
 mod repose;
+mod scenes;
 mod slats;
 mod wind_drift;
