@@ -21,8 +21,9 @@
 //!    with its ice and it empties when none is left; meltwater beyond 5 % of the ice
 //!    percolates down the column, refreezes where the snow is below 0 °C (its density
 //!    rises), and drains out at the bottom of the snow.
-//! 5. **Support** ([`support`]): snow no longer joined to a solid through other snow (an
-//!    overhang whose root melted) **falls** straight down and lands on what lies beneath.
+//! 5. **Support** ([`support`]), checked once per simulated hour: snow no longer joined to a
+//!    solid through other snow (an overhang whose root melted) **falls** straight down and
+//!    lands on what lies beneath.
 //!
 //! Promise: mass and energy are accounted for exactly ([`MeltReport`]): ice before = ice
 //! after + water drained + water held; energy absorbed = change of the snow's heat content +
@@ -235,6 +236,16 @@ pub struct MeltReport {
     pub surface_voxels: u64,
     /// Wall-clock seconds.
     pub seconds: f64,
+    /// Of which finding the surface (normals, areas).
+    pub surface_seconds: f64,
+    /// Of which what the surface sees (sky, surroundings, warm objects).
+    pub view_seconds: f64,
+    /// Of which the energy balance with its shadow rays.
+    pub energy_seconds: f64,
+    /// Of which conduction.
+    pub conduction_seconds: f64,
+    /// Of which melt, water, grains, occluders and support.
+    pub water_seconds: f64,
 }
 
 /// A melt's result.

@@ -7,16 +7,19 @@ use crate::rays::{Hit, Occluders};
 use crate::state::Cells;
 use crate::support::fall;
 use crate::surface::{Surface, View, view, warm_spheres};
-use crate::water::phase_step;
+use crate::water::{columns, phase_step};
 use crate::{EnergyTerms, Forcing, MeltError, MeltInput, MeltReport, Melted};
 use glam::Vec3;
 use rayon::prelude::*;
 use snowscape_core::{Progress, SolidGrid};
 use std::time::Instant;
 
-/// Simulated seconds between full recomputations of what every surface voxel sees (voxels
-/// that newly become surface are computed at once).
-pub const VIEW_REFRESH_S: f64 = 2.0 * 3600.0;
+/// Simulated seconds between full recomputations of what every surface voxel sees. Between
+/// them a voxel's view is recomputed when it newly becomes surface or its normal has turned
+/// by more than [`VIEW_TURN_COS`] since its view was taken.
+pub const VIEW_REFRESH_S: f64 = 6.0 * 3600.0;
+/// Cosine of the turn of a surface normal that makes its cached view stale (about 15°).
+pub const VIEW_TURN_COS: f32 = 0.966;
 
 /// Melts the cover of `input` for `input.params.hours`.
 pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltError> {
@@ -46,7 +49,7 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
     let v = cells.volume();
     let mut occ = Occluders::new(solid, input.snow);
     let spheres = warm_spheres(solid, &input.warm);
-    let mut views: Vec<Option<View>> = vec![None; cells.len()];
+    let mut views: Vec<Option<(Vec3, View)>> = vec![None; cells.len()];
     let mut report = MeltReport {
         hours: p.hours as f64,
         snow_volume_before_m3: cells.snow_volume(),
@@ -59,17 +62,24 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
     let mut last_refresh = f64::NEG_INFINITY;
     let (mut melted, mut refrozen, mut drained, mut to_ground) = (0.0, 0.0, 0.0, 0.0);
     let mut surface = Surface::default();
+    let mut cols = columns(&cells);
+    let mut emptied_since = 0u64;
 
     for s in 0..steps {
         let t_mid = (s as f64 + 0.5) * dt;
         // 1. The surface and what it sees.
+        let lap = Instant::now();
         surface = Surface::find(&cells, solid);
+        report.surface_seconds += lap.elapsed().as_secs_f64();
+        let lap = Instant::now();
         views.resize(cells.len(), None);
         if t_mid - last_refresh >= VIEW_REFRESH_S {
             last_refresh = t_mid;
             views.iter_mut().for_each(|v| *v = None);
         }
         refresh_views(&mut views, &surface, &occ, &cells, input, &spheres);
+        report.view_seconds += lap.elapsed().as_secs_f64();
+        let lap = Instant::now();
 
         // 2. Energy into the surface (and from the ground), as a heat change per cell.
         let (gains, terms) = surface_energy(&surface, &views, &occ, &cells, input, t_mid, dt);
@@ -78,12 +88,17 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
             cells.heat[c as usize] += e / v;
         }
 
+        report.energy_seconds += lap.elapsed().as_secs_f64();
+
         // 3. Conduction.
+        let lap = Instant::now();
         let links = Links::new(&cells);
         report.conduction_substeps += conduct(&mut cells, &links, dt);
+        report.conduction_seconds += lap.elapsed().as_secs_f64();
+        let lap = Instant::now();
 
         // 4. Melt, refreeze, percolate.
-        let acc = phase_step(&mut cells, solid);
+        let acc = phase_step(&mut cells, solid, &cols);
         melted += acc.melted;
         refrozen += acc.refrozen;
         drained += acc.drained;
@@ -100,7 +115,12 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
                 changed = true;
             }
         }
-        if acc.emptied > 0 {
+        // Support is checked once per simulated hour (and at the last step) when voxels
+        // have emptied since the last check: a walk over every snow voxel.
+        emptied_since += acc.emptied;
+        let hour = ((s + 1) as f64 * dt / 3600.0).floor() > (s as f64 * dt / 3600.0).floor();
+        if emptied_since > 0 && (hour || s + 1 == steps) {
+            emptied_since = 0;
             let moved = fall(&mut cells, solid);
             if moved > 0.0 {
                 report.fallen_kg += moved;
@@ -109,11 +129,13 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
                 }
                 changed = true;
                 views.resize(cells.len(), None);
+                cols = columns(&cells);
             }
         }
         if changed {
             occ.finish_updates();
         }
+        report.water_seconds += lap.elapsed().as_secs_f64();
         progress.set((s + 1) as f32 / steps as f32);
     }
 
@@ -143,7 +165,7 @@ fn occ_is_snow(occ: &Occluders, v: usize) -> bool {
 
 /// Computes the view of every surface voxel that has none cached.
 fn refresh_views(
-    views: &mut [Option<View>],
+    views: &mut [Option<(Vec3, View)>],
     surface: &Surface,
     occ: &Occluders,
     cells: &Cells,
@@ -157,7 +179,10 @@ fn refresh_views(
         .cells
         .iter()
         .zip(&surface.normal)
-        .filter(|(c, _)| views[**c as usize].is_none())
+        .filter(|&(c, n)| match &views[*c as usize] {
+            Some((n0, _)) => n0.dot(*n) < VIEW_TURN_COS,
+            None => true,
+        })
         .map(|(&c, &n)| (c as usize, n))
         .collect();
     let fresh: Vec<(usize, View)> = todo
@@ -178,8 +203,8 @@ fn refresh_views(
             )
         })
         .collect();
-    for (c, v) in fresh {
-        views[c] = Some(v);
+    for ((c, v), (_, n)) in fresh.into_iter().zip(&todo) {
+        views[c] = Some((*n, v));
     }
 }
 
@@ -187,7 +212,7 @@ fn refresh_views(
 /// cell order, and the terms summed in that order.
 fn surface_energy(
     surface: &Surface,
-    views: &[Option<View>],
+    views: &[Option<(Vec3, View)>],
     occ: &Occluders,
     cells: &Cells,
     input: &MeltInput,
@@ -222,7 +247,7 @@ fn surface_energy(
                     };
                     let albedo = physics::albedo(days, cells.wet[c]);
                     let capacity = physics::C_ICE * cells.ice[c] * v / a;
-                    let view = views[c].as_ref().expect("a view for every surface voxel");
+                    let view = &views[c].as_ref().expect("a view for every surface voxel").1;
                     let (e, t) =
                         weather.absorb(n, albedo, lit, view, cells.temperature(c), capacity, dt);
                     (c as u32, e * a, scaled(&t, a))

@@ -14,7 +14,7 @@
 //! Columns are independent, so they run in parallel with the same result on any thread count.
 
 use crate::physics::{L_F, RHO_ICE, WATER_HOLDING};
-use crate::state::{Cells, NONE};
+use crate::state::Cells;
 use rayon::prelude::*;
 use snowscape_core::SolidGrid;
 
@@ -54,16 +54,35 @@ struct Cell {
     wet: bool,
 }
 
-/// Melts, refreezes and percolates every column once.
-pub fn phase_step(cells: &mut Cells, solid: &SolidGrid) -> WaterAccount {
+/// The cells of each column that has any, top first: `(column (i, k), cell ids)`.
+pub fn columns(cells: &Cells) -> Vec<((usize, usize), Vec<u32>)> {
     let d = cells.dims;
-    let columns: Vec<(usize, usize)> = (0..d.nx)
-        .flat_map(|i| (0..d.nz).map(move |k| (i, k)))
-        .collect();
+    let mut by_column: std::collections::BTreeMap<(usize, usize), Vec<(usize, u32)>> =
+        std::collections::BTreeMap::new();
+    for c in 0..cells.len() {
+        let (i, j, k) = d.coords(cells.voxel[c] as usize);
+        by_column.entry((i, k)).or_default().push((j, c as u32));
+    }
+    by_column
+        .into_iter()
+        .map(|(col, mut v)| {
+            v.sort_by(|a, b| b.0.cmp(&a.0));
+            (col, v.into_iter().map(|(_, c)| c).collect())
+        })
+        .collect()
+}
+
+/// Melts, refreezes and percolates every column once; `columns` as [`columns`] made them
+/// for these cells.
+pub fn phase_step(
+    cells: &mut Cells,
+    solid: &SolidGrid,
+    columns: &[((usize, usize), Vec<u32>)],
+) -> WaterAccount {
     // Each column reads and writes only its own cells: gather, update, scatter.
     let results: Vec<(Vec<(u32, Cell)>, WaterAccount)> = columns
         .par_iter()
-        .map(|&(i, k)| column(cells, solid, i, k))
+        .map(|((i, k), ids)| column(cells, solid, *i, *k, ids))
         .collect();
     let mut total = WaterAccount::default();
     for (updates, acc) in results {
@@ -85,26 +104,28 @@ fn column(
     solid: &SolidGrid,
     i: usize,
     k: usize,
+    ids: &[u32],
 ) -> (Vec<(u32, Cell)>, WaterAccount) {
     let d = cells.dims;
     let mut acc = WaterAccount::default();
     let mut out = Vec::new();
     let (mut carry_w, mut carry_h) = (0.0f64, 0.0f64);
-    for j in (0..d.ny).rev() {
-        let v = d.index(i, j, k);
-        if solid.is_solid(i, j, k) {
-            // Water and heat in transit reach a solid: drained, passed into it.
+    let mut above: Option<usize> = None;
+    for &c in ids {
+        let ci = c as usize;
+        let (_, j, _) = d.coords(cells.voxel[ci] as usize);
+        // Water and heat in transit that meet a solid between the cell above and this one
+        // drain there, passed into it.
+        if let Some(ja) = above
+            && (carry_w > 0.0 || carry_h > 0.0)
+            && (j + 1..ja).any(|jj| solid.is_solid(i, jj, k))
+        {
             acc.drained += carry_w;
             acc.to_ground += carry_h;
             carry_w = 0.0;
             carry_h = 0.0;
-            continue;
         }
-        let c = cells.index[v];
-        if c == NONE {
-            continue;
-        }
-        let ci = c as usize;
+        above = Some(j);
         if cells.ice[ci] <= 0.0 && cells.water[ci] <= 0.0 && carry_w <= 0.0 && carry_h <= 0.0 {
             continue;
         }
@@ -201,7 +222,8 @@ mod tests {
         // Enough heat to melt half of the top cell.
         cells.heat[top] = 0.5 * 200.0 * L_F;
         let before = cells.ice_kg() + cells.water_kg();
-        let acc = phase_step(&mut cells, &solid);
+        let cols = columns(&cells);
+        let acc = phase_step(&mut cells, &solid, &cols);
         let v = cells.volume();
         let after = cells.ice_kg() + cells.water_kg() + acc.drained * v;
         assert!((before - after).abs() < 1e-12 * before);
@@ -228,7 +250,8 @@ mod tests {
             cells.heat[c] = 300.0 * L_F; // more than the ice needs
         }
         let ice = cells.ice_kg();
-        let acc = phase_step(&mut cells, &solid);
+        let cols = columns(&cells);
+        let acc = phase_step(&mut cells, &solid, &cols);
         assert_eq!(cells.ice_kg(), 0.0);
         assert!((acc.drained * cells.volume() - ice).abs() < 1e-12 * ice);
         assert_eq!(acc.emptied, 3);

@@ -159,7 +159,13 @@ fn one_and_two_threads_agree() {
     let (a, b) = (run(1), run(2));
     assert_eq!(a.state, b.state);
     let (mut ra, mut rb) = (a.report, b.report);
-    ra.seconds = 0.0;
-    rb.seconds = 0.0;
+    for r in [&mut ra, &mut rb] {
+        r.seconds = 0.0;
+        r.surface_seconds = 0.0;
+        r.view_seconds = 0.0;
+        r.energy_seconds = 0.0;
+        r.conduction_seconds = 0.0;
+        r.water_seconds = 0.0;
+    }
     assert_eq!(ra, rb);
 }

@@ -176,6 +176,31 @@ pub(crate) fn describe(s: &Scene, voxels: Option<&[u64]>) -> String {
             sf.vortex.len()
         );
     }
+    if let Some(m) = &s.melt {
+        let sun = if s.sun_place.is_some() {
+            "the sun moving from its place and time"
+        } else {
+            "the sun standing still"
+        };
+        let warm: Vec<String> = m
+            .heat
+            .iter()
+            .map(|h| format!("{} at {} °C", h.object, h.temperature))
+            .collect();
+        let _ = writeln!(
+            o,
+            "melt: {} h, air {} °C, cloudiness {}, wind {} m/s, {sun}; warm objects: {}",
+            m.hours,
+            m.air_temperature,
+            m.cloudiness,
+            m.wind,
+            if warm.is_empty() {
+                "none".to_string()
+            } else {
+                warm.join(", ")
+            }
+        );
+    }
     let r = &s.render;
     let mode = r.mode.name();
     let _ = writeln!(
