@@ -121,22 +121,20 @@ fn run(command: Command) -> Result<(), CliError> {
             run,
         } => {
             let scene = load_scene(&scene, run.quality)?;
-            let stages = match stages {
+            let named = stages.is_some();
+            let mut stages = match stages {
                 Some(list) => StageSet::parse(&list, &scene)?,
                 None => StageSet::configured(&scene),
             };
-            let stages = match &snow {
-                Some(_)
-                    if stages.contains(Stage::Accumulate)
-                        && stages != StageSet::configured(&scene) =>
-                {
+            if snow.is_some() {
+                // The file is the snow: accumulate does not run, and naming it is a mistake.
+                if named && stages.contains(Stage::Accumulate) {
                     return Err(CliError::Usage(
                         "--snow gives the snow, so --stages must not name accumulate".into(),
                     ));
                 }
-                Some(_) => stages.without(Stage::Accumulate),
-                None => stages,
-            };
+                stages = stages.without(Stage::Accumulate);
+            }
             let mut opts = run_options(&scene, out, None, &run)?;
             opts.stages = stages;
             opts.snow_file = snow;

@@ -54,15 +54,7 @@ pub struct View {
 /// Derivative weights of the twice box-blurred field along one axis, offsets −3..=3:
 /// `(w(a−1) − w(a+1)) / 2` with `w = [1, 2, 3, 2, 1] / 9`.
 const DERIV: [f32; 7] = {
-    let w = [
-        0.0,
-        1.0 / 9.0,
-        2.0 / 9.0,
-        3.0 / 9.0,
-        2.0 / 9.0,
-        1.0 / 9.0,
-        0.0,
-    ];
+    let w = SMOOTH;
     let mut d = [0.0f32; 7];
     let mut a = 0;
     while a < 7 {
