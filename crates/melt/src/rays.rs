@@ -35,7 +35,20 @@ pub struct Occluders {
     code: Vec<u16>,
     /// Per column `(i, k)` (index `i * nz + k`): one above the highest occupied `j`, 0 if none.
     top: Vec<i32>,
+    /// Per block of `BLOCK × BLOCK` columns (index `bi * nbz + bk`): the highest of its tops.
+    block_top: Vec<i32>,
+    nbz: usize,
     max_top: i32,
+}
+
+/// Columns per side of a block that a ray crosses in one step when it passes above them all.
+const BLOCK: i32 = 8;
+
+/// `floor` without a call into libm (the default x86-64 target has no rounding instruction).
+#[inline(always)]
+fn floor_i(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from((i as f32) > x)
 }
 
 impl Occluders {
@@ -61,6 +74,8 @@ impl Occluders {
             dims,
             code,
             top: vec![0; dims.nx * dims.nz],
+            block_top: Vec::new(),
+            nbz: dims.nz.div_ceil(BLOCK as usize),
             max_top: 0,
         };
         o.recompute_tops();
@@ -82,6 +97,14 @@ impl Occluders {
             }
         }
         self.max_top = self.top.iter().copied().max().unwrap_or(0);
+        let nbx = d.nx.div_ceil(BLOCK as usize);
+        self.block_top = vec![0; nbx * self.nbz];
+        for i in 0..d.nx {
+            for k in 0..d.nz {
+                let b = (i / BLOCK as usize) * self.nbz + k / BLOCK as usize;
+                self.block_top[b] = self.block_top[b].max(self.top[i * d.nz + k]);
+            }
+        }
     }
 
     /// Sets the snow code of voxel `idx` from its new fill (solid voxels are left alone).
@@ -144,7 +167,7 @@ impl Occluders {
     pub fn trace_refined(&self, p: Vec3, d: Vec3, skip: f32, smooth: Option<u16>) -> Hit {
         let dims = self.dims;
         let escape = if d.y > 1e-6 { Hit::Sky } else { Hit::Horizon };
-        let mut c = p.floor().as_ivec3();
+        let mut c = IVec3::new(floor_i(p.x), floor_i(p.y), floor_i(p.z));
         let step = IVec3::new(
             if d.x > 0.0 { 1 } else { -1 },
             if d.y > 0.0 { 1 } else { -1 },
@@ -175,6 +198,54 @@ impl Occluders {
             if d.y > 1e-6 && c.y >= self.max_top && t >= skip {
                 return Hit::Sky;
             }
+            // A block of columns whose occupied voxels all lie below the ray: cross it at once.
+            if t >= skip && d.x * d.x + d.z * d.z > 1e-12 {
+                let (bx, bz) = (c.x.div_euclid(BLOCK), c.z.div_euclid(BLOCK));
+                let top = self.block_top[bx as usize * self.nbz + bz as usize] as f32;
+                let face = |b: i32, p: f32, d: f32, inv: f32| -> f32 {
+                    if d > 0.0 {
+                        (((b + 1) * BLOCK) as f32 - p) * inv
+                    } else if d < 0.0 {
+                        ((b * BLOCK) as f32 - p) * inv
+                    } else {
+                        f32::INFINITY
+                    }
+                };
+                let (tbx, tbz) = (face(bx, p.x, d.x, inv.x), face(bz, p.z, d.z, inv.z));
+                let t_out = tbx.min(tbz);
+                let y_in = p.y + d.y * t;
+                let y_out = p.y + d.y * t_out;
+                if y_in.min(y_out) >= top && t_out > t {
+                    // Re-seat every index and boundary on the block's far face.
+                    t = t_out;
+                    let q = p + d * t;
+                    c.x = if tbx <= tbz {
+                        if d.x > 0.0 {
+                            (bx + 1) * BLOCK
+                        } else {
+                            bx * BLOCK - 1
+                        }
+                    } else {
+                        floor_i(q.x).clamp(bx * BLOCK, bx * BLOCK + BLOCK - 1)
+                    };
+                    c.z = if tbz < tbx {
+                        if d.z > 0.0 {
+                            (bz + 1) * BLOCK
+                        } else {
+                            bz * BLOCK - 1
+                        }
+                    } else {
+                        floor_i(q.z).clamp(bz * BLOCK, bz * BLOCK + BLOCK - 1)
+                    };
+                    c.y = floor_i(q.y).clamp(-1, dims.ny as i32);
+                    t_max = Vec3::new(
+                        boundary(c.x, p.x, d.x, inv.x).max(t),
+                        boundary(c.y, p.y, d.y, inv.y).max(t),
+                        boundary(c.z, p.z, d.z, inv.z).max(t),
+                    );
+                    continue;
+                }
+            }
             // A column whose occupied voxels all lie below the ray here: cross it at once.
             let top = self.top[c.x as usize * dims.nz + c.z as usize] as f32;
             let t_out = t_max.x.min(t_max.z);
@@ -191,7 +262,7 @@ impl Occluders {
                 }
                 // Re-seat the y index and its boundary at the new parameter.
                 let y = p.y + d.y * t;
-                c.y = (y.floor() as i32).clamp(-1, dims.ny as i32);
+                c.y = floor_i(y).clamp(-1, dims.ny as i32);
                 t_max.y = boundary(c.y, p.y, d.y, inv.y).max(t);
                 continue;
             }
@@ -321,6 +392,7 @@ mod tests {
         let fast = Occluders::new(&solid, &fill);
         let mut slow = Occluders::new(&solid, &fill);
         slow.top.iter_mut().for_each(|t| *t = n as i32);
+        slow.block_top.iter_mut().for_each(|t| *t = n as i32);
         slow.max_top = n as i32;
         let mut differ = 0;
         for (a, d) in hemisphere(Vec3::Y, 400, 0.3).enumerate() {
