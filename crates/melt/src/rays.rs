@@ -38,8 +38,14 @@ pub struct Occluders {
     /// Per block of `BLOCK × BLOCK` columns (index `bi * nbz + bk`): the highest of its tops.
     block_top: Vec<i32>,
     nbz: usize,
+    /// Per brick of `BRICK³` voxels: true when all of it is air.
+    brick_empty: Vec<bool>,
+    brick_dims: [usize; 3],
     max_top: i32,
 }
+
+/// Voxels per edge of a brick that a ray crosses in one step when it is all air.
+const BRICK: i32 = 4;
 
 /// Columns per side of a block that a ray crosses in one step when it passes above them all.
 const BLOCK: i32 = 8;
@@ -76,6 +82,8 @@ impl Occluders {
             top: vec![0; dims.nx * dims.nz],
             block_top: Vec::new(),
             nbz: dims.nz.div_ceil(BLOCK as usize),
+            brick_empty: Vec::new(),
+            brick_dims: [dims.nx, dims.ny, dims.nz].map(|n| n.div_ceil(BRICK as usize)),
             max_top: 0,
         };
         o.recompute_tops();
@@ -97,6 +105,15 @@ impl Occluders {
             }
         }
         self.max_top = self.top.iter().copied().max().unwrap_or(0);
+        let [bx, by, bz] = self.brick_dims;
+        self.brick_empty = vec![true; bx * by * bz];
+        let b = BRICK as usize;
+        for (v, &code) in self.code.iter().enumerate() {
+            if code != AIR {
+                let (i, j, k) = d.coords(v);
+                self.brick_empty[((i / b) * by + j / b) * bz + k / b] = false;
+            }
+        }
         let nbx = d.nx.div_ceil(BLOCK as usize);
         self.block_top = vec![0; nbx * self.nbz];
         for i in 0..d.nx {
@@ -246,6 +263,61 @@ impl Occluders {
                     continue;
                 }
             }
+            // A brick of air: cross it at once.
+            if t >= skip {
+                let b = IVec3::new(c.x / BRICK, c.y / BRICK, c.z / BRICK);
+                let [_, by, bz] = self.brick_dims;
+                if self.brick_empty[(b.x as usize * by + b.y as usize) * bz + b.z as usize] {
+                    let face = |b: i32, p: f32, d: f32, inv: f32| -> f32 {
+                        if d > 0.0 {
+                            (((b + 1) * BRICK) as f32 - p) * inv
+                        } else if d < 0.0 {
+                            ((b * BRICK) as f32 - p) * inv
+                        } else {
+                            f32::INFINITY
+                        }
+                    };
+                    let e = Vec3::new(
+                        face(b.x, p.x, d.x, inv.x),
+                        face(b.y, p.y, d.y, inv.y),
+                        face(b.z, p.z, d.z, inv.z),
+                    );
+                    let t_out = e.min_element();
+                    if t_out > t && t_out.is_finite() {
+                        t = t_out;
+                        let q = p + d * t;
+                        let exit = if e.x == t_out {
+                            0
+                        } else if e.y == t_out {
+                            1
+                        } else {
+                            2
+                        };
+                        let seat = |axis: usize, b: i32, q: f32, d: f32| -> i32 {
+                            if axis == exit {
+                                if d > 0.0 {
+                                    (b + 1) * BRICK
+                                } else {
+                                    b * BRICK - 1
+                                }
+                            } else {
+                                floor_i(q).clamp(b * BRICK, b * BRICK + BRICK - 1)
+                            }
+                        };
+                        c = IVec3::new(
+                            seat(0, b.x, q.x, d.x),
+                            seat(1, b.y, q.y, d.y),
+                            seat(2, b.z, q.z, d.z),
+                        );
+                        t_max = Vec3::new(
+                            boundary(c.x, p.x, d.x, inv.x).max(t),
+                            boundary(c.y, p.y, d.y, inv.y).max(t),
+                            boundary(c.z, p.z, d.z, inv.z).max(t),
+                        );
+                        continue;
+                    }
+                }
+            }
             // A column whose occupied voxels all lie below the ray here: cross it at once.
             let top = self.top[c.x as usize * dims.nz + c.z as usize] as f32;
             let t_out = t_max.x.min(t_max.z);
@@ -393,6 +465,7 @@ mod tests {
         let mut slow = Occluders::new(&solid, &fill);
         slow.top.iter_mut().for_each(|t| *t = n as i32);
         slow.block_top.iter_mut().for_each(|t| *t = n as i32);
+        slow.brick_empty.iter_mut().for_each(|e| *e = false);
         slow.max_top = n as i32;
         let mut differ = 0;
         for (a, d) in hemisphere(Vec3::Y, 400, 0.3).enumerate() {

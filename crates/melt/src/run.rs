@@ -16,7 +16,8 @@ use std::time::Instant;
 
 /// Simulated seconds between full recomputations of what every surface voxel sees. Between
 /// them a voxel's view is recomputed when it newly becomes surface or its normal has turned
-/// by more than [`VIEW_TURN_COS`] since its view was taken.
+/// by more than [`VIEW_TURN_COS`] since its view was taken; a voxel uncovered by the melt of
+/// the one above it starts from that one's view.
 pub const VIEW_REFRESH_S: f64 = 6.0 * 3600.0;
 /// Cosine of the turn of a surface normal that makes its cached view stale (about 15°).
 pub const VIEW_TURN_COS: f32 = 0.966;
@@ -174,6 +175,28 @@ fn refresh_views(
 ) {
     if input.forcing != Forcing::Weather {
         return;
+    }
+    // A voxel that became surface because the one above it melted away sees what that one
+    // saw, one voxel lower: it takes over its view when their normals agree.
+    let d = cells.dims;
+    for (&c, &n) in surface.cells.iter().zip(&surface.normal) {
+        let c = c as usize;
+        if views[c].is_some() {
+            continue;
+        }
+        let (i, j, k) = d.coords(cells.voxel[c] as usize);
+        if j + 1 >= d.ny {
+            continue;
+        }
+        let above = cells.index[d.index(i, j + 1, k)];
+        if above == crate::state::NONE || cells.has_snow(above as usize) {
+            continue;
+        }
+        if let Some((n0, v)) = &views[above as usize]
+            && n0.dot(n) >= VIEW_TURN_COS
+        {
+            views[c] = Some((*n0, v.clone()));
+        }
     }
     let todo: Vec<(usize, Vec3)> = surface
         .cells
