@@ -6,7 +6,7 @@ use crate::physics::{self, L_F};
 use crate::rays::{Hit, Occluders};
 use crate::state::Cells;
 use crate::support::fall;
-use crate::surface::{Surface, View, view, warm_spheres};
+use crate::surface::{Field, Surface, View, view, warm_spheres};
 use crate::water::{columns, phase_step};
 use crate::{EnergyTerms, Forcing, MeltError, MeltInput, MeltReport, Melted};
 use glam::Vec3;
@@ -64,13 +64,14 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
     let (mut melted, mut refrozen, mut drained, mut to_ground) = (0.0, 0.0, 0.0, 0.0);
     let mut surface = Surface::default();
     let mut cols = columns(&cells);
+    let mut field = Field::new(&cells, solid);
     let mut emptied_since = 0u64;
 
     for s in 0..steps {
         let t_mid = (s as f64 + 0.5) * dt;
         // 1. The surface and what it sees.
         let lap = Instant::now();
-        surface = Surface::find(&cells, solid);
+        surface = Surface::find(&cells, &field);
         report.surface_seconds += lap.elapsed().as_secs_f64();
         let lap = Instant::now();
         views.resize(cells.len(), None);
@@ -136,6 +137,7 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
         if changed {
             occ.finish_updates();
         }
+        field.update(&cells);
         report.water_seconds += lap.elapsed().as_secs_f64();
         progress.set((s + 1) as f32 / steps as f32);
     }

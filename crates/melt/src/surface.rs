@@ -77,9 +77,10 @@ const SMOOTH: [f32; 7] = [
 ];
 
 impl Surface {
-    /// The surface of `cells` among `solid`.
-    pub fn find(cells: &Cells, solid: &SolidGrid) -> Surface {
+    /// The surface of `cells`, whose field (with the solids) is `field`.
+    pub fn find(cells: &Cells, field: &Field) -> Surface {
         let d = cells.dims;
+        let taps = taps(d);
         let h2 = cells.h * cells.h;
         let found: Vec<(u32, Vec3, f64)> = (0..cells.len())
             .into_par_iter()
@@ -97,8 +98,7 @@ impl Surface {
                     } else if ni < 0 || nj < 0 || nk < 0 || ni >= d.nx as i64 || nk >= d.nz as i64 {
                         false
                     } else {
-                        let (ni, nj, nk) = (ni as usize, nj as usize, nk as usize);
-                        !solid.is_solid(ni, nj, nk) && cells.snow_at(ni, nj, nk).is_none()
+                        field.at(ni, nj, nk) == 0.0
                     };
                     if is_open {
                         faces += 1;
@@ -108,7 +108,7 @@ impl Surface {
                 if faces == 0 {
                     return None;
                 }
-                let g = blurred_gradient(cells, solid, i, j, k);
+                let g = field.blurred_gradient(&taps, i, j, k);
                 let mut n = -g;
                 if n.length_squared() < 1e-12 || n.dot(open) <= 0.0 {
                     n = open;
@@ -148,56 +148,113 @@ pub const NEIGHBOURS: [(i64, i64, i64); 6] = [
     (0, 0, -1),
 ];
 
-/// The field `φ` at a voxel, clamped to the grid (solid 1, snow its fill, air 0).
-#[inline]
-fn phi(cells: &Cells, solid: &SolidGrid, i: i64, j: i64, k: i64) -> f32 {
-    let d = cells.dims;
-    let i = i.clamp(0, d.nx as i64 - 1) as usize;
-    let k = k.clamp(0, d.nz as i64 - 1) as usize;
-    if j < 0 {
-        return 1.0;
+/// The field `φ` the renderer draws, before its blur: solid 1, snow its fill, air 0.
+#[derive(Clone, Debug)]
+pub struct Field {
+    dims: snowscape_core::Dims,
+    phi: Vec<f32>,
+}
+
+impl Field {
+    /// The field of `cells` among `solid`.
+    pub fn new(cells: &Cells, solid: &SolidGrid) -> Field {
+        let phi = solid
+            .labels
+            .as_slice()
+            .iter()
+            .map(|&l| if l == SolidGrid::AIR { 0.0 } else { 1.0 })
+            .collect();
+        let mut f = Field {
+            dims: cells.dims,
+            phi,
+        };
+        f.update(cells);
+        f
     }
-    if j >= d.ny as i64 {
-        return 0.0;
+
+    /// Brings the snow's part up to date with the cells' fills.
+    pub fn update(&mut self, cells: &Cells) {
+        for (&v, &fill) in cells.voxel.iter().zip(&cells.fill) {
+            self.phi[v as usize] = fill.clamp(0.0, 1.0) as f32;
+        }
     }
-    let j = j as usize;
-    if solid.is_solid(i, j, k) {
-        return 1.0;
+
+    /// `φ` at a voxel, clamped to the grid sideways; 1 below it, 0 above it.
+    #[inline]
+    fn at(&self, i: i64, j: i64, k: i64) -> f32 {
+        let d = self.dims;
+        if j < 0 {
+            return 1.0;
+        }
+        if j >= d.ny as i64 {
+            return 0.0;
+        }
+        let i = i.clamp(0, d.nx as i64 - 1) as usize;
+        let k = k.clamp(0, d.nz as i64 - 1) as usize;
+        self.phi[d.index(i, j as usize, k)]
     }
-    match cells.index[d.index(i, j, k)] {
-        crate::state::NONE => 0.0,
-        c => cells.fill[c as usize].clamp(0.0, 1.0) as f32,
+
+    /// Gradient (per voxel) of the twice box-blurred `φ` at voxel `(i, j, k)`.
+    fn blurred_gradient(&self, taps: &[Tap], i: usize, j: usize, k: usize) -> Vec3 {
+        let d = self.dims;
+        let (nx, ny, nz) = (d.nx as i64, d.ny as i64, d.nz as i64);
+        let (ii, jj, kk) = (i as i64, j as i64, k as i64);
+        let mut g = Vec3::ZERO;
+        if ii >= 3 && jj >= 3 && kk >= 3 && ii + 3 < nx && jj + 3 < ny && kk + 3 < nz {
+            // Inside: plain offsets.
+            let base = d.index(i, j, k) as i64;
+            for t in taps {
+                let v = self.phi[(base + t.offset) as usize];
+                if v != 0.0 {
+                    g += v * t.weight;
+                }
+            }
+        } else {
+            for t in taps {
+                let v = self.at(ii + t.di, jj + t.dj, kk + t.dk);
+                if v != 0.0 {
+                    g += v * t.weight;
+                }
+            }
+        }
+        g
     }
 }
 
-/// Gradient (per voxel) of the twice box-blurred `φ` at voxel `(i, j, k)`.
-fn blurred_gradient(cells: &Cells, solid: &SolidGrid, i: usize, j: usize, k: usize) -> Vec3 {
-    let mut g = Vec3::ZERO;
+/// One tap of the blurred gradient: an offset and its weight per axis.
+#[derive(Clone, Copy, Debug)]
+struct Tap {
+    di: i64,
+    dj: i64,
+    dk: i64,
+    offset: i64,
+    weight: Vec3,
+}
+
+/// The taps with a non-zero weight (offsets −3..=3 on one axis, −2..=2 on the others).
+fn taps(d: snowscape_core::Dims) -> Vec<Tap> {
+    let mut out = Vec::new();
     for a in 0..7 {
         for b in 0..7 {
             for c in 0..7 {
                 let (sa, sb, sc) = (SMOOTH[a], SMOOTH[b], SMOOTH[c]);
                 let (da, db, dc) = (DERIV[a], DERIV[b], DERIV[c]);
-                if (da == 0.0 || sb * sc == 0.0)
-                    && (db == 0.0 || sa * sc == 0.0)
-                    && (dc == 0.0 || sa * sb == 0.0)
-                {
+                let weight = Vec3::new(da * sb * sc, sa * db * sc, sa * sb * dc);
+                if weight == Vec3::ZERO {
                     continue;
                 }
-                let v = phi(
-                    cells,
-                    solid,
-                    i as i64 + a as i64 - 3,
-                    j as i64 + b as i64 - 3,
-                    k as i64 + c as i64 - 3,
-                );
-                if v != 0.0 {
-                    g += v * Vec3::new(da * sb * sc, sa * db * sc, sa * sb * dc);
-                }
+                let (di, dj, dk) = (a as i64 - 3, b as i64 - 3, c as i64 - 3);
+                out.push(Tap {
+                    di,
+                    dj,
+                    dk,
+                    offset: (di * d.ny as i64 + dj) * d.nz as i64 + dk,
+                    weight,
+                });
             }
         }
     }
-    g
+    out
 }
 
 /// Bounding spheres (centre and radius, voxel units) of the warm objects' voxels: the

@@ -5,7 +5,7 @@ use glam::Vec3;
 use snowscape_core::SolidGrid;
 use snowscape_melt::rays::Occluders;
 use snowscape_melt::state::Cells;
-use snowscape_melt::surface::{Surface, view, warm_spheres};
+use snowscape_melt::surface::{Field, Surface, view, warm_spheres};
 use snowscape_melt::{Forcing, MeltParams, SunPath, WarmObject};
 
 /// A ridge running east–west: at midday in the northern hemisphere its south face (toward +z)
@@ -129,7 +129,7 @@ fn view_factor_of_a_sphere_is_r_over_d_squared() {
             emissivity: 0.9,
         }];
         let spheres = warm_spheres(&w.solid, &warm);
-        let surface = Surface::find(&cells, &w.solid);
+        let surface = Surface::find(&cells, &Field::new(&cells, &w.solid));
         let cell = cells.snow_at(n / 2, 1, n / 2).unwrap();
         let s = surface
             .cells
