@@ -18,8 +18,9 @@ use rayon::prelude::*;
 pub struct Links {
     /// Per cell, six neighbour ids.
     pub next: Vec<[u32; 6]>,
-    /// Per cell, six conductances per voxel volume, W/(m³ K).
-    pub g: Vec<[f64; 6]>,
+    /// Per cell, six conductances per voxel volume, W/(m³ K) (single precision: the same
+    /// value from both sides of a face, so the exchange stays exactly antisymmetric).
+    pub g: Vec<[f32; 6]>,
 }
 
 impl Links {
@@ -28,6 +29,7 @@ impl Links {
         let d = cells.dims;
         let inv_h2 = 1.0 / (cells.h * cells.h);
         let k: Vec<f64> = (0..cells.len())
+            .into_par_iter()
             .map(|c| {
                 if cells.has_snow(c) {
                     conductivity(cells.density(c))
@@ -36,11 +38,11 @@ impl Links {
                 }
             })
             .collect();
-        let (next, g): (Vec<[u32; 6]>, Vec<[f64; 6]>) = (0..cells.len())
+        let (next, g): (Vec<[u32; 6]>, Vec<[f32; 6]>) = (0..cells.len())
             .into_par_iter()
             .map(|c| {
                 let mut next = [NONE; 6];
-                let mut g = [0.0; 6];
+                let mut g = [0.0f32; 6];
                 if !cells.has_snow(c) {
                     return (next, g);
                 }
@@ -70,7 +72,7 @@ impl Links {
                         0.0
                     };
                     next[f] = n;
-                    g[f] = k_face * cells.fill[c].min(cells.fill[n as usize]) * inv_h2;
+                    g[f] = (k_face * cells.fill[c].min(cells.fill[n as usize]) * inv_h2) as f32;
                 }
                 (next, g)
             })
@@ -83,7 +85,7 @@ impl Links {
         (0..cells.len())
             .filter(|&c| cells.has_snow(c))
             .map(|c| {
-                let sum: f64 = self.g[c].iter().sum();
+                let sum: f64 = self.g[c].iter().map(|&g| g as f64).sum();
                 if sum > 0.0 {
                     C_ICE * cells.ice[c] / sum
                 } else {
@@ -103,18 +105,21 @@ pub fn conduct(cells: &mut Cells, links: &Links, dt: f64) -> u64 {
     }
     let n = (dt / (0.95 * bound)).ceil().max(1.0) as u64;
     let dt_sub = dt / n as f64;
-    let mut t: Vec<f64> = vec![0.0; cells.len()];
+    // Temperatures in single precision (half the memory traffic); each face's term is formed
+    // in double from them, exactly the negative of its twin, so heat is conserved to the
+    // rounding of the double sums.
+    let mut t: Vec<f32> = vec![0.0; cells.len()];
     for _ in 0..n {
         t.par_iter_mut()
             .enumerate()
-            .for_each(|(c, t)| *t = cells.temperature(c));
+            .for_each(|(c, t)| *t = cells.temperature(c) as f32);
         let t = &t;
         cells.heat.par_iter_mut().enumerate().for_each(|(c, h)| {
             let mut q = 0.0;
             for f in 0..6 {
                 let nb = links.next[c][f];
                 if nb != NONE {
-                    q += links.g[c][f] * (t[nb as usize] - t[c]);
+                    q += links.g[c][f] as f64 * (t[nb as usize] - t[c]) as f64;
                 }
             }
             *h += dt_sub * q;
@@ -137,8 +142,9 @@ mod tests {
         let links = Links::new(&cells);
         let dt = links.stable_step(&cells);
         let expected = 0.01f64.powi(2) * 200.0 * C_ICE / (6.0 * conductivity(200.0));
+        // The conductances are stored in single precision.
         assert!(
-            (dt - expected).abs() < 1e-9 * expected,
+            (dt - expected).abs() < 1e-6 * expected,
             "{dt} vs {expected}"
         );
     }

@@ -91,29 +91,27 @@ impl Occluders {
     }
 
     fn recompute_tops(&mut self) {
+        // One pass in memory order: the column tops and which bricks hold anything.
         let d = self.dims;
+        let [_, by, bz] = self.brick_dims;
+        let b = BRICK as usize;
+        self.top.iter_mut().for_each(|t| *t = 0);
+        self.brick_empty = vec![true; self.brick_dims.iter().product()];
+        let mut v = 0;
         for i in 0..d.nx {
-            for k in 0..d.nz {
-                let mut t = 0;
-                for j in (0..d.ny).rev() {
-                    if self.code[d.index(i, j, k)] != AIR {
-                        t = j as i32 + 1;
-                        break;
+            for j in 0..d.ny {
+                let brick_row = ((i / b) * by + j / b) * bz;
+                let top_row = &mut self.top[i * d.nz..(i + 1) * d.nz];
+                for (k, top) in top_row.iter_mut().enumerate() {
+                    if self.code[v] != AIR {
+                        *top = j as i32 + 1;
+                        self.brick_empty[brick_row + k / b] = false;
                     }
+                    v += 1;
                 }
-                self.top[i * d.nz + k] = t;
             }
         }
         self.max_top = self.top.iter().copied().max().unwrap_or(0);
-        let [bx, by, bz] = self.brick_dims;
-        self.brick_empty = vec![true; bx * by * bz];
-        let b = BRICK as usize;
-        for (v, &code) in self.code.iter().enumerate() {
-            if code != AIR {
-                let (i, j, k) = d.coords(v);
-                self.brick_empty[((i / b) * by + j / b) * bz + k / b] = false;
-            }
-        }
         let nbx = d.nx.div_ceil(BLOCK as usize);
         self.block_top = vec![0; nbx * self.nbz];
         for i in 0..d.nx {

@@ -308,14 +308,21 @@ fn scaled(t: &EnergyTerms, a: f64) -> EnergyTerms {
     out
 }
 
-/// Wet snow coarsens: melt forms of at least [`physics::MELT_FORM_GRAIN`], then Brun's growth.
+/// Wet snow coarsens: melt forms of at least [`physics::MELT_FORM_GRAIN`], then Brun's growth,
+/// while it holds liquid water.
 fn grow_grains(cells: &mut Cells, dt: f64) {
-    for c in 0..cells.len() {
-        if !cells.has_snow(c) || !cells.wet[c] {
-            continue;
-        }
-        let theta = 100.0 * cells.water[c] / (cells.ice[c] + cells.water[c]);
-        let g = cells.grain[c].max(physics::MELT_FORM_GRAIN);
-        cells.grain[c] = physics::wet_grain_growth(g, theta, dt);
-    }
+    let (ice, water) = (&cells.ice, &cells.water);
+    cells
+        .grain
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, grain)| {
+            // Brun's law is for wet snow: grains grow while the voxel holds liquid water.
+            if ice[c] <= 0.0 || water[c] <= 0.0 {
+                return;
+            }
+            let theta = 100.0 * water[c] / (ice[c] + water[c]);
+            let g = grain.max(physics::MELT_FORM_GRAIN);
+            *grain = physics::wet_grain_growth(g, theta, dt);
+        });
 }

@@ -110,25 +110,33 @@ fn column(
     let mut acc = WaterAccount::default();
     let mut out = Vec::new();
     let (mut carry_w, mut carry_h) = (0.0f64, 0.0f64);
-    let mut above: Option<usize> = None;
+    let mut above: Option<u32> = None;
     for &c in ids {
         let ci = c as usize;
-        let (_, j, _) = d.coords(cells.voxel[ci] as usize);
-        // Water and heat in transit that meet a solid between the cell above and this one
-        // drain there, passed into it.
-        if let Some(ja) = above
-            && (carry_w > 0.0 || carry_h > 0.0)
-            && (j + 1..ja).any(|jj| solid.is_solid(i, jj, k))
-        {
-            acc.drained += carry_w;
-            acc.to_ground += carry_h;
-            carry_w = 0.0;
-            carry_h = 0.0;
-        }
-        above = Some(j);
-        if cells.ice[ci] <= 0.0 && cells.water[ci] <= 0.0 && carry_w <= 0.0 && carry_h <= 0.0 {
+        let voxel = cells.voxel[ci];
+        let carrying = carry_w > 0.0 || carry_h > 0.0;
+        let (heat, water) = (cells.heat[ci], cells.water[ci]);
+        let settled = water <= 0.0 || (heat == 0.0 && water <= WATER_HOLDING * cells.ice[ci]);
+        if !carrying && heat <= 0.0 && settled {
+            // Nothing arrives, nothing to melt, nothing to refreeze or pass on.
+            above = Some(voxel);
             continue;
         }
+        // Water and heat in transit that meet a solid between the cell above and this one
+        // drain there, passed into it.
+        if let Some(va) = above
+            && carrying
+        {
+            let (_, j, _) = d.coords(voxel as usize);
+            let (_, ja, _) = d.coords(va as usize);
+            if (j + 1..ja).any(|jj| solid.is_solid(i, jj, k)) {
+                acc.drained += carry_w;
+                acc.to_ground += carry_h;
+                carry_w = 0.0;
+                carry_h = 0.0;
+            }
+        }
+        above = Some(voxel);
         let mut s = Cell {
             ice: cells.ice[ci],
             fill: cells.fill[ci],
