@@ -26,58 +26,42 @@ pub struct Links {
 impl Links {
     /// Neighbours and conductances of the cells as they are now.
     pub fn new(cells: &Cells) -> Self {
-        let d = cells.dims;
-        let inv_h2 = 1.0 / (cells.h * cells.h);
-        let k: Vec<f64> = (0..cells.len())
+        let (next, g) = (0..cells.len())
             .into_par_iter()
-            .map(|c| {
-                if cells.has_snow(c) {
-                    conductivity(cells.density(c))
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let (next, g): (Vec<[u32; 6]>, Vec<[f32; 6]>) = (0..cells.len())
-            .into_par_iter()
-            .map(|c| {
-                let mut next = [NONE; 6];
-                let mut g = [0.0f32; 6];
-                if !cells.has_snow(c) {
-                    return (next, g);
-                }
-                let (i, j, k3) = d.coords(cells.voxel[c] as usize);
-                let at = |di: i64, dj: i64, dk: i64| -> u32 {
-                    let (ni, nj, nk) = (i as i64 + di, j as i64 + dj, k3 as i64 + dk);
-                    if ni < 0
-                        || nj < 0
-                        || nk < 0
-                        || ni >= d.nx as i64
-                        || nj >= d.ny as i64
-                        || nk >= d.nz as i64
-                    {
-                        return NONE;
-                    }
-                    cells.index[d.index(ni as usize, nj as usize, nk as usize)]
-                };
-                for (f, &(di, dj, dk)) in crate::surface::NEIGHBOURS.iter().enumerate() {
-                    let n = at(di, dj, dk);
-                    if n == NONE || !cells.has_snow(n as usize) {
-                        continue;
-                    }
-                    let (ka, kb) = (k[c], k[n as usize]);
-                    let k_face = if ka + kb > 0.0 {
-                        2.0 * ka * kb / (ka + kb)
-                    } else {
-                        0.0
-                    };
-                    next[f] = n;
-                    g[f] = (k_face * cells.fill[c].min(cells.fill[n as usize]) * inv_h2) as f32;
-                }
-                (next, g)
-            })
+            .map(|c| entry(cells, c))
             .unzip();
         Self { next, g }
+    }
+
+    /// Brings the links up to date after the cells `changed` (and only they) changed their
+    /// ice or fill: their own faces and their neighbours' faces toward them.
+    pub fn refresh(&mut self, cells: &Cells, changed: &[u32]) {
+        // Many changes: a rebuild (all in parallel) is cheaper than sorting the neighbours.
+        if self.next.len() != cells.len() || changed.len() * 8 > cells.len() {
+            *self = Links::new(cells);
+            return;
+        }
+        let d = cells.dims;
+        let mut affected: Vec<u32> = Vec::with_capacity(changed.len() * 7);
+        for &c in changed {
+            affected.push(c);
+            let (i, j, k) = d.coords(cells.voxel[c as usize] as usize);
+            for &(di, dj, dk) in &crate::surface::NEIGHBOURS {
+                if let Some(n) = neighbour(cells, i, j, k, di, dj, dk) {
+                    affected.push(n);
+                }
+            }
+        }
+        affected.sort_unstable();
+        affected.dedup();
+        let fresh: Vec<([u32; 6], [f32; 6])> = affected
+            .par_iter()
+            .map(|&c| entry(cells, c as usize))
+            .collect();
+        for (&c, (next, g)) in affected.iter().zip(fresh) {
+            self.next[c as usize] = next;
+            self.g[c as usize] = g;
+        }
     }
 
     /// The longest sub-step that keeps every cell's update a convex mixture, s.
@@ -94,6 +78,55 @@ impl Links {
             })
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// The cell id of the face-neighbour of voxel `(i, j, k)` at offset `(di, dj, dk)`, if any.
+#[inline]
+fn neighbour(
+    cells: &Cells,
+    i: usize,
+    j: usize,
+    k: usize,
+    di: i64,
+    dj: i64,
+    dk: i64,
+) -> Option<u32> {
+    let d = cells.dims;
+    let (ni, nj, nk) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
+    if ni < 0 || nj < 0 || nk < 0 || ni >= d.nx as i64 || nj >= d.ny as i64 || nk >= d.nz as i64 {
+        return None;
+    }
+    let n = cells.index[d.index(ni as usize, nj as usize, nk as usize)];
+    (n != NONE).then_some(n)
+}
+
+/// Cell `c`'s neighbour ids and conductances (nothing for a cell without ice).
+fn entry(cells: &Cells, c: usize) -> ([u32; 6], [f32; 6]) {
+    let mut next = [NONE; 6];
+    let mut g = [0.0f32; 6];
+    if !cells.has_snow(c) {
+        return (next, g);
+    }
+    let inv_h2 = 1.0 / (cells.h * cells.h);
+    let (i, j, k) = cells.dims.coords(cells.voxel[c] as usize);
+    let ka = conductivity(cells.density(c));
+    for (f, &(di, dj, dk)) in crate::surface::NEIGHBOURS.iter().enumerate() {
+        let Some(n) = neighbour(cells, i, j, k, di, dj, dk) else {
+            continue;
+        };
+        if !cells.has_snow(n as usize) {
+            continue;
+        }
+        let kb = conductivity(cells.density(n as usize));
+        let k_face = if ka + kb > 0.0 {
+            2.0 * ka * kb / (ka + kb)
+        } else {
+            0.0
+        };
+        next[f] = n;
+        g[f] = (k_face * cells.fill[c].min(cells.fill[n as usize]) * inv_h2) as f32;
+    }
+    (next, g)
 }
 
 /// Conducts heat for `dt` seconds in sub-steps no longer than the stable step; returns the

@@ -65,6 +65,8 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
     let mut surface = Surface::default();
     let mut cols = columns(&cells);
     let mut field = Field::new(&cells, solid);
+    let mut links = Links::new(&cells);
+    let mut changed_cells: Vec<u32> = Vec::new();
     let mut emptied_since = 0u64;
 
     for s in 0..steps {
@@ -94,13 +96,14 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
 
         // 3. Conduction.
         let lap = Instant::now();
-        let links = Links::new(&cells);
         report.conduction_substeps += conduct(&mut cells, &links, dt);
         report.conduction_seconds += lap.elapsed().as_secs_f64();
         let lap = Instant::now();
 
         // 4. Melt, refreeze, percolate.
-        let acc = phase_step(&mut cells, solid, &cols);
+        let fallen_before = report.fallen_kg;
+        changed_cells.clear();
+        let acc = phase_step(&mut cells, solid, &cols, &mut changed_cells);
         melted += acc.melted;
         refrozen += acc.refrozen;
         drained += acc.drained;
@@ -136,6 +139,12 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
         }
         if changed {
             occ.finish_updates();
+        }
+        // After a fall the cells' neighbours changed wholesale (and cells were added).
+        if cells.len() != links.next.len() || report.fallen_kg > fallen_before {
+            links = Links::new(&cells);
+        } else {
+            links.refresh(&cells, &changed_cells);
         }
         field.update(&cells);
         report.water_seconds += lap.elapsed().as_secs_f64();

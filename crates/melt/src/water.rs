@@ -73,11 +73,12 @@ pub fn columns(cells: &Cells) -> Vec<((usize, usize), Vec<u32>)> {
 }
 
 /// Melts, refreezes and percolates every column once; `columns` as [`columns`] made them
-/// for these cells.
+/// for these cells. The cells whose ice or fill changed are added to `changed`.
 pub fn phase_step(
     cells: &mut Cells,
     solid: &SolidGrid,
     columns: &[((usize, usize), Vec<u32>)],
+    changed: &mut Vec<u32>,
 ) -> WaterAccount {
     // Each column reads and writes only its own cells: gather, update, scatter.
     let results: Vec<(Vec<(u32, Cell)>, WaterAccount)> = columns
@@ -87,8 +88,11 @@ pub fn phase_step(
     let mut total = WaterAccount::default();
     for (updates, acc) in results {
         total = total.add(acc);
-        for (c, s) in updates {
-            let c = c as usize;
+        for (id, s) in updates {
+            let c = id as usize;
+            if cells.ice[c] != s.ice || cells.fill[c] != s.fill {
+                changed.push(id);
+            }
             cells.ice[c] = s.ice;
             cells.fill[c] = s.fill;
             cells.heat[c] = s.heat;
@@ -231,7 +235,7 @@ mod tests {
         cells.heat[top] = 0.5 * 200.0 * L_F;
         let before = cells.ice_kg() + cells.water_kg();
         let cols = columns(&cells);
-        let acc = phase_step(&mut cells, &solid, &cols);
+        let acc = phase_step(&mut cells, &solid, &cols, &mut Vec::new());
         let v = cells.volume();
         let after = cells.ice_kg() + cells.water_kg() + acc.drained * v;
         assert!((before - after).abs() < 1e-12 * before);
@@ -259,7 +263,7 @@ mod tests {
         }
         let ice = cells.ice_kg();
         let cols = columns(&cells);
-        let acc = phase_step(&mut cells, &solid, &cols);
+        let acc = phase_step(&mut cells, &solid, &cols, &mut Vec::new());
         assert_eq!(cells.ice_kg(), 0.0);
         assert!((acc.drained * cells.volume() - ice).abs() < 1e-12 * ice);
         assert_eq!(acc.emptied, 3);
