@@ -73,6 +73,21 @@ import json; r=json.load(open('$work/r-$1/report.json'))['stages']['render']
 print(f\"render lantern full {r['width']}x{r['height']}: {r['seconds']:.2f} s, {r['triangles']} triangles\")"
 done
 
+# 3b. Melt: 3 h of lantern-sunny's sun on the lantern's 1 cm snow (target <= 10 s), and the
+# conduction's throughput beside the memory-bandwidth bound (about 9 GiB/s copied on the
+# development machine, i.e. about 18 GiB/s of traffic; each update streams about 88 bytes).
+"$bin" run lantern-sunny --stages accumulate --out "$work/sunny" >/dev/null
+"$bin" new lantern-sunny | sed 's/^hours = 6.0 /hours = 3.0 /' > "$work/sunny3.toml"
+"$bin" run "$work/sunny3.toml" --stages melt --snow "$work/sunny/snow.npy" --out "$work/melt3" >/dev/null
+python3 -c "
+import json; m=json.load(open('$work/melt3/report.json'))['stages']['melt']
+ups = m['conduction_substeps'] * m['snow_voxels']
+rate = ups / max(m['conduction_seconds'], 1e-9)
+bound = 18 * 2**30 / 88
+print(f\"melt lantern 1 cm 3 h: {m['seconds']:.2f} s (surface {m['surface_seconds']:.2f}, view {m['view_seconds']:.2f}, \"
+      f\"energy {m['energy_seconds']:.2f}, conduction {m['conduction_seconds']:.2f}, water {m['water_seconds']:.2f}); \"
+      f\"conduction {rate/1e6:.0f} M updates/s, {rate/bound:.2f} of the bandwidth bound ({bound/1e6:.0f} M/s)\")"
+
 # 4. The demo end to end.
 t=$(best_of 1 "$bin" demo --out "$work/demo")
 echo "demo (lantern, final quality, all stages): ${t} s"

@@ -234,6 +234,8 @@ pub struct MeltReport {
     pub fallen_kg: f64,
     /// Surface voxels at the end.
     pub surface_voxels: u64,
+    /// Voxels holding snow at the start (the cells conduction updates each sub-step).
+    pub snow_voxels: u64,
     /// Wall-clock seconds.
     pub seconds: f64,
     /// Of which finding the surface (normals, areas).

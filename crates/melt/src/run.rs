@@ -55,6 +55,7 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
         hours: p.hours as f64,
         snow_volume_before_m3: cells.snow_volume(),
         ice_before_kg: cells.ice_kg(),
+        snow_voxels: cells.len() as u64,
         ..Default::default()
     };
     let heat_before = cells.heat_j();
