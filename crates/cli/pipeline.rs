@@ -167,6 +167,9 @@ struct Run<'a> {
     /// The sun the picture is lit by: the scene's, or where a moving sun stands when the
     /// melt ends (if it is still up then).
     render_sun: snowscape_core::Sun,
+    /// The melt's grains for the renderer (melt ran, or `--snow` named a melted grid with its
+    /// `melt_grain.npy` beside it).
+    grain: Option<Grid3<f32>>,
 }
 
 /// Prints warnings on stderr; with `strict`, refuses to go on if there are any.
@@ -189,6 +192,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         report: Report::new(scene, opts.seed),
         summary: Summary::default(),
         render_sun: scene.sun,
+        grain: None,
     };
     run.warn(scene.warnings())?;
     check_memory(scene, &opts.stages, opts.budget)?;
@@ -197,7 +201,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
     let solid = run.voxelize()?;
     run.warn(scene.voxel_warnings(&solid.object_voxels(scene.objects.len())))?;
     let snow = match &opts.snow_file {
-        Some(file) => Some(read_snow(file, &scene.domain, &solid)?),
+        Some(file) => {
+            run.grain = read_melt_grain(file, &scene.domain)?;
+            Some(read_snow(file, &scene.domain, &solid)?)
+        }
         None if opts.stages.contains(Stage::Accumulate) => Some(run.accumulate(&solid)?),
         None => None,
     };
@@ -364,6 +371,7 @@ impl Run<'_> {
             ),
         );
         self.report.stage(stage, seconds, r);
+        self.grain = Some(melted.state.grain);
         Ok(melted.state.fill)
     }
 
@@ -373,6 +381,7 @@ impl Run<'_> {
         let (scene, stage) = (self.scene, Stage::Render);
         let t0 = Instant::now();
         let objects = render_objects(scene);
+        let grain = self.grain.take();
         let input = RenderInput {
             snow,
             spec: scene.domain,
@@ -383,6 +392,7 @@ impl Run<'_> {
             sun: self.render_sun,
             params: &scene.render,
             seed: self.opts.seed,
+            grain: grain.as_ref(),
         };
         let bar = StageBar::new(stage);
         let rendered = snowscape_render::render(&input, &bar).map_err(CliError::stage(stage))?;
@@ -454,6 +464,28 @@ fn write_image(path: &Path, img: &snowscape_render::LinearImage) -> Result<(), C
     let rgb8 = snowscape_render::to_srgb8(img);
     snowscape_io::image::write_png_rgb8(path, img.width, img.height, &rgb8)
         .map_err(CliError::write(path))
+}
+
+/// The melt's grains beside a melted grid given with `--snow` (`snow_melted.npy` with its
+/// `melt_grain.npy`), so the render shows the melted snow's state; `None` for other files.
+fn read_melt_grain(file: &Path, spec: &GridSpec) -> Result<Option<Grid3<f32>>, CliError> {
+    if file.file_name().and_then(|n| n.to_str()) != Some("snow_melted.npy") {
+        return Ok(None);
+    }
+    let path = file.with_file_name("melt_grain.npy");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let g = snowscape_io::npy::read_grid_f32(&path).map_err(CliError::unreadable(&path))?;
+    if g.dims() != spec.dims {
+        return Err(CliError::Usage(format!(
+            "{}: shape {:?} does not match the scene's grid {:?}",
+            path.display(),
+            g.dims().as_array(),
+            spec.dims.as_array()
+        )));
+    }
+    Ok(Some(g))
 }
 
 /// Reads a snow grid for `render --snow`: shape must match the scene's domain; values are

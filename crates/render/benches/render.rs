@@ -30,6 +30,7 @@ fn bench(c: &mut Criterion) {
             sun: l.sun,
             params: &params,
             seed: l.seed,
+            grain: None,
         };
         g.bench_function(format!("{w}x{h}"), |b| {
             b.iter(|| render(&input, &NoProgress).expect("render"))

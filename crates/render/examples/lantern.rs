@@ -51,6 +51,7 @@ fn main() {
             sun: l.sun,
             params: &p,
             seed: l.seed,
+            grain: None,
         };
         let t0 = Instant::now();
         let r = render(&input, &NoProgress).expect("render");
@@ -73,6 +74,7 @@ fn main() {
         sun: l.sun,
         params: &params,
         seed: l.seed,
+        grain: None,
     };
     let t0 = Instant::now();
     let r = render(&input, &NoProgress).expect("render");

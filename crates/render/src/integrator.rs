@@ -98,6 +98,8 @@ pub struct Integrator<'a> {
     pub field: Option<(&'a snowscape_core::Grid3<f32>, snowscape_core::GridSpec)>,
     /// Ice grains (filtered glints).
     pub grains: &'a crate::grain::Grains,
+    /// Where the melt coarsened the snow, if it ran.
+    pub aged: Option<&'a crate::aged::Aged<'a>>,
     /// Sky visibility (ambient occlusion); none: the whole sky everywhere.
     pub sky_vis: Option<&'a crate::skyvis::SkyVisibility>,
     /// Equation constants.
@@ -214,17 +216,30 @@ impl Integrator<'_> {
         } else {
             0.0
         };
-        let k_s = self.grains.k_s_mean();
-        let ambient = t.ambient * t.k_d * hemi(n, self.sky_visibility(hit));
+        // Melt forms where the melt coarsened the grains (crate::aged).
+        let aged = self.aged.map(|a| (a, a.metamorphism(hit.p)));
+        let m = aged.map_or(0.0, |(_, m)| m);
+        let k_s = match aged {
+            Some((a, m)) if m > 0.0 => (1.0 - m) * self.grains.k_s_mean() + m * a.coarse.k_s_mean(),
+            _ => self.grains.k_s_mean(),
+        };
+        let k_d = t.k_d * (1.0 - crate::aged::ALBEDO_LOSS * m);
+        let ambient = t.ambient * k_d * hemi(n, self.sky_visibility(hit));
         // Glints filtered over the pixel footprint (crate::grain).
         let glint = if vis > 0.0 {
             let dist = hit.t * ray.dir.length();
             let footprint = dist * t.pixel_angle / v.dot(n).abs().max(0.1).sqrt();
-            self.grains.glint(hit.p, n, l, v, footprint)
+            let fine = self.grains.glint(hit.p, n, l, v, footprint);
+            match aged {
+                Some((a, m)) if m > 0.0 => {
+                    (1.0 - m) * fine + m * a.coarse.glint(hit.p, n, l, v, footprint)
+                }
+                _ => fine,
+            }
         } else {
             0.0
         };
-        let surface = t.sun * vis * (t.k_d * cos_t + glint) + ambient;
+        let surface = t.sun * vis * (k_d * cos_t + glint) + ambient;
         if !hit.front {
             // Seen from inside the snow (camera buried): no volume, just the surface.
             return Sample {

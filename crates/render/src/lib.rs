@@ -10,6 +10,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod aged;
 pub mod cover;
 pub mod error;
 pub mod film;

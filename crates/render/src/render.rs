@@ -61,6 +61,11 @@ pub struct RenderInput<'a> {
     pub params: &'a RenderParams,
     /// Seed of the noise, the grains and the anti-aliasing pattern.
     pub seed: u64,
+    /// Mean ice-grain diameter per voxel of the snow grid, m (0 where there is none), as the
+    /// melt stage leaves it (`melt_grain.npy`): where the grains are coarser than the scene's,
+    /// the snow draws as wet, coarse melt forms ([`crate::aged`]). `None`: the scene's snow
+    /// everywhere.
+    pub grain: Option<&'a Grid3<f32>>,
 }
 
 /// Figures of one render, for `report.json`.
@@ -316,6 +321,15 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
     let mesh_bounds = cover.kept_bounds();
     let has_mesh = mesh_bounds.min.x <= mesh_bounds.max.x;
     let grains = side.grains?;
+    let aged = match input.grain {
+        Some(g) if g.dims() == input.spec.dims => Some(crate::aged::Aged::new(
+            g,
+            input.spec,
+            input.params,
+            input.seed,
+        )?),
+        _ => None,
+    };
     let noise = side.noise.transpose()?;
     let want_volume = noise.is_some() && has_mesh;
     let noise = noise.filter(|_| want_volume);
@@ -354,6 +368,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         trans: trans.as_ref(),
         field: want_volume.then_some((blurred, f_spec)),
         grains: &grains,
+        aged: aged.as_ref(),
         sky_vis: Some(&side.sky_vis),
         terms,
     };

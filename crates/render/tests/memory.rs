@@ -79,6 +79,7 @@ fn render_512_cubed_under_4_gib() {
         sun: common::sun(),
         params: &params,
         seed: 3,
+        grain: None,
     };
     let t0 = std::time::Instant::now();
     let out = render(&input, &NoProgress).unwrap();

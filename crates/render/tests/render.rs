@@ -23,6 +23,7 @@ fn input<'a>(
         sun: sun(),
         params,
         seed: 11,
+        grain: None,
     }
 }
 
@@ -264,4 +265,45 @@ fn look() {
         );
         eprintln!("{name}: {:?}", out.stats);
     }
+}
+
+/// Where the melt stage's grains are coarse (2 mm melt forms in every snow voxel), the snow
+/// draws darker by the melt forms' albedo loss (crate::aged: 8 % off the diffuse term) and
+/// with the granular snow's glints; a grain grid no coarser than the scene's changes nothing.
+#[test]
+fn melted_grains_draw_as_coarse_wet_snow() {
+    let f = fixture(0.01);
+    let params = RenderParams {
+        mode: RenderMode::Polygon,
+        ..Default::default()
+    };
+    let base = render(&input(&f, &params, camera(96, 64)), &NoProgress).unwrap();
+    let coarse = f.snow.map(|&s| if s > 0.0 { 2e-3f32 } else { 0.0 });
+    let fine = f.snow.map(|&s| if s > 0.0 { 5e-4f32 } else { 0.0 });
+    let aged = render(
+        &RenderInput {
+            grain: Some(&coarse),
+            ..input(&f, &params, camera(96, 64))
+        },
+        &NoProgress,
+    )
+    .unwrap();
+    let same = render(
+        &RenderInput {
+            grain: Some(&fine),
+            ..input(&f, &params, camera(96, 64))
+        },
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(
+        same.image.rgb, base.image.rgb,
+        "the scene's own grain size: no change"
+    );
+    let mean = |img: &LinearImage| img.rgb.iter().flatten().map(|&v| v as f64).sum::<f64>();
+    let ratio = mean(&aged.image) / mean(&base.image);
+    assert!(
+        ratio < 0.99 && ratio > 0.85,
+        "aged / new brightness {ratio}"
+    );
 }
