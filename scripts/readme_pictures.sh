@@ -2,7 +2,7 @@
 # Renders the README's pictures (docs/images/*.jpg) from the built-in scenes:
 #   scripts/readme_pictures.sh [python]
 # `python` (default python3) needs Pillow, for the scaling to 800 pixels and the JPEG.
-# Takes about a minute on 2 cores; the scenes and the edits are the README's captions.
+# Takes about three minutes on 2 cores; the scenes and the edits are the README's captions.
 set -euo pipefail
 py=${1:-python3}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,6 +26,11 @@ trap 'rm -rf "$work"' EXIT
     sed -e 's/^ground_temperature = [-0-9.]*/ground_temperature = -0.5/' >"$work/hut_wet.toml"
 "$bin" run "$work/hut_wet.toml" --out "$work/hut_wet"
 "$bin" run garden --out "$work/garden"
+# Snowmelt: the lantern before and after a sunny day (before: its snow, lit at the melt's
+# start), the hut's chimney melting the roof's snow.
+"$bin" run lantern-sunny --out "$work/sunny"
+"$bin" render lantern-sunny --snow "$work/sunny/snow.npy" --out "$work/sunny_before"
+"$bin" run hut-chimney --out "$work/chimney"
 
 mkdir -p docs/images
 "$py" - "$work" <<'EOF'
@@ -40,6 +45,9 @@ for src, dst in [
     ("hut/image.png", "hut"),
     ("hut_wet/image.png", "hut_wet"),
     ("garden/image.png", "garden"),
+    ("sunny_before/image.png", "lantern_sunny_before"),
+    ("sunny/image.png", "lantern_sunny_after"),
+    ("chimney/image.png", "hut_chimney"),
 ]:
     im = Image.open(f"{work}/{src}").convert("RGB")
     im = im.resize((800, round(800 * im.height / im.width)), Image.LANCZOS)
