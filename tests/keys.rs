@@ -6,7 +6,7 @@
 //! Each case runs the real binary on a small scene (the tiny post-and-plate scene with wind,
 //! a vortex, an hour of melt and a warm post) with one key changed, and compares the files
 //! with those of the unchanged scene: `snow.npy` for what accumulate reads,
-//! `snow_melted.npy` for what melt reads, `image.png` (and whether `image.exr` exists) for
+//! `snow_melted.npy` (and the time-lapse frames) for what melt reads, `image.png` (and whether `image.exr` exists) for
 //! what render reads. A key reserved for a stage not built yet must change nothing.
 
 use crate::util::{run, tempdir, text};
@@ -149,6 +149,7 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("materials.*.emissivity", "0.5"),
         ("melt.hours", "2.0"),
         ("melt.step", "300.0"),
+        ("melt.frame_interval", "0.5"),
         ("melt.air_temperature", "6.0"),
         ("melt.cloudiness", "0.8"),
         ("melt.humidity", "0.2"),
@@ -207,6 +208,7 @@ fn scene_text(change: Option<(&str, &str)>) -> String {
 struct Written {
     snow: Vec<u8>,
     melted: Vec<u8>,
+    frames: usize,
     image: Vec<u8>,
     exr: bool,
 }
@@ -225,6 +227,7 @@ fn run_scene(dir: &Path, tag: &str, text_: &str) -> Written {
     Written {
         snow: std::fs::read(out.join("snow.npy")).unwrap(),
         melted: std::fs::read(out.join("snow_melted.npy")).unwrap(),
+        frames: std::fs::read_dir(out.join("frames")).map_or(0, |d| d.count()),
         image: std::fs::read(out.join("image.png")).unwrap(),
         exr: out.join("image.exr").exists(),
     }
@@ -282,7 +285,7 @@ fn every_stage_key_changes_the_output() {
             other => panic!("{key}: unexpected reader {other:?}"),
         };
         let changed_snow = got.snow != base.snow;
-        let changed_melt = got.melted != base.melted;
+        let changed_melt = got.melted != base.melted || got.frames != base.frames;
         let changed_render = got.image != base.image || got.exr != base.exr;
         let alive = (reads.contains(&Stage::Accumulate) && changed_snow)
             || (reads.contains(&Stage::Melt) && changed_melt)

@@ -90,3 +90,47 @@ fn the_melt_scenes_are_built_in() {
         "{s}"
     );
 }
+
+/// `frame_interval` makes a time-lapse: a frame at the start and one every interval, each a
+/// picture of the camera's size, the last one the melted snow.
+#[test]
+fn a_time_lapse_has_a_frame_per_interval() {
+    let dir = tempdir();
+    let scene = dir.path().join("lapse.toml");
+    let o = run(&["new", "lantern-sunny"]);
+    let text_ = String::from_utf8(o.stdout)
+        .unwrap()
+        .replace("# frame_interval = 0.0 ", "frame_interval = 2.0 # ");
+    assert!(text_.contains("frame_interval = 2.0"));
+    std::fs::write(&scene, text_).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quality",
+        "preview",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut frames: Vec<String> = std::fs::read_dir(out.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    frames.sort();
+    assert_eq!(
+        frames,
+        [
+            "melt_0000.png",
+            "melt_0001.png",
+            "melt_0002.png",
+            "melt_0003.png"
+        ]
+    );
+    let first = std::fs::read(out.join("frames/melt_0000.png")).unwrap();
+    let last = std::fs::read(out.join("frames/melt_0003.png")).unwrap();
+    assert_ne!(
+        first, last,
+        "the snow melts between the first and the last frame"
+    );
+}

@@ -352,8 +352,12 @@ impl Run<'_> {
             forcing: snowscape_melt::Forcing::Weather,
         };
         let bar = StageBar::new(stage);
-        let melted = snowscape_melt::melt(&input, &bar).map_err(CliError::stage(stage))?;
+        let mut lapse = TimeLapse::new(self, solid, sun, params.frame_interval > 0.0)?;
+        let melted =
+            snowscape_melt::melt_with_frames(&input, &bar, &mut |t, state| lapse.frame(t, &state))
+                .map_err(CliError::stage(stage))?;
         bar.finish();
+        lapse.finish()?;
         let s = &melted.state;
         self.write_grid("snow_melted.npy", &s.fill)?;
         self.write_grid("melt_density.npy", &s.density)?;
@@ -433,6 +437,89 @@ impl Run<'_> {
     ) -> Result<(), CliError> {
         let path = self.opts.out.join(name);
         snowscape_io::npy::write_grid(&path, grid).map_err(CliError::write(&path))
+    }
+}
+
+/// The melt's time-lapse: each frame of the melt state rendered as `frames/melt_NNNN.png`
+/// under the sun of its moment (the start's sun while the moving sun is down).
+struct TimeLapse<'a> {
+    scene: &'a Scene,
+    solid: &'a SolidGrid,
+    sun: snowscape_melt::SunPath,
+    dir: PathBuf,
+    seed: u64,
+    objects: Vec<RenderObject>,
+    count: u32,
+    error: Option<CliError>,
+}
+
+impl<'a> TimeLapse<'a> {
+    fn new(
+        run: &Run<'a>,
+        solid: &'a SolidGrid,
+        sun: snowscape_melt::SunPath,
+        on: bool,
+    ) -> Result<Self, CliError> {
+        let dir = run.opts.out.join("frames");
+        if on {
+            std::fs::create_dir_all(&dir).map_err(CliError::write(&dir))?;
+        }
+        Ok(Self {
+            scene: run.scene,
+            solid,
+            sun,
+            dir,
+            seed: run.opts.seed,
+            objects: if on {
+                render_objects(run.scene)
+            } else {
+                Vec::new()
+            },
+            count: 0,
+            error: None,
+        })
+    }
+
+    /// Renders the melt state `state` of `t` seconds into the melt as the next frame.
+    fn frame(&mut self, t: f64, state: &snowscape_melt::MeltState) {
+        if self.error.is_some() {
+            return;
+        }
+        let scene = self.scene;
+        let mut sun = scene.sun;
+        let (direction, elevation) = self.sun.at(t);
+        if elevation > 0.0 {
+            sun.direction = direction;
+        }
+        let input = RenderInput {
+            snow: &state.fill,
+            spec: scene.domain,
+            solid: Some(self.solid),
+            ground: Some(&scene.ground),
+            objects: &self.objects,
+            camera: scene.camera,
+            sun,
+            params: &scene.render,
+            seed: self.seed,
+            grain: Some(&state.grain),
+        };
+        let result = snowscape_render::render(&input, &snowscape_core::NoProgress)
+            .map_err(CliError::stage(Stage::Melt))
+            .and_then(|r| {
+                write_image(
+                    &self.dir.join(format!("melt_{:04}.png", self.count)),
+                    &r.image,
+                )
+            });
+        match result {
+            Ok(()) => self.count += 1,
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// The first error of a frame, if any.
+    fn finish(self) -> Result<(), CliError> {
+        self.error.map_or(Ok(()), Err)
     }
 }
 

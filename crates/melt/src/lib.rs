@@ -43,7 +43,7 @@ pub mod support;
 pub mod surface;
 pub mod water;
 
-pub use run::melt;
+pub use run::{melt, melt_with_frames};
 pub use snowscape_params::{HeatSource, MeltParams};
 
 use glam::Vec3;

@@ -8,7 +8,7 @@ use crate::state::Cells;
 use crate::support::fall;
 use crate::surface::{Field, Surface, View, view, warm_spheres};
 use crate::water::{columns, phase_step};
-use crate::{EnergyTerms, Forcing, MeltError, MeltInput, MeltReport, Melted};
+use crate::{EnergyTerms, Forcing, MeltError, MeltInput, MeltReport, MeltState, Melted};
 use glam::Vec3;
 use rayon::prelude::*;
 use snowscape_core::{Progress, SolidGrid};
@@ -24,6 +24,16 @@ pub const VIEW_TURN_COS: f32 = 0.966;
 
 /// Melts the cover of `input` for `input.params.hours`.
 pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltError> {
+    melt_with_frames(input, progress, &mut |_, _| {})
+}
+
+/// [`melt`], handing `frame` the state every `params.frame_interval` hours from the start
+/// (the start itself included) with the seconds since the start: a time-lapse.
+pub fn melt_with_frames(
+    input: &MeltInput,
+    progress: &dyn Progress,
+    frame: &mut dyn FnMut(f64, MeltState),
+) -> Result<Melted, MeltError> {
     let started = Instant::now();
     let (solid, p) = (input.solid, input.params);
     let dims = solid.labels.dims();
@@ -67,6 +77,10 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
     let mut cols = columns(&cells);
     let mut field = Field::new(&cells, solid);
     let mut links = Links::new(&cells);
+    let every = p.frame_interval as f64 * 3600.0;
+    if every > 0.0 {
+        frame(0.0, cells.to_state());
+    }
     let mut changed_cells: Vec<u32> = Vec::new();
     let mut emptied_since = 0u64;
 
@@ -149,6 +163,12 @@ pub fn melt(input: &MeltInput, progress: &dyn Progress) -> Result<Melted, MeltEr
         }
         field.update(&cells);
         report.water_seconds += lap.elapsed().as_secs_f64();
+        if every > 0.0 {
+            let (t0, t1) = (s as f64 * dt, (s + 1) as f64 * dt);
+            if (t1 / every + 1e-9).floor() > (t0 / every + 1e-9).floor() {
+                frame(t1, cells.to_state());
+            }
+        }
         progress.set((s + 1) as f32 / steps as f32);
     }
 

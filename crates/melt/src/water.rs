@@ -66,7 +66,7 @@ pub fn columns(cells: &Cells) -> Vec<((usize, usize), Vec<u32>)> {
     by_column
         .into_iter()
         .map(|(col, mut v)| {
-            v.sort_by(|a, b| b.0.cmp(&a.0));
+            v.sort_by_key(|&(j, _)| std::cmp::Reverse(j));
             (col, v.into_iter().map(|(_, c)| c).collect())
         })
         .collect()

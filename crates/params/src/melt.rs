@@ -30,6 +30,9 @@ pub struct MeltParams {
     /// surface energy balance is applied once per step; conduction sub-steps inside it. Default
     /// 600 s: the sun moves 2.5° in a step.
     pub step: f32,
+    /// Hours between the frames of a time-lapse (`frames/melt_NNNN.png`, from the start to the
+    /// end of the melt); 0 makes none. At least 0.05 h when set. Default 0.
+    pub frame_interval: f32,
     /// Air temperature near the surface, °C (−40..40), constant through the melt: the
     /// sensible heat and the sky's long-wave emission. Default 2.
     pub air_temperature: f32,
@@ -63,6 +66,7 @@ impl Default for MeltParams {
         Self {
             hours: 3.0,
             step: 600.0,
+            frame_interval: 0.0,
             air_temperature: 2.0,
             cloudiness: 0.0,
             humidity: 0.7,
@@ -86,6 +90,9 @@ impl MeltParams {
             );
         }
         c.range("step", self.step as f64, 10.0, 3600.0);
+        if self.frame_interval != 0.0 {
+            c.range("frame_interval", self.frame_interval as f64, 0.05, 240.0);
+        }
         c.range("air_temperature", self.air_temperature as f64, -40.0, 40.0);
         c.range("cloudiness", self.cloudiness as f64, 0.0, 1.0);
         c.range("humidity", self.humidity as f64, 0.0, 1.0);

@@ -99,6 +99,7 @@ const SNOWFALL_KEYS: &[&str] = &[
 const MELT_KEYS: &[&str] = &[
     "hours",
     "step",
+    "frame_interval",
     "air_temperature",
     "cloudiness",
     "humidity",
