@@ -136,24 +136,27 @@ impl Cells {
         self.index[v] as usize
     }
 
+    // The sums start from +0 so that an empty cover reports 0, not −0 (a float sum of
+    // nothing is −0).
+
     /// Total ice, kg.
     pub fn ice_kg(&self) -> f64 {
-        self.ice.iter().sum::<f64>() * self.volume()
+        (0.0 + self.ice.iter().sum::<f64>()) * self.volume()
     }
 
     /// Total liquid water held, kg.
     pub fn water_kg(&self) -> f64 {
-        self.water.iter().sum::<f64>() * self.volume()
+        (0.0 + self.water.iter().sum::<f64>()) * self.volume()
     }
 
     /// Total enthalpy, J.
     pub fn heat_j(&self) -> f64 {
-        self.heat.iter().sum::<f64>() * self.volume()
+        (0.0 + self.heat.iter().sum::<f64>()) * self.volume()
     }
 
     /// Snow volume (fill × voxel volume), m³.
     pub fn snow_volume(&self) -> f64 {
-        self.fill.iter().sum::<f64>() * self.volume()
+        (0.0 + self.fill.iter().sum::<f64>()) * self.volume()
     }
 
     /// The state as dense grids.
