@@ -35,8 +35,40 @@ pub fn melt_with_frames(
     frame: &mut dyn FnMut(f64, MeltState),
 ) -> Result<Melted, MeltError> {
     let started = Instant::now();
-    let (solid, p) = (input.solid, input.params);
-    let dims = solid.labels.dims();
+    check(input)?;
+    let mut m = Melting::new(input);
+    let steps = input.params.steps();
+    let dt = input.params.hours as f64 * 3600.0 / steps as f64;
+    let every = input.params.frame_interval as f64 * 3600.0;
+    if every > 0.0 {
+        frame(0.0, m.cells.to_state());
+    }
+    for s in 0..steps {
+        let (t0, t1, t_mid) = (s as f64 * dt, (s + 1) as f64 * dt, (s as f64 + 0.5) * dt);
+        m.see(t_mid);
+        m.absorb(t_mid, dt);
+        m.conduct(dt);
+        let emptied = m.water(dt);
+        m.settle(
+            emptied,
+            (t1 / 3600.0).floor() > (t0 / 3600.0).floor() || s + 1 == steps,
+        );
+        if every > 0.0 && (t1 / every + 1e-9).floor() > (t0 / every + 1e-9).floor() {
+            frame(t1, m.cells.to_state());
+        }
+        progress.set((s + 1) as f32 / steps as f32);
+    }
+    let mut report = m.finish(steps);
+    report.seconds = started.elapsed().as_secs_f64();
+    Ok(Melted {
+        state: m.cells.to_state(),
+        report,
+    })
+}
+
+/// Refuses inputs the stage cannot work with.
+fn check(input: &MeltInput) -> Result<(), MeltError> {
+    let dims = input.solid.labels.dims();
     if input.snow.dims() != dims {
         return Err(MeltError::Dims {
             snow: input.snow.dims().as_array(),
@@ -49,147 +81,207 @@ pub fn melt_with_frames(
             input.snow_density
         )));
     }
-    let h = solid.spec.voxel as f64;
-    let mut cells = Cells::new(
-        input.snow,
-        h,
-        input.snow_density as f64,
-        input.snow_temperature.min(0.0) as f64,
-        input.grain_size as f64,
-    );
-    let v = cells.volume();
-    let mut occ = Occluders::new(solid, input.snow);
-    let spheres = warm_spheres(solid, &input.warm);
-    let mut views: Vec<Option<(Vec3, View)>> = vec![None; cells.len()];
-    let mut report = MeltReport {
-        hours: p.hours as f64,
-        snow_volume_before_m3: cells.snow_volume(),
-        ice_before_kg: cells.ice_kg(),
-        snow_voxels: cells.len() as u64,
-        ..Default::default()
-    };
-    let heat_before = cells.heat_j();
-    let steps = p.steps();
-    let dt = p.hours as f64 * 3600.0 / steps as f64;
-    let mut last_refresh = f64::NEG_INFINITY;
-    let (mut melted, mut refrozen, mut drained, mut to_ground) = (0.0, 0.0, 0.0, 0.0);
-    let mut surface = Surface::default();
-    let mut cols = columns(&cells);
-    let mut field = Field::new(&cells, solid);
-    let mut links = Links::new(&cells);
-    let every = p.frame_interval as f64 * 3600.0;
-    if every > 0.0 {
-        frame(0.0, cells.to_state());
+    Ok(())
+}
+
+/// A melt in progress: the cells and everything derived from them that steps keep.
+struct Melting<'a> {
+    input: &'a MeltInput<'a>,
+    cells: Cells,
+    /// What rays see (objects and half-full snow).
+    occ: Occluders,
+    /// Each warm object's bounding sphere.
+    spheres: Vec<(Vec3, f32)>,
+    /// Per cell, the view cached with the normal it was taken for.
+    views: Vec<Option<(Vec3, View)>>,
+    last_refresh: f64,
+    surface: Surface,
+    /// The cells of each column, top first (for the water).
+    cols: Vec<((usize, usize), Vec<u32>)>,
+    field: Field,
+    links: Links,
+    /// Cells whose ice or fill changed in the last water step.
+    changed: Vec<u32>,
+    /// Voxels emptied since support was last checked.
+    emptied_since: u64,
+    report: MeltReport,
+    heat_before: f64,
+    /// Per m³ of voxel, summed: ice melted, water refrozen, water drained, heat into solids.
+    melted: f64,
+    refrozen: f64,
+    drained: f64,
+    to_ground: f64,
+}
+
+impl<'a> Melting<'a> {
+    fn new(input: &'a MeltInput<'a>) -> Self {
+        let solid = input.solid;
+        let cells = Cells::new(
+            input.snow,
+            solid.spec.voxel as f64,
+            input.snow_density as f64,
+            input.snow_temperature.min(0.0) as f64,
+            input.grain_size as f64,
+        );
+        let report = MeltReport {
+            hours: input.params.hours as f64,
+            snow_volume_before_m3: cells.snow_volume(),
+            ice_before_kg: cells.ice_kg(),
+            snow_voxels: cells.len() as u64,
+            ..Default::default()
+        };
+        Self {
+            input,
+            occ: Occluders::new(solid, input.snow),
+            spheres: warm_spheres(solid, &input.warm),
+            views: vec![None; cells.len()],
+            last_refresh: f64::NEG_INFINITY,
+            surface: Surface::default(),
+            cols: columns(&cells),
+            field: Field::new(&cells, solid),
+            links: Links::new(&cells),
+            changed: Vec::new(),
+            emptied_since: 0,
+            heat_before: cells.heat_j(),
+            report,
+            cells,
+            melted: 0.0,
+            refrozen: 0.0,
+            drained: 0.0,
+            to_ground: 0.0,
+        }
     }
-    let mut changed_cells: Vec<u32> = Vec::new();
-    let mut emptied_since = 0u64;
 
-    for s in 0..steps {
-        let t_mid = (s as f64 + 0.5) * dt;
-        // 1. The surface and what it sees.
+    /// Step 1: the surface and what it sees at `t_mid` seconds.
+    fn see(&mut self, t_mid: f64) {
         let lap = Instant::now();
-        surface = Surface::find(&cells, &field);
-        report.surface_seconds += lap.elapsed().as_secs_f64();
+        self.surface = Surface::find(&self.cells, &self.field);
+        self.report.surface_seconds += lap.elapsed().as_secs_f64();
         let lap = Instant::now();
-        views.resize(cells.len(), None);
-        if t_mid - last_refresh >= VIEW_REFRESH_S {
-            last_refresh = t_mid;
-            views.iter_mut().for_each(|v| *v = None);
+        self.views.resize(self.cells.len(), None);
+        if t_mid - self.last_refresh >= VIEW_REFRESH_S {
+            self.last_refresh = t_mid;
+            self.views.iter_mut().for_each(|v| *v = None);
         }
-        refresh_views(&mut views, &surface, &occ, &cells, input, &spheres);
-        report.view_seconds += lap.elapsed().as_secs_f64();
-        let lap = Instant::now();
+        refresh_views(
+            &mut self.views,
+            &self.surface,
+            &self.occ,
+            &self.cells,
+            self.input,
+            &self.spheres,
+        );
+        self.report.view_seconds += lap.elapsed().as_secs_f64();
+    }
 
-        // 2. Energy into the surface (and from the ground), as a heat change per cell.
-        let (gains, terms) = surface_energy(&surface, &views, &occ, &cells, input, t_mid, dt);
-        add(&mut report.energy, &terms, 1.0);
+    /// Step 2: energy into the surface (and from the ground) over `dt`, as heat in the cells.
+    fn absorb(&mut self, t_mid: f64, dt: f64) {
+        let lap = Instant::now();
+        let (gains, terms) = surface_energy(
+            &self.surface,
+            &self.views,
+            &self.occ,
+            &self.cells,
+            self.input,
+            t_mid,
+            dt,
+        );
+        add(&mut self.report.energy, &terms, 1.0);
+        let v = self.cells.volume();
         for (c, e) in gains {
-            cells.heat[c as usize] += e / v;
+            self.cells.heat[c as usize] += e / v;
         }
+        self.report.energy_seconds += lap.elapsed().as_secs_f64();
+    }
 
-        report.energy_seconds += lap.elapsed().as_secs_f64();
-
-        // 3. Conduction.
+    /// Step 3: conduction for `dt`.
+    fn conduct(&mut self, dt: f64) {
         let lap = Instant::now();
-        report.conduction_substeps += conduct(&mut cells, &links, dt);
-        report.conduction_seconds += lap.elapsed().as_secs_f64();
+        self.report.conduction_substeps += conduct(&mut self.cells, &self.links, dt);
+        self.report.conduction_seconds += lap.elapsed().as_secs_f64();
+    }
+
+    /// Step 4: melt, refreeze, percolate; wet grains grow over `dt`. Returns the voxels emptied.
+    fn water(&mut self, dt: f64) -> u64 {
         let lap = Instant::now();
+        self.changed.clear();
+        let acc = phase_step(
+            &mut self.cells,
+            self.input.solid,
+            &self.cols,
+            &mut self.changed,
+        );
+        self.melted += acc.melted;
+        self.refrozen += acc.refrozen;
+        self.drained += acc.drained;
+        self.to_ground += acc.to_ground;
+        grow_grains(&mut self.cells, dt);
+        self.report.water_seconds += lap.elapsed().as_secs_f64();
+        acc.emptied
+    }
 
-        // 4. Melt, refreeze, percolate.
-        let fallen_before = report.fallen_kg;
-        changed_cells.clear();
-        let acc = phase_step(&mut cells, solid, &cols, &mut changed_cells);
-        melted += acc.melted;
-        refrozen += acc.refrozen;
-        drained += acc.drained;
-        to_ground += acc.to_ground;
-        grow_grains(&mut cells, dt);
-
-        // 5. Occluders follow the fill; snow without support falls.
+    /// Step 5: the occluders, links and field follow the changed cells; when `check_support`
+    /// and voxels have emptied since the last check, snow without support falls.
+    fn settle(&mut self, emptied: u64, check_support: bool) {
+        let lap = Instant::now();
+        let cells = &self.cells;
         let mut changed = false;
         for c in 0..cells.len() {
-            let before = occ_is_snow(&occ, cells.voxel[c] as usize);
-            let after = cells.fill[c] >= 0.5;
-            if before != after {
-                occ.set_snow(cells.voxel[c] as usize, cells.fill[c] as f32);
+            let v = cells.voxel[c] as usize;
+            if occ_is_snow(&self.occ, v) != (cells.fill[c] >= 0.5) {
+                self.occ.set_snow(v, cells.fill[c] as f32);
                 changed = true;
             }
         }
-        // Support is checked once per simulated hour (and at the last step) when voxels
-        // have emptied since the last check: a walk over every snow voxel.
-        emptied_since += acc.emptied;
-        let hour = ((s + 1) as f64 * dt / 3600.0).floor() > (s as f64 * dt / 3600.0).floor();
-        if emptied_since > 0 && (hour || s + 1 == steps) {
-            emptied_since = 0;
-            let moved = fall(&mut cells, solid);
+        self.emptied_since += emptied;
+        let mut fell = false;
+        if self.emptied_since > 0 && check_support {
+            self.emptied_since = 0;
+            let moved = fall(&mut self.cells, self.input.solid);
             if moved > 0.0 {
-                report.fallen_kg += moved;
-                for c in 0..cells.len() {
-                    occ.set_snow(cells.voxel[c] as usize, cells.fill[c] as f32);
+                fell = true;
+                self.report.fallen_kg += moved;
+                for c in 0..self.cells.len() {
+                    self.occ
+                        .set_snow(self.cells.voxel[c] as usize, self.cells.fill[c] as f32);
                 }
                 changed = true;
-                views.resize(cells.len(), None);
-                cols = columns(&cells);
+                self.views.resize(self.cells.len(), None);
+                self.cols = columns(&self.cells);
             }
         }
         if changed {
-            occ.finish_updates();
+            self.occ.finish_updates();
         }
         // After a fall the cells' neighbours changed wholesale (and cells were added).
-        if cells.len() != links.next.len() || report.fallen_kg > fallen_before {
-            links = Links::new(&cells);
+        if fell || self.cells.len() != self.links.next.len() {
+            self.links = Links::new(&self.cells);
         } else {
-            links.refresh(&cells, &changed_cells);
+            self.links.refresh(&self.cells, &self.changed);
         }
-        field.update(&cells);
-        report.water_seconds += lap.elapsed().as_secs_f64();
-        if every > 0.0 {
-            let (t0, t1) = (s as f64 * dt, (s + 1) as f64 * dt);
-            if (t1 / every + 1e-9).floor() > (t0 / every + 1e-9).floor() {
-                frame(t1, cells.to_state());
-            }
-        }
-        progress.set((s + 1) as f32 / steps as f32);
+        self.field.update(&self.cells);
+        self.report.water_seconds += lap.elapsed().as_secs_f64();
     }
 
-    report.steps = steps;
-    report.surface_voxels = surface.len() as u64;
-    report.energy_absorbed_j = report.energy.net();
-    report.sensible_heat_change_j = cells.heat_j() - heat_before;
-    report.latent_melt_j = melted * v * L_F;
-    report.latent_refreeze_j = refrozen * v * L_F;
-    report.passed_to_ground_j = to_ground * v;
-    report.meltwater_kg = melted * v;
-    report.refrozen_kg = refrozen * v;
-    report.drained_kg = drained * v;
-    report.water_held_kg = cells.water_kg();
-    report.ice_after_kg = cells.ice_kg();
-    report.snow_volume_after_m3 = cells.snow_volume();
-    report.seconds = started.elapsed().as_secs_f64();
-    Ok(Melted {
-        state: cells.to_state(),
-        report,
-    })
+    /// The account after `steps` steps.
+    fn finish(&self, steps: u64) -> MeltReport {
+        let v = self.cells.volume();
+        let mut r = self.report;
+        r.steps = steps;
+        r.surface_voxels = self.surface.len() as u64;
+        r.energy_absorbed_j = r.energy.net();
+        r.sensible_heat_change_j = self.cells.heat_j() - self.heat_before;
+        r.latent_melt_j = self.melted * v * L_F;
+        r.latent_refreeze_j = self.refrozen * v * L_F;
+        r.passed_to_ground_j = self.to_ground * v;
+        r.meltwater_kg = self.melted * v;
+        r.refrozen_kg = self.refrozen * v;
+        r.drained_kg = self.drained * v;
+        r.water_held_kg = self.cells.water_kg();
+        r.ice_after_kg = self.cells.ice_kg();
+        r.snow_volume_after_m3 = self.cells.snow_volume();
+        r
+    }
 }
 
 fn occ_is_snow(occ: &Occluders, v: usize) -> bool {
