@@ -51,7 +51,7 @@ pub enum Command {
         #[arg(long)]
         strict: bool,
     },
-    /// Run a scene's stages, writing report.json, solid.npy, snow.npy, snow_surface.ply and image.png.
+    /// Run a scene's stages, writing report.json, solid.npy, snow.npy, the melt's grids, snow_surface.ply and image.png (docs/design.md section 3).
     Run {
         /// A scene file (.toml) or a built-in scene name.
         scene: String,
