@@ -43,6 +43,7 @@ fn a_sunny_day_melts_the_lantern_and_a_saved_cover_melts_the_same() {
     for term in [
         "direct_j",
         "diffuse_j",
+        "reflected_j",
         "longwave_sky_j",
         "longwave_objects_j",
         "sensible_j",

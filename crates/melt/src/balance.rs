@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! Q = (1−α)·[S_dir·max(0, n·s)·V_sun + S_dif·SVF]           direct sun (shadow ray) + diffuse sky
+//!   + (1−α)·α·G·F_snow                                        sunlight reflected by the snow around
 //!   + ε·L_sky·SVF + ε·Σ_j ε_j σ T_j⁴ F_j + ε·(σ T_a⁴ F_solid + ε σ T_0⁴ F_snow)   long-wave in
 //!   + h·(T_a − T_s) − ε σ T_s⁴                                 sensible heat, emission
 //! ```
@@ -84,6 +85,10 @@ impl Weather {
             0.0
         };
         let diffuse = absorbed * self.diffuse_horizontal * view.sky as f64;
+        // The snow the voxel sees (the horizon's included) reflects the global light on it
+        // isotropically, with the voxel's own albedo standing for theirs.
+        let global = self.direct_normal * (self.sun.y.max(0.0) as f64) + self.diffuse_horizontal;
+        let reflected = absorbed * albedo * global * view.snow as f64;
         let lw_sky = EPS_SNOW * self.longwave_sky * view.sky as f64;
         let lw_warm: f64 = EPS_SNOW
             * view
@@ -99,7 +104,7 @@ impl Weather {
         let t_k = t_c + T0_K;
         let emitted0 = EPS_SNOW * SIGMA * t_k.powi(4);
         let sensible0 = self.sensible * (self.air_c - t_c);
-        let q0 = direct + diffuse + lw_sky + lw_warm + lw_env + sensible0 - emitted0;
+        let q0 = direct + diffuse + reflected + lw_sky + lw_warm + lw_env + sensible0 - emitted0;
         // dQ/dT of the temperature-dependent terms (negative).
         let q1 = -(4.0 * EPS_SNOW * SIGMA * t_k.powi(3) + self.sensible);
         // Implicit in the surface temperature while it stays below 0 °C; a melting surface
@@ -116,6 +121,7 @@ impl Weather {
         let terms = EnergyTerms {
             direct_j: direct * dt,
             diffuse_j: diffuse * dt,
+            reflected_j: reflected * dt,
             longwave_sky_j: lw_sky * dt,
             longwave_objects_j: (lw_warm + lw_env) * dt,
             longwave_warm_j: lw_warm * dt,
@@ -132,6 +138,7 @@ impl Weather {
 pub fn add(a: &mut EnergyTerms, b: &EnergyTerms, scale: f64) {
     a.direct_j += b.direct_j * scale;
     a.diffuse_j += b.diffuse_j * scale;
+    a.reflected_j += b.reflected_j * scale;
     a.longwave_sky_j += b.longwave_sky_j * scale;
     a.longwave_objects_j += b.longwave_objects_j * scale;
     a.longwave_warm_j += b.longwave_warm_j * scale;

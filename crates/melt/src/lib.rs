@@ -163,6 +163,8 @@ pub struct EnergyTerms {
     pub direct_j: f64,
     /// Diffuse sky light absorbed.
     pub diffuse_j: f64,
+    /// Sunlight reflected by the snow around onto the snow, absorbed.
+    pub reflected_j: f64,
     /// Long-wave from the sky absorbed.
     pub longwave_sky_j: f64,
     /// Long-wave from objects, ground and other snow absorbed (warm objects included).
@@ -184,6 +186,7 @@ impl EnergyTerms {
     pub fn net(&self) -> f64 {
         self.direct_j
             + self.diffuse_j
+            + self.reflected_j
             + self.longwave_sky_j
             + self.longwave_objects_j
             + self.sensible_j

@@ -388,9 +388,8 @@ fn surface_energy(
                     let c = surface.cells[s] as usize;
                     let (n, a) = (surface.normal[s], surface.area[s]);
                     let lit = weather.direct_normal > 0.0 && n.dot(sun) > 0.0 && {
-                        let (i, j, k) = cells.dims.coords(cells.voxel[c] as usize);
-                        let o = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5);
-                        occ.trace(o, sun, 0.9) == Hit::Sky
+                        let o = crate::surface::ray_origin(cells, c, n);
+                        occ.trace(o, sun, crate::surface::RAY_SKIP) == Hit::Sky
                     };
                     let albedo = physics::albedo(days, cells.wet[c]);
                     let capacity = physics::C_ICE * cells.ice[c] * v / a;

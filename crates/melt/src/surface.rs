@@ -257,6 +257,22 @@ fn taps(d: snowscape_core::Dims) -> Vec<Tap> {
     out
 }
 
+/// How far (voxels) a ray from a surface point ignores what it meets: the voxel staircase
+/// right at its start.
+pub const RAY_SKIP: f32 = 0.3;
+
+/// Where the rays of the surface voxel `cell` with normal `n` start (voxel coordinates): on
+/// the snow's surface, the point where the normal through the voxel's centre leaves the
+/// voxel (its top face for level snow), so that rays skimming level snow at a low elevation
+/// pass over the neighbours' tops instead of running into their sides.
+#[inline]
+pub fn ray_origin(cells: &Cells, cell: usize, n: Vec3) -> Vec3 {
+    let (i, j, k) = cells.dims.coords(cells.voxel[cell] as usize);
+    let centre = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5);
+    let reach = 0.5 / n.abs().max_element().max(1e-3);
+    centre + n * (reach + 0.01)
+}
+
 /// Bounding spheres (centre and radius, voxel units) of the warm objects' voxels: the
 /// centroid of their centres, out to the farthest voxel's far corner.
 pub fn warm_spheres(solid: &SolidGrid, warm: &[WarmObject]) -> Vec<(Vec3, f32)> {
@@ -297,11 +313,10 @@ pub fn view(
     spheres: &[(Vec3, f32)],
     emissivity: &[f32],
 ) -> View {
-    let (i, j, k) = cells.dims.coords(cells.voxel[cell] as usize);
-    let p = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5);
+    let p = ray_origin(cells, cell, n);
     let turn =
         (rng::hash01(0, "melt-sky", cells.voxel[cell] as u64) * std::f64::consts::TAU) as f32;
-    let skip = 0.9;
+    let skip = RAY_SKIP;
     let w = 1.0 / sky_samples as f32;
     let mut v = View {
         warm: vec![0.0; warm.len()],

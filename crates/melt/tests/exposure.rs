@@ -5,7 +5,7 @@ use glam::Vec3;
 use snowscape_core::SolidGrid;
 use snowscape_melt::rays::Occluders;
 use snowscape_melt::state::Cells;
-use snowscape_melt::surface::{Field, Surface, view, warm_spheres};
+use snowscape_melt::surface::{Field, RAY_SKIP, Surface, ray_origin, view, warm_spheres};
 use snowscape_melt::{Forcing, MeltParams, SunPath, WarmObject};
 
 /// A ridge running east–west: at midday in the northern hemisphere its south face (toward +z)
@@ -110,15 +110,16 @@ fn melt_around_a_warm_object_falls_with_distance() {
 
 /// The view factor from a small patch to a sphere of radius R straight above it at centre
 /// distance r is (R/r)² (a patch facing the sphere squarely); within 2 % for r = 3R, 4R and
-/// 6R, the sphere 20 voxels in radius (measured: +1.4 %, +1.8 %, +0.8 %; tracing the cube
-/// staircase instead of the smooth surface gave +4 to +5 %).
+/// 6R from the snow's surface, the sphere 25 voxels in radius (measured: +1.7 %, +1.6 %,
+/// +1.5 %; tracing the cube staircase instead of the smooth surface gave +4 to +5 %).
 #[test]
 fn view_factor_of_a_sphere_is_r_over_d_squared() {
     for dist in [0.3f32, 0.4, 0.6] {
-        let (n, h) = (64usize, 0.005f32);
-        let mut w = World::level([n, 150, n], h, 1);
+        let (n, h) = (80usize, 0.004f32);
+        let mut w = World::level([n, 190, n], h, 1);
         let radius = 0.1f32;
-        let patch = w.solid.spec.center(n / 2, 1, n / 2);
+        // The patch is the snow's surface: the top face of the voxel at (n/2, 1, n/2).
+        let patch = w.solid.spec.center(n / 2, 1, n / 2) + Vec3::Y * (0.5 * h);
         let c = patch + Vec3::Y * dist;
         w.object(0, |p| (p - c).length() < radius);
         let cells = Cells::new(&w.snow, h as f64, 200.0, -1.0, 5e-4);
@@ -162,4 +163,35 @@ fn view_factor_of_a_sphere_is_r_over_d_squared() {
             v.warm[0]
         );
     }
+}
+
+/// Open level snow sees the whole sky (sky-view fraction at least 0.98) and a sun 12° over the
+/// horizon: its rays start on the snow's surface, so they pass over the neighbours' tops.
+#[test]
+fn open_level_snow_sees_the_whole_sky_and_a_low_sun() {
+    let w = World::level([24, 12, 24], 0.01, 5);
+    let cells = Cells::new(&w.snow, 0.01, 200.0, -1.0, 5e-4);
+    let occ = Occluders::new(&w.solid, &w.snow);
+    let surface = Surface::find(&cells, &Field::new(&cells, &w.solid));
+    let low_sun = snowscape_core::Sun::direction_from_angles(200.0, 12.0);
+    let mut checked = 0;
+    for (&c, &n) in surface.cells.iter().zip(&surface.normal) {
+        let (i, _, k) = cells.dims.coords(cells.voxel[c as usize] as usize);
+        if !(6..18).contains(&i) || !(6..18).contains(&k) {
+            continue;
+        }
+        let v = view(&occ, &cells, c as usize, n, 64, &[], &[], &[0.9; 4]);
+        assert!(
+            v.sky >= 0.98,
+            "sky-view fraction {} of open level snow",
+            v.sky
+        );
+        let o = ray_origin(&cells, c as usize, n);
+        assert_eq!(
+            occ.trace(o, low_sun, RAY_SKIP),
+            snowscape_melt::rays::Hit::Sky
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 144);
 }
