@@ -33,35 +33,41 @@ impl Links {
         Self { next, g }
     }
 
-    /// Brings the links up to date after the cells `changed` (and only they) changed their
-    /// ice or fill: their own faces and their neighbours' faces toward them.
-    pub fn refresh(&mut self, cells: &Cells, changed: &[u32]) {
-        // Many changes: a rebuild (all in parallel) is cheaper than sorting the neighbours.
-        if self.next.len() != cells.len() || changed.len() * 8 > cells.len() {
-            *self = Links::new(cells);
-            return;
-        }
-        let d = cells.dims;
-        let mut affected: Vec<u32> = Vec::with_capacity(changed.len() * 7);
-        for &c in changed {
-            affected.push(c);
-            let (i, j, k) = d.coords(cells.voxel[c as usize] as usize);
-            for &(di, dj, dk) in &crate::surface::NEIGHBOURS {
-                if let Some(n) = neighbour(cells, i, j, k, di, dj, dk) {
-                    affected.push(n);
+    /// Brings the conductances up to date with the cells' fills and densities, and drops the
+    /// links to cells that have lost their ice. Snow never appears in a voxel that had none
+    /// (except when snow falls: then build anew with [`Links::new`]), so neighbours can only
+    /// go: the result equals [`Links::new`]'s, without a single index lookup.
+    pub fn update(&mut self, cells: &Cells) {
+        let inv_h2 = 1.0 / (cells.h * cells.h);
+        let k: Vec<f64> = (0..cells.len())
+            .into_par_iter()
+            .map(|c| {
+                if cells.has_snow(c) {
+                    conductivity(cells.density(c))
+                } else {
+                    0.0
                 }
-            }
-        }
-        affected.sort_unstable();
-        affected.dedup();
-        let fresh: Vec<([u32; 6], [f32; 6])> = affected
-            .par_iter()
-            .map(|&c| entry(cells, c as usize))
+            })
             .collect();
-        for (&c, (next, g)) in affected.iter().zip(fresh) {
-            self.next[c as usize] = next;
-            self.g[c as usize] = g;
-        }
+        self.next
+            .par_iter_mut()
+            .zip(self.g.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, (next, g))| {
+                for f in 0..6 {
+                    let n = next[f];
+                    if n == NONE {
+                        continue;
+                    }
+                    let nu = n as usize;
+                    if !cells.has_snow(c) || !cells.has_snow(nu) {
+                        next[f] = NONE;
+                        g[f] = 0.0;
+                        continue;
+                    }
+                    g[f] = face_conductance(k[c], k[nu], cells.fill[c], cells.fill[nu], inv_h2);
+                }
+            });
     }
 
     /// The longest sub-step that keeps every cell's update a convex mixture, s.
@@ -100,6 +106,19 @@ fn neighbour(
     (n != NONE).then_some(n)
 }
 
+/// The conductance per voxel volume of a face between cells of conductivities `ka`, `kb` and
+/// fills `fa`, `fb`: the harmonic mean, open in proportion to the lesser fill. Symmetric in
+/// its two cells, so a face has one value seen from either side.
+#[inline]
+fn face_conductance(ka: f64, kb: f64, fa: f64, fb: f64, inv_h2: f64) -> f32 {
+    let k_face = if ka + kb > 0.0 {
+        2.0 * ka * kb / (ka + kb)
+    } else {
+        0.0
+    };
+    (k_face * fa.min(fb) * inv_h2) as f32
+}
+
 /// Cell `c`'s neighbour ids and conductances (nothing for a cell without ice).
 fn entry(cells: &Cells, c: usize) -> ([u32; 6], [f32; 6]) {
     let mut next = [NONE; 6];
@@ -118,13 +137,8 @@ fn entry(cells: &Cells, c: usize) -> ([u32; 6], [f32; 6]) {
             continue;
         }
         let kb = conductivity(cells.density(n as usize));
-        let k_face = if ka + kb > 0.0 {
-            2.0 * ka * kb / (ka + kb)
-        } else {
-            0.0
-        };
         next[f] = n;
-        g[f] = (k_face * cells.fill[c].min(cells.fill[n as usize]) * inv_h2) as f32;
+        g[f] = face_conductance(ka, kb, cells.fill[c], cells.fill[n as usize], inv_h2);
     }
     (next, g)
 }

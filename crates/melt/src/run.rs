@@ -102,6 +102,8 @@ struct Melting<'a> {
     links: Links,
     /// Cells whose ice or fill changed in the last water step.
     changed: Vec<u32>,
+    /// Where the next surface can be (`None`: anywhere, after snow moved).
+    candidates: Option<Vec<u32>>,
     /// Voxels emptied since support was last checked.
     emptied_since: u64,
     report: MeltReport,
@@ -141,6 +143,7 @@ impl<'a> Melting<'a> {
             field: Field::new(&cells, solid),
             links: Links::new(&cells),
             changed: Vec::new(),
+            candidates: None,
             emptied_since: 0,
             heat_before: cells.heat_j(),
             report,
@@ -155,7 +158,10 @@ impl<'a> Melting<'a> {
     /// Step 1: the surface and what it sees at `t_mid` seconds.
     fn see(&mut self, t_mid: f64) {
         let lap = Instant::now();
-        self.surface = Surface::find(&self.cells, &self.field);
+        self.surface = match &self.candidates {
+            Some(c) => Surface::find_among(&self.cells, &self.field, c),
+            None => Surface::find(&self.cells, &self.field),
+        };
         self.report.surface_seconds += lap.elapsed().as_secs_f64();
         let lap = Instant::now();
         self.views.resize(self.cells.len(), None);
@@ -253,11 +259,14 @@ impl<'a> Melting<'a> {
         if changed {
             self.occ.finish_updates();
         }
+        // The next surface: this one, and the neighbours of the voxels that emptied.
+        self.candidates =
+            (!fell).then(|| next_candidates(&self.cells, &self.surface, &self.changed));
         // After a fall the cells' neighbours changed wholesale (and cells were added).
         if fell || self.cells.len() != self.links.next.len() {
             self.links = Links::new(&self.cells);
         } else {
-            self.links.refresh(&self.cells, &self.changed);
+            self.links.update(&self.cells);
         }
         self.field.update(&self.cells);
         self.report.water_seconds += lap.elapsed().as_secs_f64();
@@ -282,6 +291,36 @@ impl<'a> Melting<'a> {
         r.snow_volume_after_m3 = self.cells.snow_volume();
         r
     }
+}
+
+/// The cells that can be surface next step: the surface's cells and the face-neighbours of
+/// the `changed` cells that have no ice left, in increasing order.
+fn next_candidates(cells: &Cells, surface: &Surface, changed: &[u32]) -> Vec<u32> {
+    let d = cells.dims;
+    let mut out = surface.cells.clone();
+    for &c in changed {
+        if cells.has_snow(c as usize) {
+            continue;
+        }
+        let (i, j, k) = d.coords(cells.voxel[c as usize] as usize);
+        for &(di, dj, dk) in &crate::surface::NEIGHBOURS {
+            let (ni, nj, nk) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
+            if ni < 0 || nj < 0 || nk < 0 {
+                continue;
+            }
+            let (ni, nj, nk) = (ni as usize, nj as usize, nk as usize);
+            if ni >= d.nx || nj >= d.ny || nk >= d.nz {
+                continue;
+            }
+            let n = cells.index[d.index(ni, nj, nk)];
+            if n != crate::state::NONE {
+                out.push(n);
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 fn occ_is_snow(occ: &Occluders, v: usize) -> bool {

@@ -79,12 +79,21 @@ const SMOOTH: [f32; 7] = [
 impl Surface {
     /// The surface of `cells`, whose field (with the solids) is `field`.
     pub fn find(cells: &Cells, field: &Field) -> Surface {
+        let all: Vec<u32> = (0..cells.len() as u32).collect();
+        Self::find_among(cells, field, &all)
+    }
+
+    /// [`Surface::find`] looking only at the cells `candidates` (in increasing order): the
+    /// last step's surface and the neighbours of the voxels that emptied since give the same
+    /// surface as looking at every cell, as long as no snow has been added.
+    pub fn find_among(cells: &Cells, field: &Field, candidates: &[u32]) -> Surface {
         let d = cells.dims;
         let taps = taps(d);
         let h2 = cells.h * cells.h;
-        let found: Vec<(u32, Vec3, f64)> = (0..cells.len())
-            .into_par_iter()
-            .filter_map(|c| {
+        let found: Vec<(u32, Vec3, f64)> = candidates
+            .par_iter()
+            .filter_map(|&c| {
+                let c = c as usize;
                 if !cells.has_snow(c) {
                     return None;
                 }
