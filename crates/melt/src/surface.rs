@@ -10,6 +10,7 @@
 //!   (render's default `blur_passes = 2`); with no gradient, the mean of its open faces;
 //! - its **area** is its open faces' area divided by `‖n‖₁`: a voxel staircase has
 //!   `‖n‖₁` times the area of the plane it steps along, so a plane's area comes out exact;
+//! - its rays start on the snow's surface ([`ray_origin`]), not at the voxel's centre;
 //! - its **view** ([`View`]): cosine-weighted fractions of its hemisphere seeing sky,
 //!   snow (the horizon's too) and solids (weighted by their emissivity), and the view factor
 //!   to each warm object, sampled in the cone of the object's bounding sphere (the whole
