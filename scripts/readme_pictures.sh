@@ -2,7 +2,7 @@
 # Renders the README's pictures (docs/images/*.jpg) from the built-in scenes:
 #   scripts/readme_pictures.sh [python]
 # `python` (default python3) needs Pillow, for the scaling to 800 pixels and the JPEG.
-# Takes about three minutes on 2 cores; the scenes and the edits are the README's captions.
+# Takes about two minutes on 2 cores (1 min 40 s measured); the scenes and the edits are the README's captions.
 set -euo pipefail
 py=${1:-python3}
 root=$(cd "$(dirname "$0")/.." && pwd)
