@@ -3,7 +3,7 @@
 //! Every stage (voxelize, snowfall, accumulate, melt, surface, render) is a function from
 //! plain data to plain data; the types they pass each other live here and nowhere else:
 //! a dense voxel grid ([`Grid3`]) placed in the world by a [`GridSpec`], a triangle mesh
-//! ([`TriMesh`]), a [`Camera`], a [`Sun`], surface [`Material`]s, seed streams ([`rng`]),
+//! ([`TriMesh`]), a [`Camera`], a [`Sun`], falling flakes ([`flake`]), surface [`Material`]s, seed streams ([`rng`]),
 //! the memory guard ([`memory`]), range checks for parameters ([`check`]) and the one list
 //! of the pipeline's stages ([`Stage`]).
 //! This crate does no I/O.
@@ -12,6 +12,7 @@
 
 pub mod camera;
 pub mod check;
+pub mod flake;
 pub mod geom;
 pub mod grid;
 pub mod material;
@@ -26,6 +27,7 @@ pub mod warning;
 
 pub use camera::Camera;
 pub use check::{Checker, Invalid};
+pub use flake::{CrystalForm, FallingFlake, FlakeForm};
 pub use geom::{Aabb, Ray};
 pub use glam::{self, Vec3};
 pub use grid::{Dims, Grid3, GridSpec};

@@ -2,7 +2,9 @@
 //! can name without depending on each other.
 //!
 //! - [`snowfall`]: the `[snowfall]` table (two virtual temperatures, depth, wind, vortices),
-//!   read by the accumulation stage (and by the snowfall animation when it lands);
+//!   read by the accumulation stage and the snowfall animation;
+//! - [`animation`]: the `[snowfall.animation]` table (duration, flakes, shutter, lens,
+//!   time-lapse, camera path), read by the snowfall animation;
 //! - [`render`]: the `[render]` table (the symbols of the seed's equation (26)), read by the
 //!   render stage;
 //! - [`melt`]: the `[melt]` table (air, clouds, wind, warm objects, duration), read by the
@@ -15,17 +17,18 @@
 //! Promise: plain data with a default for every key and serde derives that reject unknown
 //! keys; each table's `check` records every out-of-range value with its key path, so the
 //! scene crate can point at the offending line. Nothing here allocates beyond the tables
-//! themselves or depends on a stage crate. Tables of stages still to come (the snowfall
-//! animation) belong here too.
+//! themselves or depends on a stage crate.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod animation;
 pub mod melt;
 pub mod render;
 pub mod snow_type;
 pub mod snowfall;
 pub mod solar;
 
+pub use animation::{AnimationParams, CameraKey, OrientationData};
 pub use melt::{HeatSource, MeltParams};
 pub use render::{RenderMode, RenderParams};
 pub use snow_type::SnowType;

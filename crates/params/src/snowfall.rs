@@ -77,6 +77,9 @@ pub struct SnowfallParams {
     pub flutter: f32,
     /// Snow parcels per voxel: each parcel is 1/n of a voxel of fresh snow (2 … 8).
     pub parcels_per_voxel: u32,
+    /// The snowfall animation (`[snowfall.animation]`): falling flakes drawn as frames over
+    /// the cover. None: no animation.
+    pub animation: Option<crate::animation::AnimationParams>,
 }
 
 impl Default for SnowfallParams {
@@ -94,6 +97,7 @@ impl Default for SnowfallParams {
             vortex: Vec::new(),
             flutter: 1.0,
             parcels_per_voxel: 4,
+            animation: None,
         }
     }
 }
@@ -137,6 +141,9 @@ impl SnowfallParams {
                 "parcels_per_voxel",
                 format!("an integer in 2..=8, found {}", self.parcels_per_voxel),
             );
+        }
+        if let Some(a) = &self.animation {
+            c.within("animation", |c| a.check(c));
         }
         c.within("vortex", |c| {
             for (n, v) in self.vortex.iter().enumerate() {
