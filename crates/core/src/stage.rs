@@ -3,7 +3,8 @@
 //! bars all read.
 //!
 //! Promise: [`Stage::ALL`] is in pipeline order; [`Stage::name`] and [`Stage::from_str`] are
-//! inverse; a stage that is not built yet says so ([`Stage::is_available`]).
+//! inverse; a stage that is not built yet would say so ([`Stage::is_available`]; in this
+//! version every stage is built).
 
 use std::fmt;
 use std::str::FromStr;
@@ -19,7 +20,8 @@ pub enum Stage {
     Melt,
     /// The snow cover rendered by the seed's equation (26) (chapter 6).
     Render,
-    /// The snowfall animation: flakes in the wind, as frames (chapter 5). Not built yet.
+    /// The snowfall animation: flakes in the wind, as frames (chapter 5), run when the scene
+    /// has a `[snowfall.animation]` table.
     Snowfall,
 }
 
@@ -44,9 +46,10 @@ impl Stage {
         }
     }
 
-    /// Whether this version of snowscape can run the stage.
+    /// Whether this version of snowscape can run the stage: true for every stage now (the
+    /// snowfall animation was the last to be built).
     pub const fn is_available(self) -> bool {
-        !matches!(self, Stage::Snowfall)
+        true
     }
 
     /// The names of the stages that can run, comma-separated, in pipeline order.
@@ -102,8 +105,10 @@ mod tests {
         assert!(Stage::ALL.windows(2).all(|w| w[0] < w[1]));
         assert_eq!(
             Stage::available_names(),
-            "voxelize, accumulate, melt, render"
+            "voxelize, accumulate, melt, render, snowfall"
         );
+        assert!(Stage::ALL.iter().all(|s| s.is_available()));
+        assert_eq!(Stage::available_names(), Stage::all_names());
         assert!("sledging".parse::<Stage>().is_err());
     }
 }

@@ -24,6 +24,10 @@ pub struct Film {
     pub full: Vec<Vec3>,
     /// Polygon-only radiance per pixel.
     pub polygon: Vec<Vec3>,
+    /// Distance from the eye to the nearest surface any of the pixel's samples hit, metres
+    /// (infinite where every sample saw the sky): nothing behind it shows in any part of
+    /// the pixel, so a flake composited behind this depth is hidden.
+    pub depth: Vec<f32>,
     /// Camera rays traced.
     pub rays: u64,
     /// Pixels that were supersampled.
@@ -118,22 +122,24 @@ pub fn render_film(
         false
     };
     let k = (spp as f32).sqrt().ceil() as u32;
-    let rows: Vec<(Vec<Vec3>, Vec<Vec3>, u64)> = (0..h)
+    let rows: Vec<(Vec<Vec3>, Vec<Vec3>, Vec<f32>, u64)> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut full = Vec::with_capacity(w);
             let mut poly = Vec::with_capacity(w);
+            let mut depth = Vec::with_capacity(w);
             let mut refined = 0u64;
             for x in 0..w {
                 let c = first[y * w + x];
                 if spp <= 1 || !needs(x, y) {
                     full.push(c.full);
                     poly.push(c.polygon);
+                    depth.push(c.depth);
                     continue;
                 }
                 refined += 1;
                 let pix = (y * w + x) as u64;
-                let (mut f, mut p) = (Vec3::ZERO, Vec3::ZERO);
+                let (mut f, mut p, mut d) = (Vec3::ZERO, Vec3::ZERO, c.depth);
                 for s in 0..spp {
                     // Stratum s of a k×k grid, jittered within the middle half of the stratum.
                     let (sx, sy) = ((s % k) as f32, (s / k) as f32);
@@ -147,25 +153,30 @@ pub fn render_film(
                     let r = integ.trace(&camera.ray(px, py));
                     f += r.full;
                     p += r.polygon;
+                    d = d.min(r.depth);
                 }
                 full.push(f / spp as f32);
                 poly.push(p / spp as f32);
+                depth.push(d);
             }
             tick();
-            (full, poly, refined)
+            (full, poly, depth, refined)
         })
         .collect();
 
-    let refined: u64 = rows.iter().map(|r| r.2).sum();
+    let refined: u64 = rows.iter().map(|r| r.3).sum();
     let mut full = Vec::with_capacity(w * h);
     let mut polygon = Vec::with_capacity(w * h);
-    for (f, p, _) in rows {
+    let mut depth = Vec::with_capacity(w * h);
+    for (f, p, d, _) in rows {
         full.extend(f);
         polygon.extend(p);
+        depth.extend(d);
     }
     Film {
         full,
         polygon,
+        depth,
         rays: (w * h) as u64 + refined * spp as u64,
         refined,
     }

@@ -53,6 +53,9 @@ pub struct Sample {
     pub polygon: Vec3,
     /// 0 sky, 1 snow, `n + 2` obstacle `n` (for edge detection in anti-aliasing).
     pub id: u32,
+    /// Distance from the eye to what was hit, metres (infinite for the sky): the depth the
+    /// falling flakes are composited against.
+    pub depth: f32,
 }
 
 /// Constants of the equation, taken once from the parameters.
@@ -136,6 +139,15 @@ impl Integrator<'_> {
 
     /// The radiance of what a camera ray hit (or of the sky).
     fn shade(&self, ray: &Ray, hit: Option<SurfaceHit>) -> Sample {
+        let depth = hit.as_ref().map_or(f32::INFINITY, |h| h.t * ray.dir.length());
+        Sample {
+            depth,
+            ..self.shade_hit(ray, hit)
+        }
+    }
+
+    /// [`Integrator::shade`] less the depth.
+    fn shade_hit(&self, ray: &Ray, hit: Option<SurfaceHit>) -> Sample {
         let Some(hit) = hit else {
             // The sky at the scale of the ambient term: a white surface under the whole sky
             // reads I_a, so the sky's mean radiance is I_a too.
@@ -144,6 +156,7 @@ impl Integrator<'_> {
                 full: c,
                 polygon: c,
                 id: 0,
+                depth: f32::INFINITY,
             };
         };
         match hit.what {
@@ -155,6 +168,7 @@ impl Integrator<'_> {
                     full: c,
                     polygon: c,
                     id: n + 2,
+                    depth: 0.0,
                 }
             }
         }
@@ -246,6 +260,7 @@ impl Integrator<'_> {
                 full: surface,
                 polygon: surface,
                 id: 1,
+                depth: 0.0,
             };
         }
         let volume = if t.volume {
@@ -257,6 +272,7 @@ impl Integrator<'_> {
             full: surface + (1.0 - k_s) * volume,
             polygon: surface,
             id: 1,
+            depth: 0.0,
         }
     }
 

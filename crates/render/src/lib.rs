@@ -10,10 +10,13 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod aerial;
 pub mod aged;
 pub mod cover;
 pub mod error;
 pub mod film;
+pub mod flake_texture;
+pub mod flakes;
 pub mod grain;
 pub mod integrator;
 pub mod lattice;
@@ -21,6 +24,7 @@ pub mod primary;
 pub mod render;
 pub mod scatter;
 pub mod sky;
+pub mod sun_shadow;
 pub mod skyvis;
 pub mod surround;
 pub mod tonemap;
@@ -29,7 +33,9 @@ pub mod volume;
 pub mod world;
 
 pub use error::RenderError;
-pub use render::{RenderInput, RenderObject, RenderOutput, RenderStats, estimate_memory, render};
+pub use render::{
+    RenderInput, RenderObject, RenderOutput, RenderStats, estimate_memory, render, render_backdrop,
+};
 pub use scatter::FacetShading;
 /// The stage's parameters, defined in `snowscape-params` so the scene can name them.
 pub use snowscape_params::{RenderMode, RenderParams, SnowType};

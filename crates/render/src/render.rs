@@ -107,6 +107,9 @@ pub struct RenderOutput {
     pub image: LinearImage,
     /// The polygons-only picture in mode `both`.
     pub polygon_image: Option<LinearImage>,
+    /// Per pixel (row-major from the top-left), the distance from the eye to the nearest
+    /// surface any of its samples hit, metres; infinite for the sky ([`crate::film::Film`]).
+    pub depth: Vec<f32>,
     /// The surface that was rendered (world coordinates).
     pub snow_mesh: TriMesh,
     /// Figures.
@@ -310,6 +313,40 @@ impl SnowNear {
 
 /// Renders the snow scene by equation (26) (see the crate documentation).
 pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutput, RenderError> {
+    render_with(input, progress, |_, _| ()).map(|(out, ())| out)
+}
+
+/// Texels per side of the sun's shadow map a backdrop is rendered with.
+pub const SHADOW_TEXELS: usize = 512;
+
+/// [`render`] for the snowfall animation's backdrop: the picture with its depth
+/// ([`RenderOutput::depth`]) and the shadow map toward the sun over everything that can cast
+/// a shadow (the domain and the obstacles), for the flakes in the air.
+pub fn render_backdrop(
+    input: &RenderInput,
+    progress: &dyn Progress,
+) -> Result<(RenderOutput, crate::sun_shadow::SunShadow), RenderError> {
+    let casters = input
+        .objects
+        .iter()
+        .filter(|o| !o.mesh.is_empty())
+        .fold(input.spec.bounds(), |b, o| b.union(o.mesh.bounds()));
+    render_with(input, progress, |world, to_sun| {
+        crate::sun_shadow::SunShadow::build(casters, to_sun, SHADOW_TEXELS, |r| {
+            world
+                .intersect(r, 0.0, f32::INFINITY)
+                .map(|h| h.t * r.dir.length())
+        })
+    })
+}
+
+/// [`render`], then `with_world` on the traced world and the unit vector toward the sun
+/// before the world is dropped.
+fn render_with<T>(
+    input: &RenderInput,
+    progress: &dyn Progress,
+    with_world: impl FnOnce(&World, Vec3) -> T,
+) -> Result<(RenderOutput, T), RenderError> {
     let p = input.params;
     let sun_dir = check_input(input)?;
 
@@ -372,7 +409,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         sky_vis: Some(&side.sky_vis),
         terms,
     };
-    let film = render_film(
+    let mut film = render_film(
         &integ,
         &input.camera,
         p.samples,
@@ -381,6 +418,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         progress,
     );
     let trace_seconds = t0.elapsed().as_secs_f64();
+    let extra = with_world(&world, sun_dir);
     drop(world);
 
     let stats = RenderStats {
@@ -399,14 +437,19 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<RenderOutp
         refined_pixels: film.refined,
         transmittance_cells: trans.as_ref().map_or(0, |t| t.spec.dims.len()),
     };
+    let depth = std::mem::take(&mut film.depth);
     let (image, polygon_image) = expose(film, input);
     progress.set(1.0);
-    Ok(RenderOutput {
-        image,
-        polygon_image,
-        snow_mesh: snow.mesh,
-        stats,
-    })
+    Ok((
+        RenderOutput {
+            image,
+            polygon_image,
+            depth,
+            snow_mesh: snow.mesh,
+            stats,
+        },
+        extra,
+    ))
 }
 
 /// Checks the inputs: the `[render]` table, the camera, the snow grid against its spec, the

@@ -6,7 +6,8 @@
 //! [`SceneError`] at the earliest problem in the file with the others attached as related
 //! diagnostics. Range rules (issue 2): sizes > 0; voxel smaller than the domain and at
 //! most [`MAX_VOXELS`] voxels; temperatures −40..+5 °C, blur passes 1..3, threshold
-//! 0.3..0.7 (checked by the stages' own `check`); camera not degenerate; object names
+//! 0.3..0.7 (checked by the stages' own `check`); camera not degenerate, nor any key of the
+//! snowfall animation's camera path with the camera's up, fov and size; object names
 //! unique; mesh files readable; no NaN or infinity anywhere.
 
 use crate::doc::{
@@ -18,6 +19,7 @@ use crate::{MAX_VOXELS, Quality, Scene, SceneError, SceneSource, SpanIndex, SunP
 use glam::{Vec2, Vec3};
 use snowscape_core::{Camera, Checker, GridSpec, Material, Sun};
 use snowscape_geometry::{Ground, HeightField, MeshShape, Object, Part, Shape, Transform};
+use snowscape_params::AnimationParams;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 use std::sync::Arc;
@@ -183,6 +185,7 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
         }
         None => default_camera(&domain, domain_size),
     };
+    check_animation(&doc, &camera, &mut p);
 
     if let Some(e) = p.into_error(&ctx) {
         return Err(e);
@@ -196,11 +199,18 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
         ground,
         ground_material,
         objects,
-        // The wind preset applied here, where it is known which keys the file wrote.
-        snowfall: doc
-            .snowfall
-            .as_ref()
-            .map(|s| s.with_preset(|key| ctx.spans.contains(&format!("snowfall.{key}")))),
+        // The wind preset applied here, where it is known which keys the file wrote; the
+        // animation's default rate with it, while the preset is still known.
+        snowfall: doc.snowfall.as_ref().map(|s| {
+            let mut sf = s.with_preset(|key| ctx.spans.contains(&format!("snowfall.{key}")));
+            if let Some(a) = &mut sf.animation
+                && a.rate.is_none()
+                && a.count.is_none()
+            {
+                a.rate = Some(AnimationParams::default_rate(s.preset));
+            }
+            sf
+        }),
         sun,
         sun_place,
         melt: doc.melt.clone(),
@@ -238,6 +248,43 @@ fn check_melt(doc: &SceneDoc, objects: &[Object], p: &mut Problems) {
                     "melt.heat.{n}.object: \"{}\" is already warm (one entry per object)",
                     h.object
                 ),
+            );
+        }
+    }
+}
+
+/// `[snowfall.animation]`: each key of its camera path, with the scene camera's `up`, `fov`
+/// and image size, must form an image (its own ranges are checked with the `[snowfall]`
+/// table). Skipped when the scene camera itself is at fault (reported there).
+fn check_animation(doc: &SceneDoc, camera: &Camera, p: &mut Problems) {
+    let Some(a) = doc.snowfall.as_ref().and_then(|s| s.animation.as_ref()) else {
+        return;
+    };
+    if camera.is_degenerate() {
+        return;
+    }
+    for (n, k) in a.camera.iter().enumerate() {
+        // A key that is not finite or looks at its own position is refused by its check.
+        let d = k.look_at - k.position;
+        if !(k.position.is_finite() && k.look_at.is_finite() && d.length() >= 1e-3) {
+            continue;
+        }
+        let at = Camera {
+            position: k.position,
+            look_at: k.look_at,
+            ..*camera
+        };
+        if at.is_degenerate() {
+            let key = format!("snowfall.animation.camera.{n}");
+            p.add_help(
+                format!("{key}.look_at"),
+                format!(
+                    "{key}: the view direction {:?} is parallel to camera.up {:?}, so this key's \
+                     image has no orientation",
+                    d.normalize().to_array(),
+                    camera.up.to_array()
+                ),
+                "tilt this key's view slightly, or set camera.up to a direction across the path's views",
             );
         }
     }

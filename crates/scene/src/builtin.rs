@@ -5,7 +5,7 @@
 //! format, so they are the documentation users start from.
 
 /// `(name, one-line description)` of every built-in scene.
-const BUILTINS: [(&str, &str); 5] = [
+const BUILTINS: [(&str, &str); 6] = [
     (
         "lantern",
         "a Japanese snow-viewing stone lantern (yukimi-doro) on level ground, wet snow",
@@ -26,9 +26,20 @@ const BUILTINS: [(&str, &str); 5] = [
         "hut-chimney",
         "the hut on an overcast day; its warm chimney melts a ring into the roof's snow (melt)",
     ),
+    (
+        "lantern-timelapse",
+        "the lantern as a time-lapse: the cover grows from bare ground while the flakes fall (animation)",
+    ),
 ];
 
-const NAMES: [&str; 5] = ["lantern", "hut", "garden", "lantern-sunny", "hut-chimney"];
+const NAMES: [&str; 6] = [
+    "lantern",
+    "hut",
+    "garden",
+    "lantern-sunny",
+    "hut-chimney",
+    "lantern-timelapse",
+];
 
 /// Every built-in scene as `(name, one-line description)`.
 pub fn builtins() -> &'static [(&'static str, &'static str)] {
@@ -48,6 +59,7 @@ pub fn builtin(name: &str) -> Option<&'static str> {
         "garden" => Some(include_str!("../scenes/garden.toml")),
         "lantern-sunny" => Some(include_str!("../scenes/lantern-sunny.toml")),
         "hut-chimney" => Some(include_str!("../scenes/hut-chimney.toml")),
+        "lantern-timelapse" => Some(include_str!("../scenes/lantern-timelapse.toml")),
         _ => None,
     }
 }

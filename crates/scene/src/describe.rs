@@ -1,9 +1,11 @@
 //! The summary `snowscape check` prints: grid, memory of the main grids, ground, objects,
-//! sun, camera and the stages that would run.
+//! sun, camera, the stage tables (snowfall, its animation, melt, render) and the stages that
+//! would run.
 
 use crate::Scene;
 use snowscape_core::memory::human_bytes;
 use snowscape_geometry::{Ground, Shape};
+use snowscape_params::{AnimationParams, OrientationData, WindPreset};
 use std::fmt::Write;
 
 fn shape_name(s: &Shape) -> &'static str {
@@ -176,6 +178,9 @@ pub(crate) fn describe(s: &Scene, voxels: Option<&[u64]>) -> String {
             sf.vortex.len()
         );
     }
+    if let Some(a) = s.snowfall.as_ref().and_then(|sf| sf.animation.as_ref()) {
+        let _ = writeln!(o, "{}", animation_line(s, a));
+    }
     if let Some(m) = &s.melt {
         let sun = if s.sun_place.is_some() {
             "the sun moving from its place and time"
@@ -212,6 +217,60 @@ pub(crate) fn describe(s: &Scene, voxels: Option<&[u64]>) -> String {
     let _ = write!(o, "stages: {}", stages.join(", "));
     if s.snowfall.is_none() {
         let _ = write!(o, " (no [snowfall] table: nothing accumulates)");
+    }
+    o
+}
+
+/// `snowfall animation: 96 frames (4 s at 24 fps), rate 250 flakes/s/m² (preset's default),
+/// far 10 m, shutter 0.5, compact orientation[, …]`.
+fn animation_line(s: &Scene, a: &AnimationParams) -> String {
+    let mut o = format!(
+        "snowfall animation: {} frames ({} s at {} fps), ",
+        a.frame_count(),
+        a.duration,
+        a.fps
+    );
+    match (a.count, a.rate) {
+        (Some(n), _) => {
+            let _ = write!(o, "{} flakes in the air", grouped(n as usize));
+        }
+        (None, r) => {
+            // The scene fills in the preset's rate when the file writes none.
+            let written = s.source.spans.contains("snowfall.animation.rate");
+            let r = r.unwrap_or(AnimationParams::default_rate(WindPreset::None));
+            let _ = write!(
+                o,
+                "rate {r} flakes/s/m²{}",
+                if written { "" } else { " (preset's default)" }
+            );
+        }
+    }
+    let orientation = match a.orientation {
+        OrientationData::Compact => "compact",
+        OrientationData::Full => "full",
+    };
+    let _ = write!(
+        o,
+        ", far {} m, shutter {}, {orientation} orientation",
+        a.far, a.shutter
+    );
+    if a.aperture > 0.0 {
+        let focus = a
+            .focus
+            .unwrap_or_else(|| (s.camera.look_at - s.camera.position).length());
+        let _ = write!(o, ", aperture {} m focused at {focus:.2} m", a.aperture);
+    }
+    if a.timelapse {
+        // At most one stage of the cover per frame.
+        let covers = a.checkpoints.min(a.frame_count());
+        let _ = write!(o, ", time-lapse of {covers} covers");
+    }
+    match a.camera.len() {
+        0 => {}
+        1 => o.push_str(", camera path of 1 key"),
+        n => {
+            let _ = write!(o, ", camera path of {n} keys");
+        }
     }
     o
 }

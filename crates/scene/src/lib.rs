@@ -60,7 +60,12 @@ pub struct Scene {
     /// Obstacles, in file order, names unique.
     pub objects: Vec<Object>,
     /// Weather of the snowfall; `None` when the scene has no `[snowfall]` table (no
-    /// snowfall or accumulate stage then).
+    /// accumulate or snowfall stage then). Its wind preset is applied (the result has
+    /// `preset = none`), and its `animation` (`[snowfall.animation]`, the snowfall stage's
+    /// table) has `rate` filled in with the preset's [`AnimationParams::default_rate`] when
+    /// the file writes neither `rate` nor `count`.
+    ///
+    /// [`AnimationParams::default_rate`]: snowscape_params::AnimationParams::default_rate
     pub snowfall: Option<SnowfallParams>,
     /// The sun (where it stands at the start).
     pub sun: Sun,
@@ -169,7 +174,9 @@ impl Scene {
     /// recomputed from the domain size, so about an eighth of the voxels) and halves the
     /// image width and height (at least 16 pixels each); [`Quality::Final`] leaves the
     /// scene as written. Scaling is relative to the file: a preview of a preview is a
-    /// preview.
+    /// preview. The snowfall animation is left as written: its duration, frame rate, flakes
+    /// and `preview_width` (a preview of the animation is as long as the final one, at the
+    /// preview's image size).
     pub fn with_quality(mut self, q: Quality) -> Scene {
         if self.quality == q {
             return self;
@@ -190,7 +197,8 @@ impl Scene {
 
     /// The stages a full run of this scene performs, in pipeline order: `voxelize`,
     /// `accumulate` when the scene has a `[snowfall]` table, `melt` when it has a `[melt]`
-    /// table, then `render` (the snowfall animation is not available in this version).
+    /// table, `render`, then `snowfall` (the animation) when its `[snowfall]` table has an
+    /// `animation` table (`[snowfall.animation]`).
     pub fn stages(&self) -> Vec<Stage> {
         let mut s = vec![Stage::Voxelize];
         if self.snowfall.is_some() {
@@ -200,6 +208,13 @@ impl Scene {
             s.push(Stage::Melt);
         }
         s.push(Stage::Render);
+        if self
+            .snowfall
+            .as_ref()
+            .is_some_and(|sf| sf.animation.is_some())
+        {
+            s.push(Stage::Snowfall);
+        }
         s
     }
 

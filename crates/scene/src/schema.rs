@@ -34,6 +34,7 @@ const RENDER: &[Stage] = &[Stage::Render];
 const ACCUMULATE: &[Stage] = &[Stage::Accumulate];
 const MELT: &[Stage] = &[Stage::Melt];
 const RENDER_AND_MELT: &[Stage] = &[Stage::Melt, Stage::Render];
+const SNOWFALL: &[Stage] = &[Stage::Snowfall];
 
 /// Which stage reads `key` (a path as [`keys`] writes it), or `None` for a key that is not
 /// in the format.
@@ -60,6 +61,12 @@ pub fn reader(key: &str) -> Option<Reader> {
             }
         }
         ("snowfall", k) if SNOWFALL_KEYS.contains(&k) => Reader::Stages(ACCUMULATE),
+        ("snowfall", k)
+            if k.strip_prefix("animation.")
+                .is_some_and(|a| ANIMATION_KEYS.contains(&a)) =>
+        {
+            Reader::Stages(SNOWFALL)
+        }
         ("sun", "irradiance") => Reader::Stages(MELT),
         ("sun", "azimuth" | "elevation" | "latitude" | "longitude" | "time") => {
             Reader::Stages(RENDER_AND_MELT)
@@ -93,6 +100,27 @@ const SNOWFALL_KEYS: &[&str] = &[
     "vortex.span",
     "flutter",
     "parcels_per_voxel",
+];
+
+/// Keys of `[snowfall.animation]` (all read by the snowfall animation).
+const ANIMATION_KEYS: &[&str] = &[
+    "duration",
+    "fps",
+    "rate",
+    "count",
+    "far",
+    "shutter",
+    "aperture",
+    "focus",
+    "size_spread",
+    "orientation",
+    "timelapse",
+    "checkpoints",
+    "preview_width",
+    "camera",
+    "camera.time",
+    "camera.position",
+    "camera.look_at",
 ];
 
 /// Keys of `[melt]` (all read by melt).
@@ -476,6 +504,8 @@ mod tests {
             "render.exr",
             "melt.heat.temperature",
             "melt.sky_samples",
+            "snowfall.animation.preview_width",
+            "snowfall.animation.camera.look_at",
         ] {
             assert!(k.iter().any(|x| x == key), "{key} not in {k:?}");
         }
@@ -497,6 +527,11 @@ mod tests {
         for key in SNOWFALL_KEYS
             .iter()
             .map(|s| format!("snowfall.{s}"))
+            .chain(
+                ANIMATION_KEYS
+                    .iter()
+                    .map(|s| format!("snowfall.animation.{s}")),
+            )
             .chain(RENDER_KEYS.iter().map(|s| format!("render.{s}")))
             .chain(MELT_KEYS.iter().map(|s| format!("melt.{s}")))
         {
@@ -508,5 +543,14 @@ mod tests {
         assert_eq!(reader("sun.irradiance"), Some(Reader::Stages(MELT)));
         assert_eq!(reader("materials.*.emissivity"), Some(Reader::Stages(MELT)));
         assert_eq!(reader("render.phong_n"), None);
+        assert_eq!(
+            reader("snowfall.animation.camera.look_at"),
+            Some(Reader::Stages(SNOWFALL))
+        );
+        assert_eq!(
+            reader("snowfall.animation.fps"),
+            Some(Reader::Stages(SNOWFALL))
+        );
+        assert_eq!(reader("snowfall.animation.wind"), None);
     }
 }

@@ -1,7 +1,7 @@
 //! Every built-in scene parses, validates and looks like what it is named: sizes, object
 //! counts and key features are asserted, so a broken or implausible scene fails here.
 
-use snowscape_core::Vec3;
+use snowscape_core::{Stage, Vec3};
 use snowscape_geometry::{Ground, Shape};
 use snowscape_scene::{Quality, Scene, builtin, builtin_names, builtins, parse, resolve};
 use std::path::Path;
@@ -24,9 +24,16 @@ fn scene(name: &str) -> Scene {
 fn every_builtin_parses_and_validates() {
     assert_eq!(
         builtin_names(),
-        &["lantern", "hut", "garden", "lantern-sunny", "hut-chimney"]
+        &[
+            "lantern",
+            "hut",
+            "garden",
+            "lantern-sunny",
+            "hut-chimney",
+            "lantern-timelapse"
+        ]
     );
-    assert_eq!(builtins().len(), 5);
+    assert_eq!(builtins().len(), 6);
     for (name, about) in builtins() {
         let s = scene(name);
         assert_eq!(&s.name, name);
@@ -36,12 +43,15 @@ fn every_builtin_parses_and_validates() {
         assert!(n > 1_000_000 && n <= 40_000_000, "{name}: {n} voxels");
         assert!(s.snowfall.is_some(), "{name} has snow");
         let d = s.describe();
-        let stages = if s.melt.is_some() {
-            "stages: voxelize, accumulate, melt, render"
-        } else {
-            "stages: voxelize, accumulate, render"
+        let animated = s.snowfall.as_ref().unwrap().animation.is_some();
+        let stages = match (s.melt.is_some(), animated) {
+            (true, false) => "stages: voxelize, accumulate, melt, render",
+            (false, false) => "stages: voxelize, accumulate, render",
+            (false, true) => "stages: voxelize, accumulate, render, snowfall",
+            (true, true) => "stages: voxelize, accumulate, melt, render, snowfall",
         };
-        assert!(d.contains(stages), "{d}");
+        assert!(d.lines().any(|l| l == stages), "{d}");
+        assert_eq!(d.contains("snowfall animation:"), animated, "{d}");
         println!("{d}");
     }
 }
@@ -225,4 +235,83 @@ fn preview_quality_halves_resolution() {
     let f = p.with_quality(Quality::Final);
     assert_eq!(f.domain, s.domain);
     assert_eq!((f.camera.width, f.camera.height), (1280, 960));
+}
+
+#[test]
+fn the_hut_animates_its_snowfall_and_the_lantern_does_not() {
+    let hut = scene("hut");
+    assert_eq!(
+        hut.stages(),
+        [
+            Stage::Voxelize,
+            Stage::Accumulate,
+            Stage::Render,
+            Stage::Snowfall
+        ]
+    );
+    assert!(hut.configures(Stage::Snowfall));
+    let a = hut.snowfall.as_ref().unwrap().animation.clone().unwrap();
+    assert_eq!((a.duration, a.fps, a.frame_count()), (4.0, 24.0, 96));
+    assert_eq!((a.far, a.shutter, a.aperture), (10.0, 0.5, 0.02));
+    assert_eq!(a.rate, Some(250.0), "the preset's default rate, filled in");
+    assert!(!a.timelapse && a.camera.is_empty());
+    assert_eq!(a.preview_width, 480);
+    let d = hut.describe();
+    assert!(
+        d.contains(
+            "snowfall animation: 96 frames (4 s at 24 fps), rate 250 flakes/s/m² (preset's default), \
+             far 10 m, shutter 0.5, compact orientation, aperture 0.02 m focused at 11.14 m\n"
+        ),
+        "{d}"
+    );
+    // The demo scene and its melt copy stay still: their animation table is commented out.
+    for name in ["lantern", "lantern-sunny", "garden", "hut-chimney"] {
+        let s = scene(name);
+        assert!(!s.stages().contains(&Stage::Snowfall), "{name}");
+        assert!(!s.configures(Stage::Snowfall), "{name}");
+        assert!(s.snowfall.unwrap().animation.is_none(), "{name}");
+    }
+}
+
+#[test]
+fn lantern_timelapse_grows_the_cover_over_24_frames() {
+    let s = scene("lantern-timelapse");
+    let lantern = scene("lantern");
+    assert_eq!(s.domain, lantern.domain);
+    assert_eq!(s.objects.len(), lantern.objects.len());
+    assert_eq!(s.camera, lantern.camera);
+    assert!(s.melt.is_none());
+    assert_eq!(s.stages().last(), Some(&Stage::Snowfall));
+    let sf = s.snowfall.unwrap();
+    let a = sf.animation.as_ref().unwrap();
+    assert!(a.timelapse);
+    assert_eq!(
+        (a.duration, a.fps, a.frame_count(), a.checkpoints),
+        (1.0, 24.0, 24, 24)
+    );
+    // Apart from the animation, the same snowfall as the lantern's.
+    let mut without = sf.clone();
+    without.animation = None;
+    assert_eq!(without, lantern.snowfall.unwrap());
+    let d = scene("lantern-timelapse").describe();
+    assert!(d.contains(", time-lapse of 24 covers"), "{d}");
+    assert!(
+        s.description.unwrap().contains("grows from bare ground"),
+        "the description says what it shows"
+    );
+}
+
+#[test]
+fn preview_quality_leaves_the_animation_as_written() {
+    let s = scene("hut");
+    let p = s.clone().with_quality(Quality::Preview);
+    assert_eq!(
+        p.snowfall.as_ref().unwrap().animation,
+        s.snowfall.as_ref().unwrap().animation
+    );
+    assert_eq!(
+        p.snowfall.unwrap().animation.unwrap().preview_width,
+        480,
+        "preview_width is kept"
+    );
 }

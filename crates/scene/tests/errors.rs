@@ -256,3 +256,99 @@ fn random_garbage_never_panics() {
         }
     }
 }
+
+#[test]
+fn snowfall_animation_keys_are_located_and_the_preset_rate_filled_in() {
+    let anim = |body: &str| {
+        format!("{HEAD}[snowfall]\npreset = \"blizzard\"\n[snowfall.animation]\n{body}")
+    };
+    // Unknown keys list the accepted ones, at the key.
+    let e = err(&anim("fps = 24.0\nshuter = 0.5\n"));
+    assert_eq!((e.line(), e.column()), (8, 1));
+    assert!(
+        e.message()
+            .starts_with("snowfall.animation: unknown key `shuter`"),
+        "{e}"
+    );
+    assert!(e.message().contains("`shutter`"), "{e}");
+    // Range errors point at the value.
+    let e = err(&anim("far =  0.5\n"));
+    assert_eq!((e.line(), e.column()), (7, 8));
+    assert_eq!(
+        e.message(),
+        "snowfall.animation.far: expected a number in 1..=200, found 0.5"
+    );
+    // A camera key at its own position, in an inline array: at that key's look_at.
+    let e = err(&anim(
+        "camera = [{ time = 0.0, position = [1, 1, 1], look_at = [1, 1, 1] }]\n",
+    ));
+    assert_eq!(e.line(), 7);
+    assert!(
+        e.message()
+            .starts_with("snowfall.animation.camera.0.look_at: expected a point away"),
+        "{e}"
+    );
+    // A later stage can point at any animation key.
+    let s = ok(&anim("duration = 2.0\n"));
+    assert_eq!(s.error_at("snowfall.animation.duration", "x").line(), 7);
+    // Neither rate nor count: the preset's rate; either written: as written.
+    let a = s.snowfall.unwrap().animation.unwrap();
+    assert_eq!((a.rate, a.count), (Some(800.0), None));
+    let a = ok(&anim("count = 5000\n"))
+        .snowfall
+        .unwrap()
+        .animation
+        .unwrap();
+    assert_eq!((a.rate, a.count), (None, Some(5000)));
+    let a = ok(&anim("rate = 120.0\n"))
+        .snowfall
+        .unwrap()
+        .animation
+        .unwrap();
+    assert_eq!(a.rate, Some(120.0));
+    let s = ok(&format!(
+        "{HEAD}[snowfall]\n[snowfall.animation]\ncount = 5000\n"
+    ));
+    assert!(
+        s.describe()
+            .contains("), 5,000 flakes in the air, far 10 m"),
+        "{}",
+        s.describe()
+    );
+    assert_eq!(
+        s.stages(),
+        vec![
+            Stage::Voxelize,
+            Stage::Accumulate,
+            Stage::Render,
+            Stage::Snowfall
+        ]
+    );
+    // A written rate is not called the preset's.
+    let d = ok(&anim("rate = 120.0\n")).describe();
+    assert!(d.contains("rate 120 flakes/s/m², far"), "{d}");
+}
+
+#[test]
+fn a_camera_path_key_must_form_an_image_with_the_scene_camera() {
+    let path = "[snowfall]\n[snowfall.animation]\n[[snowfall.animation.camera]]\ntime = 0.0\n\
+                position = [0.0, 2.0, 0.0]\nlook_at = [0.0, 0.0, 0.0]\n";
+    // Straight down with the default up (+y): no orientation.
+    let e = err(&format!(
+        "{HEAD}[camera]\nposition = [1.5, 1.0, 2.0]\nlook_at = [0.0, 0.3, 0.0]\n{path}"
+    ));
+    assert_eq!(e.line(), 12, "{e}");
+    assert!(e.message().contains("parallel to camera.up"), "{e}");
+    assert!(e.help_text().is_some());
+    // With up = -z (a view from above) the same key is fine, and so with the default camera.
+    ok(&format!(
+        "{HEAD}[camera]\nposition = [1.5, 3.0, 0.2]\nlook_at = [0.0, 0.3, 0.0]\nup = [0.0, 0.0, -1.0]\n{path}"
+    ));
+    // A bad scene camera is reported once, at the camera, not again at every key.
+    let e = err(&format!(
+        "{HEAD}[camera]\nposition = [0.0, 3.0, 0.0]\nlook_at = [0.0, 0.0, 0.0]\n{path}"
+    ));
+    assert_eq!(e.line(), 4, "{e}");
+    assert!(e.message().starts_with("camera.up:"), "{e}");
+    assert!(e.related_errors().is_empty(), "{e}");
+}

@@ -1,0 +1,3 @@
+//! The io crate's integration tests, one module per file (one test binary per crate).
+
+mod apng;
