@@ -51,20 +51,27 @@ pub enum Command {
         #[arg(long)]
         strict: bool,
     },
-    /// Run a scene's stages, writing report.json, solid.npy, snow.npy, the melt's grids, snow_surface.ply and image.png (docs/design.md section 3).
+    /// Run a scene's stages, writing report.json, solid.npy, snow.npy, the melt's grids, snow_surface.ply, image.png and the snowfall's frames (docs/design.md section 3).
     Run {
         /// A scene file (.toml) or a built-in scene name.
         scene: String,
         /// Output folder (default out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Comma list of stages: voxelize, accumulate, melt, render (snowfall, the animation, is not built yet). Default: every stage the scene configures.
+        /// Comma list of stages: voxelize, accumulate, melt, render, snowfall (the animation, for scenes with [snowfall.animation]). Default: every stage the scene configures.
         #[arg(long, value_delimiter = ',')]
         stages: Option<Vec<String>>,
         /// A snow grid (.npy, e.g. an earlier run's snow.npy) to start from instead of
         /// accumulating: the stages after accumulate (melt, render) run on it.
         #[arg(long, value_name = "FILE")]
         snow: Option<PathBuf>,
+        /// The snowfall animation's frames to draw, A..B inclusive and 0-based as in the file
+        /// names (frame N is the same file drawn alone or in any range). Default: all.
+        #[arg(long, value_name = "A..B")]
+        frames: Option<crate::snowfall::FrameRange>,
+        /// Also write snowfall.mp4 from the frames, when ffmpeg is on the PATH.
+        #[arg(long)]
+        video: bool,
         #[command(flatten)]
         run: RunFlags,
     },

@@ -7,6 +7,7 @@ mod error;
 mod pipeline;
 mod progress;
 mod report;
+mod snowfall;
 
 use args::{Cli, Command, ModeArg, QualityArg, RunFlags};
 use clap::Parser;
@@ -118,6 +119,8 @@ fn run(command: Command) -> Result<(), CliError> {
             out,
             stages,
             snow,
+            frames,
+            video,
             run,
         } => {
             let scene = load_scene(&scene, run.quality)?;
@@ -138,6 +141,8 @@ fn run(command: Command) -> Result<(), CliError> {
             let mut opts = run_options(&scene, out, None, &run)?;
             opts.stages = stages;
             opts.snow_file = snow;
+            opts.frames = frames;
+            opts.video = video;
             finish(pipeline::run(&scene, &opts)?, &opts)
         }
         Command::Render {
@@ -223,6 +228,8 @@ fn run_options(
         exr: run.exr,
         snow_file,
         strict: run.strict,
+        frames: None,
+        video: false,
     })
 }
 

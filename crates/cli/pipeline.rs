@@ -1,6 +1,6 @@
 //! The pipeline, stage after stage (docs/design.md section 1):
 //! scene → voxelize → solid grid → accumulate → snow grid → melt → melted snow grid → render
-//! → image.
+//! → image → snowfall (the flakes drawn over the cover, frame by frame).
 //! Each stage's memory is estimated before anything is allocated; each stage's output is
 //! written (atomically) as soon as it exists, so a later failure loses nothing earlier.
 
@@ -93,6 +93,10 @@ pub struct RunOptions {
     pub snow_file: Option<PathBuf>,
     /// Stop (exit 2) on warnings known before the snow falls.
     pub strict: bool,
+    /// The snowfall animation's frames to draw (`--frames`; default all).
+    pub frames: Option<crate::snowfall::FrameRange>,
+    /// Also make `snowfall.mp4` with ffmpeg (`--video`).
+    pub video: bool,
 }
 
 /// What a run prints when done.
@@ -132,6 +136,9 @@ fn estimates(scene: &Scene, stages: &StageSet) -> Vec<MemoryEstimate> {
             &scene.camera,
         ));
     }
+    if let (true, Some(p)) = (stages.contains(Stage::Snowfall), scene.snowfall.as_ref()) {
+        v.push(crate::snowfall::estimate_memory(scene, p));
+    }
     v
 }
 
@@ -170,6 +177,8 @@ struct Run<'a> {
     /// The melt's grains for the renderer (melt ran, or `--snow` named a melted grid with its
     /// `melt_grain.npy` beside it).
     grain: Option<Grid3<f32>>,
+    /// Lines for the summary that belong to no stage's figures.
+    notes: Vec<String>,
 }
 
 /// Prints warnings on stderr; with `strict`, refuses to go on if there are any.
@@ -193,6 +202,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         summary: Summary::default(),
         render_sun: scene.sun,
         grain: None,
+        notes: Vec::new(),
     };
     run.warn(scene.warnings())?;
     check_memory(scene, &opts.stages, opts.budget)?;
@@ -200,12 +210,35 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
 
     let solid = run.voxelize()?;
     run.warn(scene.voxel_warnings(&solid.object_voxels(scene.objects.len())))?;
+    // A time-lapse of the snowfall keeps the cover at its checkpoints as it grows.
+    let lapse = opts
+        .stages
+        .contains(Stage::Snowfall)
+        .then(|| scene.snowfall.as_ref()?.animation.as_ref())
+        .flatten()
+        .filter(|a| a.timelapse)
+        .map(|a| a.checkpoints.min(a.frame_count()).max(1) as usize);
+    let mut covers = None;
     let snow = match &opts.snow_file {
+        Some(_) if lapse.is_some() => {
+            return Err(CliError::Usage(
+                "snowfall.animation.timelapse grows the cover from bare ground: run accumulate with it, without --snow".into(),
+            ));
+        }
         Some(file) => {
             run.grain = read_melt_grain(file, &scene.domain)?;
             Some(read_snow(file, &scene.domain, &solid)?)
         }
-        None if opts.stages.contains(Stage::Accumulate) => Some(run.accumulate(&solid)?),
+        None if opts.stages.contains(Stage::Accumulate) => {
+            let (snow, lapse_covers) = run.accumulate(&solid, lapse)?;
+            covers = lapse_covers;
+            Some(snow)
+        }
+        None if lapse.is_some() => {
+            return Err(CliError::Usage(
+                "snowfall.animation.timelapse grows the cover from bare ground: --stages must name accumulate too".into(),
+            ));
+        }
         None => None,
     };
     let snow = match snow {
@@ -218,13 +251,24 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         }
         None => None,
     };
+    let snow = snow.unwrap_or_else(|| {
+        if opts.stages.contains(Stage::Snowfall) && !opts.stages.contains(Stage::Render) {
+            run.notes.push(
+                "snowfall: no snow cover given, so the flakes fall on bare ground (give --snow FILE to draw them over a cover)".into(),
+            );
+        }
+        Grid3::new(scene.domain.dims)
+    });
     if opts.stages.contains(Stage::Render) {
-        let snow = snow.unwrap_or_else(|| Grid3::new(scene.domain.dims));
         run.render(&solid, &snow)?;
+    }
+    if opts.stages.contains(Stage::Snowfall) {
+        run.snowfall(&solid, &snow, covers)?;
     }
 
     let path = opts.out.join("report.json");
     run.report.write(&path).map_err(CliError::write(&path))?;
+    run.summary.lines.append(&mut run.notes);
     Ok(run.summary)
 }
 
@@ -259,8 +303,14 @@ impl Run<'_> {
         Ok(solid)
     }
 
-    /// Stage *accumulate*: snow falls and settles into the snow grid (`snow.npy`).
-    fn accumulate(&mut self, solid: &SolidGrid) -> Result<Grid3<f32>, CliError> {
+    /// Stage *accumulate*: snow falls and settles into the snow grid (`snow.npy`); with
+    /// `lapse = Some(k)`, also the cover at `k` checkpoints from bare ground to the end (for the
+    /// snowfall's time-lapse).
+    fn accumulate(
+        &mut self,
+        solid: &SolidGrid,
+        lapse: Option<usize>,
+    ) -> Result<(Grid3<f32>, Option<Vec<Grid3<f32>>>), CliError> {
         let stage = Stage::Accumulate;
         let params = self
             .scene
@@ -269,8 +319,22 @@ impl Run<'_> {
             .ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
         let t0 = Instant::now();
         let bar = StageBar::new(stage);
-        let acc = snowscape_snowfall::accumulate(solid, params, self.opts.seed, &bar)
-            .map_err(CliError::stage(stage))?;
+        // Checkpoint c of k is the cover after c / (k − 1) of the snow: bare ground first,
+        // the whole cover last.
+        let fractions: Vec<f64> = match lapse {
+            Some(k) if k > 2 => (1..k - 1).map(|c| c as f64 / (k - 1) as f64).collect(),
+            _ => Vec::new(),
+        };
+        let mut snapshots = Vec::new();
+        let acc = snowscape_snowfall::accumulate_with_snapshots(
+            solid,
+            params,
+            self.opts.seed,
+            &fractions,
+            &bar,
+            &mut |_, grid| snapshots.push(grid),
+        )
+        .map_err(CliError::stage(stage))?;
         bar.finish();
         self.write_grid("snow.npy", &acc.snow)?;
         let seconds = t0.elapsed().as_secs_f64();
@@ -283,9 +347,74 @@ impl Run<'_> {
             ),
         );
         self.report.stage(stage, seconds, &acc.report);
-        // Nothing built yet removes snow (melt is to come), so all of `depth` should lie.
+        // Nothing before the melt removes snow, so all of `depth` should lie.
         self.warn(acc.report.warnings(params.depth))?;
-        Ok(acc.snow)
+        let covers = lapse.map(|k| {
+            let mut v = Vec::with_capacity(k);
+            v.push(Grid3::new(self.scene.domain.dims));
+            if k > 1 {
+                v.append(&mut snapshots);
+                v.push(acc.snow.clone());
+            }
+            v
+        });
+        Ok((acc.snow, covers))
+    }
+
+    /// Stage *snowfall*: the flakes drawn over `snow` (or over the time-lapse's `covers`)
+    /// frame by frame (`frames/snowfall_NNNN.png` and the files of [`crate::snowfall`]).
+    fn snowfall(
+        &mut self,
+        solid: &SolidGrid,
+        snow: &Grid3<f32>,
+        covers: Option<Vec<Grid3<f32>>>,
+    ) -> Result<(), CliError> {
+        let (scene, stage) = (self.scene, Stage::Snowfall);
+        let params = scene
+            .snowfall
+            .as_ref()
+            .ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
+        let t0 = Instant::now();
+        let objects = render_objects(scene);
+        let grain = self.grain.as_ref().filter(|_| covers.is_none());
+        let ctx = crate::snowfall::Context {
+            scene,
+            params,
+            solid,
+            covers: match covers {
+                Some(v) => crate::snowfall::Covers::Growing(v),
+                None => crate::snowfall::Covers::Fixed(snow),
+            },
+            grain,
+            sun: self.render_sun,
+            objects: &objects,
+            out: &self.opts.out,
+            seed: self.opts.seed,
+            frames: self.opts.frames,
+            video: self.opts.video,
+        };
+        let fig = crate::snowfall::animate(&ctx)?;
+        let seconds = t0.elapsed().as_secs_f64();
+        let per_frame = (fig.simulate_seconds + fig.draw_seconds) / fig.frames_drawn as f64;
+        self.summary.stage(
+            stage,
+            seconds,
+            format!(
+                "frames {}..{} of {}, {:.0} flakes drawn a frame, {:.3} s a frame for flakes, {} backdrop{}",
+                fig.first_frame,
+                fig.last_frame,
+                fig.frame_count,
+                fig.drawn_mean,
+                per_frame,
+                fig.backdrops,
+                if fig.backdrops == 1 { "" } else { "s" }
+            ),
+        );
+        if let Some(v) = &fig.video {
+            self.notes.push(format!("snowfall: {v}"));
+        }
+        self.report.stage(stage, seconds, &fig);
+        Ok(())
     }
 
     /// Stage *melt*: sun, sky, warm objects and conduction melt the cover
@@ -385,7 +514,7 @@ impl Run<'_> {
         let (scene, stage) = (self.scene, Stage::Render);
         let t0 = Instant::now();
         let objects = render_objects(scene);
-        let grain = self.grain.take();
+        let grain = self.grain.clone();
         let input = RenderInput {
             snow,
             spec: scene.domain,

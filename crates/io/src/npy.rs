@@ -102,6 +102,23 @@ pub fn write_grid<T: NpyElement>(path: &Path, grid: &Grid3<T>) -> io::Result<()>
     })
 }
 
+/// Writes `data` as a little-endian `float32` `.npy` array of `shape` (C order), atomically;
+/// for pictures' channels such as a depth buffer of shape `(height, width)`.
+pub fn write_array_f32(path: &Path, shape: &[usize], data: &[f32]) -> io::Result<()> {
+    if shape.iter().product::<usize>() != data.len() {
+        return Err(io::Error::other(format!(
+            "{}: {} values do not fill the shape {shape:?}",
+            path.display(),
+            data.len()
+        )));
+    }
+    write_atomic(path, |w| {
+        w.write_all(&header("<f4", shape))?;
+        let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        w.write_all(&bytes)
+    })
+}
+
 /// A parsed header.
 #[derive(Debug, Clone, PartialEq)]
 struct Header {

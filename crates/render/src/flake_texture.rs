@@ -336,10 +336,10 @@ pub struct CrystalSummary {
     pub thickness: f32,
 }
 
-/// Optical depth of one crossing of one crystal, straight through (our choice: an ice
-/// crystal scatters about half the light crossing it, so a flake of several crystals
-/// stacked along a ray is nearly opaque, as aggregates look).
-pub const TAU_CROSSING: f32 = 0.7;
+/// Optical depth of one crossing of one crystal, straight through (our choice: a crystal's
+/// branches, ridges and air pockets scatter most of the light crossing it, about 78 %, so
+/// snowflakes read white in daylight and an aggregate of several crystals is nearly opaque).
+pub const TAU_CROSSING: f32 = 1.5;
 
 /// Extinction per unit ice fraction per texture unit of path (times the projection of the
 /// orientation, see [`crate::flakes`]), so that crossing one crystal straight through has

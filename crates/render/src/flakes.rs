@@ -40,6 +40,15 @@ use crate::scatter::FacetShading;
 use crate::sky::Sky;
 use crate::sun_shadow::SunShadow;
 
+/// Specular weight of a crystal face: the reflectance of ice at moderate incidence
+/// ([`crate::grain::F_ICE`], Fresnel with n = 1.31).
+pub const FACE_K_S: f32 = crate::grain::F_ICE;
+/// Phong exponent of a crystal face: a lobe about 4° wide (cos^n falls to 1/e at
+/// √(2/n) rad), the sun's disc widened by faces that are not quite flat and by the tumbling
+/// during the exposure; normalised, its peak is about n/8 times `FACE_K_S`, five times the
+/// diffuse face: the flash of a plate turning through the mirror angle.
+pub const FACE_N_S: f32 = 800.0;
+
 /// Smallest disc radius, pixels, at which a flake is ray-marched rather than splatted.
 pub const MARCH_RADIUS: f32 = 1.5;
 /// Image tile edge, pixels (the unit of parallel work).
@@ -64,7 +73,9 @@ pub struct FlakeLight {
 
 impl FlakeLight {
     /// The light of the `[render]` table `p` under a sun toward `to_sun` (the same terms as
-    /// the cover's, see `render::terms`).
+    /// the cover's, see `render::terms`). The crystals' faces are the cover's facets with the
+    /// cover's `K_d` and a mirror lobe of ice ([`FACE_K_S`], [`FACE_N_S`]): a crystal's face is
+    /// flat, where the volume's iso-surfaces of noise are not.
     pub fn new(p: &crate::RenderParams, to_sun: Vec3) -> Self {
         let sky = Sky::clear(to_sun);
         FlakeLight {
@@ -74,8 +85,8 @@ impl FlakeLight {
             k_d: p.k_d,
             shading: FacetShading {
                 k_d: p.k_d,
-                k_s: p.scatter_k_s,
-                n_s: p.scatter_n,
+                k_s: FACE_K_S,
+                n_s: FACE_N_S,
             },
         }
     }
@@ -194,6 +205,64 @@ fn source(form: CrystalForm, shading: &FacetShading, o: Vec3, l: Vec3, h: Vec3) 
         shading.k_s * shading.spec_norm() * shading.lobe(n.dot(h).abs().min(1.0))
     };
     (shading.k_d + PI * spec) * project(form, o, l)
+}
+
+/// A flake too small or too blurred to march, as its crystals summed: its colour and its
+/// opaque area in texture units² (the flake's radius is 1), for sun visibility `v_sun` and
+/// the sun's, half and view vectors in the texture's frame.
+fn splat_look(
+    tex: &dyn FlakeVolume,
+    light: &FlakeLight,
+    v_sun: f32,
+    l_loc: Vec3,
+    h_loc: Vec3,
+    v_loc: Vec3,
+) -> (Vec3, f32) {
+    let form = tex.form();
+    let alpha = 1.0 - (-TAU_CROSSING).exp();
+    let (mut area, mut colour) = (0.0f32, Vec3::ZERO);
+    for c in tex.crystals() {
+        let o = c.orientation;
+        let a = c.area * project(form, o, v_loc) * alpha;
+        let s = light.sun * (v_sun * source(form, &light.shading, o, l_loc, h_loc))
+            + light.ambient * light.k_d;
+        area += a;
+        colour += a * s;
+    }
+    if area > 0.0 {
+        (colour / area, area)
+    } else {
+        (Vec3::ZERO, 0.0)
+    }
+}
+
+/// The haze that stands for the flakes beyond `start` (see [`crate::aerial`]): extinction
+/// σ = n ⟨A⟩, `n` flakes per m³ of mean square diameter `mean_d2` (m²), ⟨A⟩ their opaque area
+/// averaged over 64 tumbling orientations of every texture; its radiance the flakes' mean
+/// colour in full sun, seen along `view` (unit, from the eye).
+pub fn snowfall_haze(
+    set: &FlakeSet,
+    light: &FlakeLight,
+    n: f32,
+    mean_d2: f32,
+    start: f32,
+    view: Vec3,
+) -> Haze {
+    let (mut area, mut colour, mut count) = (0.0f32, Vec3::ZERO, 0usize);
+    for tex in &set.textures {
+        let single = tex.crystals().len() == 1;
+        for k in 0..64u64 {
+            let inv = tumble(k, 0.37 * k as f32, single, tex.form()).transpose();
+            let (l, v) = (inv * light.to_sun, inv * -view);
+            let (c, a) = splat_look(&**tex, light, 1.0, l, (l + v).normalize_or_zero(), v);
+            area += a;
+            colour += a * c;
+            count += 1;
+        }
+    }
+    let mean_area = area / count.max(1) as f32;
+    let airlight = if area > 0.0 { colour / area } else { Vec3::ZERO };
+    Haze::from_flakes(n, mean_area * 0.25 * mean_d2, start, airlight)
 }
 
 /// A flake ready to draw.
@@ -421,7 +490,7 @@ impl FlakeFrame<'_> {
             v_sun,
         };
         if !march {
-            let (colour, area) = self.splat_look(tex, &p, v_loc);
+            let (colour, area) = splat_look(tex, &self.light, v_sun, l_loc, h_loc, v_loc);
             p.colour = colour;
             p.area_px = (area * r_px * r_px).min(0.95 * PI * r_px * r_px);
             let n = sweep_points(&p);
@@ -444,28 +513,6 @@ impl FlakeFrame<'_> {
                 .collect();
         }
         Some(p)
-    }
-
-    /// A flake too small or too blurred to march, as its crystals summed: its colour and its
-    /// opaque area in texture units² (the flake's radius is 1).
-    fn splat_look(&self, tex: &dyn FlakeVolume, p: &Prepared, v_loc: Vec3) -> (Vec3, f32) {
-        let form = tex.form();
-        let light = &self.light;
-        let alpha = 1.0 - (-TAU_CROSSING).exp();
-        let (mut area, mut colour) = (0.0f32, Vec3::ZERO);
-        for c in tex.crystals() {
-            let o = c.orientation;
-            let a = c.area * project(form, o, v_loc) * alpha;
-            let s = light.sun * (p.v_sun * source(form, &light.shading, o, p.l_loc, p.h_loc))
-                + light.ambient * light.k_d;
-            area += a;
-            colour += a * s;
-        }
-        if area > 0.0 {
-            (colour / area, area)
-        } else {
-            (Vec3::ZERO, 0.0)
-        }
     }
 
     /// Composites the flakes `list` (back to front) over tile `(tx, ty)` of the backdrop.
@@ -775,12 +822,12 @@ mod tests {
             codes[codes.len() * 99 / 100],
             codes[codes.len() - 1]
         );
-        // Measured (compact vs full, 12 dendrite aggregates, 1 086 pixels): 2.0 codes mean,
-        // 9 at the 99th percentile, 12 at most; in linear light 6.9 % of the flakes' mean.
-        // Bounds: on screen a mean under 3 codes and 99 % of pixels within 12; in linear
-        // light a mean under 10 %.
-        assert!(mean_codes < 3.0, "mean {mean_codes} codes");
-        assert!(codes[codes.len() * 99 / 100] <= 12, "99th percentile");
+        // Measured (compact vs full, 12 dendrite aggregates, 1 122 pixels): 2.7 codes mean,
+        // 16 at the 99th percentile, 77 at most (a ridge's flash the compact plate does not
+        // make); in linear light 8.2 % of the flakes' mean. Bounds: on screen a mean under
+        // 3.5 codes and 99 % of pixels within 20; in linear light a mean under 10 %.
+        assert!(mean_codes < 3.5, "mean {mean_codes} codes");
+        assert!(codes[codes.len() * 99 / 100] <= 20, "99th percentile");
         assert!(mean_err < 0.10, "mean error {mean_err}");
         let _ = p99;
     }

@@ -84,6 +84,22 @@ pub fn accumulate(
     accumulate_from(solid, params, seed, Source::Sky, progress)
 }
 
+/// [`accumulate`], handing `snapshot(i, cover)` the cover as it stands once a fraction
+/// `fractions[i]` (increasing, in 0..1) of the parcels has settled: the stages of a growing
+/// cover for the snowfall's time-lapse. A snapshot is taken at the end of the first batch
+/// that reaches its fraction, so the covers and the final grid are the same whatever the
+/// fractions (and the thread count).
+pub fn accumulate_with_snapshots(
+    solid: &SolidGrid,
+    params: &SnowfallParams,
+    seed: u64,
+    fractions: &[f64],
+    progress: &dyn Progress,
+    snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
+) -> Result<Accumulation, SnowfallError> {
+    accumulate_from_with(solid, params, seed, Source::Sky, progress, fractions, snapshot)
+}
+
 /// Accumulates snow from `source` on `solid`.
 ///
 /// The steps: check the inputs, derive the flakes and the snow rules from the two
@@ -95,6 +111,19 @@ pub fn accumulate_from(
     seed: u64,
     source: Source,
     progress: &dyn Progress,
+) -> Result<Accumulation, SnowfallError> {
+    accumulate_from_with(solid, params, seed, source, progress, &[], &mut |_, _| {})
+}
+
+/// [`accumulate_from`] with snapshots (see [`accumulate_with_snapshots`]).
+fn accumulate_from_with(
+    solid: &SolidGrid,
+    params: &SnowfallParams,
+    seed: u64,
+    source: Source,
+    progress: &dyn Progress,
+    fractions: &[f64],
+    snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
 ) -> Result<Accumulation, SnowfallError> {
     check_inputs(solid, params)?;
     let spec = solid.spec;
@@ -119,7 +148,7 @@ pub fn accumulate_from(
         tiling: &tiling,
     };
     let mut settler = Settler::new(solid, state);
-    fly_and_settle(&ctx, &mut settler, n_parcels, progress);
+    fly_and_settle(&ctx, &mut settler, n_parcels, progress, fractions, snapshot);
     Ok(settler.finish(&ctx, solid, &p, &rules, n_parcels))
 }
 
@@ -258,7 +287,10 @@ fn fly_and_settle(
     settler: &mut Settler<'_>,
     n_parcels: u64,
     progress: &dyn Progress,
+    fractions: &[f64],
+    snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
 ) {
+    let mut next_snapshot = 0;
     let d = ctx.spec.dims;
     let mut view = View {
         occ: settler.occ.clone(),
@@ -281,6 +313,12 @@ fn fly_and_settle(
             || {
                 if let Some((b, clear_b, flights)) = pending.take() {
                     settler.settle_batch(ctx, b, &clear_b, flights);
+                    // Snapshots of the cover once their share of the parcels has settled.
+                    let settled = range(b).1 as f64 / n_parcels.max(1) as f64;
+                    while next_snapshot < fractions.len() && fractions[next_snapshot] <= settled {
+                        snapshot(next_snapshot, settler.state.fill());
+                        next_snapshot += 1;
+                    }
                 }
             },
         );

@@ -1,9 +1,9 @@
-//! Errors of the snowfall stages.
+//! Errors of the snowfall stages (accumulate and the snowfall animation).
 
 use snowscape_core::Invalid;
 use thiserror::Error;
 
-/// Why accumulation could not run.
+/// Why accumulation or the snowfall animation could not run.
 #[derive(Debug, Error, PartialEq)]
 pub enum SnowfallError {
     /// Parameters out of range (key paths relative to `[snowfall]`).
@@ -12,4 +12,7 @@ pub enum SnowfallError {
     /// The solid grid cannot be used.
     #[error("unusable solid grid: {0}")]
     Grid(String),
+    /// The animation's region of flakes cannot be used (empty, or holding too many).
+    #[error("unusable snowfall animation region: {0}")]
+    Region(String),
 }

@@ -25,6 +25,10 @@
 //! 6. **Flutter**: an Ornstein–Uhlenbeck random acceleration of RMS σ = f_r g and correlation
 //!    time 0.3 s, so the flutter speed is about f_r v_T; f_r is 0.15 for plates and dendrites
 //!    (they tumble and glide), 0.06 for needles and columns, 0.10 for aggregates.
+//!
+//! [`FlakeType::from_cloud`] gives the cloud's typical flake; [`FlakeType::sized`] the same
+//! kind of flake at another diameter (the snowfall animation's spread of sizes), by the same
+//! rules 4–6 through one code path, so the two never disagree.
 
 use serde::Serialize;
 
@@ -133,6 +137,24 @@ impl FlakeType {
         let t = t_cloud.min(0.0);
         let aggregation = 15.0 * (t / 2.0).exp() + if habit == Habit::Dendrite { 1.0 } else { 0.0 };
         let diameter_m = habit.crystal_diameter() * (1.0 + aggregation);
+        Self::of_aggregate(habit, aggregation, diameter_m, flutter)
+    }
+
+    /// The same kind of flake (habit, flutter scale) at diameter `diameter_m`: aggregation
+    /// A = max(D / D_crystal − 1, 0) (rule 3 read backwards), then fall speed, τ, drift and
+    /// flutter by the same laws as [`FlakeType::from_cloud`] (rules 4–6). A flake smaller
+    /// than one crystal is a single crystal of that size, falling at the crystal speed.
+    pub fn sized(&self, diameter_m: f32) -> FlakeType {
+        let aggregation = (diameter_m / self.habit.crystal_diameter() - 1.0).max(0.0);
+        // The flutter scale this type was made with: σ = scale · f_r(A) · g (rule 6).
+        let scale = self.flutter_sigma / (flutter_ratio(self.habit, self.aggregation) * G);
+        Self::of_aggregate(self.habit, aggregation, diameter_m, scale)
+    }
+
+    /// Rules 4–6 for a flake of `habit`, aggregation `aggregation` and diameter
+    /// `diameter_m`, flutter scaled by `flutter`: the one code path of
+    /// [`FlakeType::from_cloud`] and [`FlakeType::sized`].
+    fn of_aggregate(habit: Habit, aggregation: f32, diameter_m: f32, flutter: f32) -> FlakeType {
         // Locatelli & Hobbs 1974 aggregates, blended with the single-crystal speed (rule 4).
         let d_mm = diameter_m * 1e3;
         let v_agg = if habit.is_dendritic() {
@@ -142,7 +164,6 @@ impl FlakeType {
         };
         let w = aggregation.min(1.0);
         let terminal_speed = (1.0 - w) * habit.crystal_speed() + w * v_agg;
-        let f_r = (1.0 - w) * habit.flutter_ratio() + w * 0.10;
         FlakeType {
             habit,
             aggregation,
@@ -150,10 +171,17 @@ impl FlakeType {
             terminal_speed,
             tau: terminal_speed / G,
             drift_per_wind: 1.0 / terminal_speed,
-            flutter_sigma: flutter * f_r * G,
+            flutter_sigma: flutter * flutter_ratio(habit, aggregation) * G,
             flutter_tau: 0.3,
         }
     }
+}
+
+/// Flutter ratio of a flake of `habit` and aggregation A: the crystal's, blended towards
+/// 0.10 for aggregates with weight min(A, 1) (rule 6).
+fn flutter_ratio(habit: Habit, aggregation: f32) -> f32 {
+    let w = aggregation.min(1.0);
+    (1.0 - w) * habit.flutter_ratio() + w * 0.10
 }
 
 #[cfg(test)]
@@ -197,5 +225,39 @@ mod tests {
         // Locatelli & Hobbs at D = 10 mm for plate aggregates: 0.69·10^0.41 = 1.77 m/s.
         let v = 0.69 * 10f32.powf(0.41);
         assert!((v - 1.774).abs() < 0.01);
+    }
+
+    #[test]
+    fn sized_at_its_own_diameter_is_the_same_type_and_follows_the_laws() {
+        for t in [-0.5f32, -2.0, -5.0, -8.0, -11.0, -14.0, -19.0, -30.0] {
+            for flutter in [0.0f32, 1.0, 2.5] {
+                let ft = FlakeType::from_cloud(t, flutter);
+                let same = ft.sized(ft.diameter_m);
+                // D / D_c − 1 loses digits when A is small (cold clouds): 10⁻⁶ absolute.
+                let close = |a: f32, b: f32| (a - b).abs() <= 1e-5 * b.abs() + 1e-6;
+                assert_eq!(same.habit, ft.habit);
+                assert!(
+                    close(same.aggregation, ft.aggregation),
+                    "{t}: {same:?} vs {ft:?}"
+                );
+                assert!(close(same.terminal_speed, ft.terminal_speed), "{t}");
+                assert!(close(same.tau, ft.tau) && close(same.drift_per_wind, ft.drift_per_wind));
+                assert!(close(same.flutter_sigma, ft.flutter_sigma), "{t} {flutter}");
+                // Twice as large: more aggregated, falling faster (Locatelli & Hobbs).
+                let big = ft.sized(2.0 * ft.diameter_m);
+                assert!(big.aggregation > ft.aggregation && big.terminal_speed > ft.terminal_speed);
+                assert!((big.tau - big.terminal_speed / G).abs() < 1e-6);
+            }
+        }
+        // Plate aggregates of 10 mm: 0.69·10^0.41 m/s, A = 9, σ = 0.10 g at flutter 1.
+        let p = FlakeType::from_cloud(-2.0, 1.0).sized(0.01);
+        assert!((p.aggregation - 9.0).abs() < 1e-4, "{}", p.aggregation);
+        assert!((p.terminal_speed - 0.69 * 10f32.powf(0.41)).abs() < 1e-4);
+        assert!((p.flutter_sigma - 0.10 * G).abs() < 1e-5);
+        // Smaller than one crystal: a single crystal at the crystal speed and flutter.
+        let s = FlakeType::from_cloud(-8.0, 1.0).sized(0.2e-3);
+        assert_eq!(s.aggregation, 0.0);
+        assert_eq!(s.terminal_speed, Habit::Column.crystal_speed());
+        assert!((s.flutter_sigma - 0.06 * G).abs() < 1e-6);
     }
 }

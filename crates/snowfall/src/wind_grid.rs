@@ -16,11 +16,14 @@
 //!
 //! Frames cover one period of the wind (after a spin-up, so the shed vortices have
 //! developed); time wraps around the period, so a long snowfall sees a statistically steady
-//! wind. A steady field (no vortex elements) has one frame. Frames are as far apart as lets
+//! wind (the snowfall animation asks for as many frames as its length needs instead, so its
+//! wind does not repeat on screen). A steady field (no vortex elements) has one frame. Frames are as far apart as lets
 //! the eddies, carried by the mean wind, move one coarse cell (0.1 to 0.4 s), while the field
 //! itself is always advanced in steps of at most [`FIELD_STEP`]. Each frame is stored as one
 //! signed byte per component with a per-axis scale, so the frames a flight reads stay in
-//! cache (the lookups are most of a flight's cost).
+//! cache (the lookups are most of a flight's cost). The projected mean wind is kept as well
+//! (f32 per cell), so the vortex part of a frame can be read on its own (the animation's
+//! flakes beyond the domain see the free mean wind plus the domain's eddies).
 
 use crate::wind::VortexField;
 use glam::{Vec3, Vec3A};
@@ -41,6 +44,10 @@ pub struct WindGrid {
     pub frames: Vec<Vec<[i8; 3]>>,
     /// Metres per second per quantisation step, per frame and axis.
     pub scales: Vec<Vec3>,
+    /// The projected mean wind per cell (C order over `spec.dims`, zero in solid cells): the
+    /// part of every frame that does not change in time, so a frame less this is its vortex
+    /// part ([`WindGrid::vortex_at`]).
+    pub mean: Vec<Vec3>,
     /// Solid flag per coarse cell.
     pub solid: Vec<bool>,
     /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
@@ -198,6 +205,7 @@ impl WindGrid {
             dt_frame: opt.dt_frame,
             frames,
             scales,
+            mean,
             solid: cells,
             projection_residual,
         }
@@ -272,6 +280,71 @@ impl WindGrid {
         let w = s - s.floor();
         self.sample_frame(p, f0)
             .lerp(self.sample_frame(p, (f0 + 1) % n), w)
+    }
+}
+
+impl WindGrid {
+    /// Trilinear projected mean wind ([`WindGrid::mean`]) at `p` (positions outside clamp to
+    /// the edge cells, as [`WindGrid::sample_frame`] does, with the same weights).
+    pub fn mean_at(&self, p: Vec3) -> Vec3 {
+        let d = self.spec.dims;
+        let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
+        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
+        let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
+        let i0 = (q.x as usize).min(d.nx - 2);
+        let j0 = (q.y as usize).min(d.ny - 2);
+        let k0 = (q.z as usize).min(d.nz - 2);
+        let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        let at = |i: usize, j: usize, k: usize| self.mean[(i * d.ny + j) * d.nz + k];
+        let x00 = at(i0, j0, k0).lerp(at(i0 + 1, j0, k0), t.x);
+        let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
+        let x10 = at(i0, j0 + 1, k0).lerp(at(i0 + 1, j0 + 1, k0), t.x);
+        let x11 = at(i0, j0 + 1, k0 + 1).lerp(at(i0 + 1, j0 + 1, k0 + 1), t.x);
+        x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
+    }
+
+    /// The vortex part of the wind at `p` and time `t`: [`WindGrid::sample`] less
+    /// [`WindGrid::mean_at`] (up to the frames' byte quantisation), the cell and its weights
+    /// worked out once for the two frames and the mean.
+    pub fn vortex_at(&self, p: Vec3, t: f32) -> Vec3 {
+        let d = self.spec.dims;
+        let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
+        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
+        let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
+        let i0 = (q.x as usize).min(d.nx - 2);
+        let j0 = (q.y as usize).min(d.ny - 2);
+        let k0 = (q.z as usize).min(d.nz - 2);
+        let w = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        let (sx, sy) = (d.ny * d.nz, d.nz);
+        let base = i0 * sx + j0 * sy + k0;
+        let corners = [0, sx, sy, sx + sy].map(|o| base + o);
+        // Trilinear over the eight cells, `at(c)` the value at cell index c.
+        let tri = |at: &dyn Fn(usize) -> Vec3A| {
+            let [c00, c10, c01, c11] = corners;
+            let lerp = |a: Vec3A, b: Vec3A, t: f32| a + (b - a) * t;
+            let x00 = lerp(at(c00), at(c10), w.x);
+            let x01 = lerp(at(c00 + 1), at(c10 + 1), w.x);
+            let x10 = lerp(at(c01), at(c11), w.x);
+            let x11 = lerp(at(c01 + 1), at(c11 + 1), w.x);
+            lerp(lerp(x00, x01, w.z), lerp(x10, x11, w.z), w.y)
+        };
+        let frame = |f: usize| {
+            let u = &self.frames[f];
+            let v = tri(&|c| {
+                let [a, b, e] = u[c];
+                Vec3A::new(a as f32, b as f32, e as f32)
+            });
+            self.scales[f] * Vec3::from(v)
+        };
+        let n = self.frames.len();
+        let u = if n == 1 {
+            frame(0)
+        } else {
+            let s = t / self.dt_frame;
+            let f0 = (s.floor() as i64).rem_euclid(n as i64) as usize;
+            frame(f0).lerp(frame((f0 + 1) % n), s - s.floor())
+        };
+        u - Vec3::from(tri(&|c| Vec3A::from(self.mean[c])))
     }
 }
 

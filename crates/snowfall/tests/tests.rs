@@ -2,6 +2,7 @@
 //! is one file of this folder.
 
 mod accumulation;
+mod animation;
 mod caps;
 mod determinism;
 mod repose;
