@@ -13,7 +13,7 @@
 //! step's predicted midpoint (as the accumulation's flights do, second order in Δt). Its
 //! horizontal position wraps within the region's x and z extent, so no wind empties the box.
 //! It disappears where its step enters the cover ([`CoverMask::stop`]), below the region, or
-//! when older than the pre-roll.
+//! when older than the maximum age.
 //!
 //! **Amount.** Flakes arrive at R per second per square metre of ground (`rate`, else the
 //! preset's [`AnimationParams::default_rate`]). In steady state a size class of birth
@@ -26,18 +26,20 @@
 //! air, each size weighted by 1/v_T).
 //!
 //! **Time.** A frame lasts 1/fps; it is cut into the fewest equal sub-steps of at most 1/60 s.
-//! Frame f is at animation time f / fps; the simulation starts a pre-roll before 0 of 1.5 ×
-//! the region's height over the slowest flake's terminal speed (rounded up to whole frames),
-//! so every flake on screen at frame 0 has fallen from the top, and the region is filled as
-//! in steady state. A flake's maximum age is that pre-roll.
+//! Frame f is at animation time f / fps. The simulation starts 1 s before frame 0 with the
+//! region's air already filled as in steady state (uniformly, each size as many as the air
+//! holds: the births weighted by 1 / v_T), so the flakes' speeds and flutter settle into the
+//! wind before the first frame. A flake's maximum age is 1.5 × the region's height over the
+//! slowest terminal speed (rounded up to whole frames).
 //!
 //! **Determinism.** Frame N is byte-identical whether computed alone, within a range or in
 //! the whole sequence, for any thread count: a flake's randomness is its own stream
 //! (`rng::stream(seed, "snowfall-flake", id)`, kept in the flake), the births of global step
 //! s come from `rng::stream(seed, "snowfall-births", s)`, the wind and the cover depend only
 //! on global time, and flakes do not interact, so a flake's state at step k depends only on
-//! its birth step and id. To start at frame A the simulation begins with no flakes at step
-//! max(0, k_A − max age): any older flake would be dead by age at k_A in the full run too.
+//! its birth step and id. To start at frame A the simulation begins at step
+//! max(0, k_A − max age), with the first fill if that is step 0 and no flakes otherwise: any
+//! older flake (the fill's included) would be dead by age at k_A in the full run too.
 //! The population stays in birth order (removal keeps order); flakes are stepped in parallel
 //! with rayon, each independently, and the counts are sums of integers.
 
@@ -58,8 +60,11 @@ use snowscape_params::{AnimationParams, SnowfallParams};
 
 /// Longest sub-step, seconds.
 pub const MAX_STEP: f32 = 1.0 / 60.0;
-/// The pre-roll over the slowest flake's time to fall through the region.
-const PRE_ROLL_FACTOR: f32 = 1.5;
+/// The flakes' maximum age over the slowest flake's time to fall through the region.
+const MAX_AGE_FACTOR: f32 = 1.5;
+/// Seconds simulated before frame 0 after the region is filled (the flakes' speeds and
+/// flutter settle into the wind within a few drag and flutter times, 0.1–0.3 s).
+const SPIN_UP: f64 = 1.0;
 /// Truncation of the log-normal diameters, in standard deviations of ln D.
 const SIZE_TRUNCATION: f64 = 2.5;
 /// Intervals of Simpson's rule over the truncated normal (even).
@@ -76,8 +81,10 @@ struct Plan {
     n_sub: u32,
     /// Sub-step, seconds: 1 / (fps · n_sub).
     dt: f64,
-    /// Steps before frame 0 (whole frames); also the most steps a flake lives.
+    /// Steps before frame 0 (whole frames): the spin-up after the region is filled.
     pre_steps: u64,
+    /// The most steps a flake lives.
+    max_age_steps: u64,
     frame_count: u32,
     /// Flakes per second per m² of ground.
     rate: f64,
@@ -140,13 +147,15 @@ impl Plan {
             }
             None => (rate, rate * inv_v),
         };
-        let pre_roll = PRE_ROLL_FACTOR * size.y / v_min;
-        let pre_frames = (pre_roll as f64 * fps as f64).ceil().max(1.0) as u64;
+        let max_age = MAX_AGE_FACTOR * size.y / v_min;
+        let age_frames = (max_age as f64 * fps as f64).ceil().max(1.0) as u64;
+        let pre_frames = (SPIN_UP * fps as f64).ceil().max(1.0) as u64;
         Plan {
             fps,
             n_sub,
             dt,
             pre_steps: pre_frames * n_sub as u64,
+            max_age_steps: age_frames.max(pre_frames) * n_sub as u64,
             frame_count: anim.frame_count(),
             rate,
             density,
@@ -206,7 +215,7 @@ enum Fate {
     Hit(Stop),
     /// Below the region.
     FellOut,
-    /// Older than the pre-roll.
+    /// Older than the maximum age.
     Expired,
     /// Left the numbers (not finite).
     Lost,
@@ -238,8 +247,11 @@ pub struct AnimationReport {
     pub steps_per_frame: u32,
     /// Sub-step, seconds.
     pub step_s: f64,
-    /// Seconds simulated before frame 0 (also the flakes' maximum age).
+    /// Seconds simulated before frame 0, after the region is filled.
     pub pre_roll_s: f64,
+    /// The flakes' maximum age, seconds (a run starting at a later frame begins this long
+    /// before it).
+    pub max_age_s: f64,
     /// Steps simulated in this run (the pre-roll's included).
     pub steps_simulated: u64,
     /// Flakes arriving per second per m² of ground.
@@ -252,7 +264,7 @@ pub struct AnimationReport {
     pub mean_diameter_m: f64,
     /// The cloud's flake diameter (the log-normal's median), m.
     pub median_diameter_m: f32,
-    /// Slowest terminal speed of the size range, m/s (it sets the pre-roll).
+    /// Slowest terminal speed of the size range, m/s (it sets the maximum age).
     pub slowest_terminal_speed_m_s: f32,
     /// Crystal habit.
     pub crystal_habit: Habit,
@@ -390,9 +402,15 @@ impl Snowfall {
         self.plan.mean_d2
     }
 
-    /// Seconds simulated before frame 0, and the flakes' maximum age.
+    /// Seconds simulated before frame 0 (after the region is filled).
     pub fn pre_roll(&self) -> f64 {
         self.plan.pre_steps as f64 * self.plan.dt
+    }
+
+    /// The flakes' maximum age, seconds: how far back a run that starts at a later frame
+    /// begins (1.5 × the region's height over the slowest terminal speed).
+    pub fn max_age(&self) -> f64 {
+        self.plan.max_age_steps as f64 * self.plan.dt
     }
 
     /// Sub-steps per frame and the sub-step, seconds.
@@ -429,7 +447,7 @@ impl Snowfall {
     /// them could have been born at (see the module documentation), ready to step on.
     pub fn run<'s>(&'s self, first: u32, mask: &'s CoverMask<'s>) -> FrameRun<'s> {
         let target = self.plan.frame_step(first);
-        let start = target.saturating_sub(self.plan.pre_steps);
+        let start = target.saturating_sub(self.plan.max_age_steps);
         let mut run = FrameRun {
             sim: self,
             mask,
@@ -452,8 +470,12 @@ impl Snowfall {
         run
     }
 
-    /// The flakes born at global step `s`, in order.
+    /// The flakes born at global step `s`, in order: at step 0 the air of the region filled
+    /// as in steady state first, then at every step those entering at the top.
     fn births(&self, s: u64, out: &mut Vec<Live>) {
+        if s == 0 {
+            self.fill(out);
+        }
         let mut r = rng::stream(self.seed, "snowfall-births", s);
         let n = poisson(&mut r, self.plan.births_per_step);
         let t = self.plan.time(s);
@@ -484,6 +506,40 @@ impl Snowfall {
         }
     }
 
+    /// The region's air at the start: Poisson many flakes (mean n × volume) at uniformly
+    /// random places, each size drawn as the air holds them (the births' log-normal weighted
+    /// by 1 / v_T, by rejection with probability v_min / v_T), at rest in the wind with
+    /// stationary flutter. Ids have the top bit set, apart from the births'.
+    fn fill(&self, out: &mut Vec<Live>) {
+        let mut r = rng::stream(self.seed, "snowfall-fill", 0);
+        let n = poisson(&mut r, self.plan.expected());
+        let t = self.plan.time(0);
+        let (b, size) = (self.region, self.region.size());
+        for i in 0..n {
+            let id = 1 << 63 | i;
+            let mut fr = rng::stream(self.seed, "snowfall-flake", id);
+            let ft = loop {
+                let z = truncated_normal(&mut fr, SIZE_TRUNCATION);
+                let ft = sized(&self.base, self.size_spread, z);
+                if fr.random::<f32>() * ft.terminal_speed <= self.plan.v_min {
+                    break ft;
+                }
+            };
+            let (u, v, w) = (fr.random::<f32>(), fr.random::<f32>(), fr.random::<f32>());
+            let x = b.min + Vec3::new(u, w, v) * size;
+            let a0 = ft.flutter_sigma * normals3(fr.random(), fr.random());
+            let f = Flake::at_rest_in(x, self.wind.velocity(x, t), &ft, a0);
+            out.push(Live {
+                f,
+                ft,
+                rng: fr,
+                id,
+                born: 0,
+                fate: Fate::Alive,
+            });
+        }
+    }
+
     /// Steps `flake` from global step `s` to `s + 1`, the cover as `view`.
     #[inline]
     fn step_flake(&self, fl: &mut Live, s: u64, mask: &CoverMask<'_>, view: &CoverView) {
@@ -504,7 +560,7 @@ impl Snowfall {
             Fate::Hit(stop)
         } else if b.y < self.region.min.y {
             Fate::FellOut
-        } else if s + 1 - fl.born > self.plan.pre_steps {
+        } else if s + 1 - fl.born > self.plan.max_age_steps {
             Fate::Expired
         } else {
             Fate::Alive
@@ -532,6 +588,7 @@ impl Snowfall {
             steps_per_frame: p.n_sub,
             step_s: p.dt,
             pre_roll_s: self.pre_roll(),
+            max_age_s: self.max_age(),
             steps_simulated: 0,
             rate_per_m2_s: p.rate,
             number_density_per_m3: p.density,
@@ -857,10 +914,11 @@ mod tests {
         assert!((p.density - 300.0 / base.terminal_speed as f64).abs() < 1e-3 * p.density);
         assert!((p.mean_d - base.diameter_m as f64).abs() < 1e-9);
         assert_eq!((p.n_sub, p.dt), (3, 1.0 / 72.0));
-        // Pre-roll: 1.5 × 3 m / v_T, rounded up to whole frames.
-        let pre = p.pre_steps as f64 * p.dt;
+        // Maximum age: 1.5 × 3 m / v_T, rounded up to whole frames; 1 s of spin-up.
+        let age = p.max_age_steps as f64 * p.dt;
         let want = 1.5 * 3.0 / base.terminal_speed as f64;
-        assert!(pre >= want && pre < want + 1.0 / 24.0, "{pre} vs {want}");
+        assert!(age >= want && age < want + 1.0 / 24.0, "{age} vs {want}");
+        assert!((p.pre_steps as f64 * p.dt - 1.0).abs() < 1e-9);
         // A spread of sizes: more flakes in the air than R / ⟨v⟩ (slow ones linger), and
         // the count mode inverts the rate mode.
         let spread = AnimationParams::default();

@@ -204,8 +204,10 @@ fn a_frame_alone_is_the_frame_of_the_whole_run_for_any_thread_count() {
             .unwrap()
     };
     for p in [eddying, updraft] {
-        let sim = Snowfall::new(&solid, &p, &anim(0.5, 150.0), region(), 4).unwrap();
-        let n = 7;
+        let a = anim(0.5, 150.0);
+        let sim = Snowfall::new(&solid, &p, &a, region(), 4).unwrap();
+        // Late enough that a frame alone starts after the region's first fill.
+        let n = ((sim.max_age() - sim.pre_roll()) * a.fps as f64).ceil() as u32 + 4;
         let mut whole = Vec::new();
         let report = pool(1).install(|| sim.frames(0, n, &mask, |_, f| whole.push(f.to_vec())));
         let mut alone = Vec::new();
@@ -227,10 +229,10 @@ fn a_frame_alone_is_the_frame_of_the_whole_run_for_any_thread_count() {
             assert!(bits(a) == bits(b), "1 and 2 threads differ");
         }
         let oldest = last.iter().map(|f| f.age).fold(0.0f32, f32::max);
-        assert!(oldest <= sim.pre_roll() as f32 + 1e-4);
+        assert!(oldest <= sim.max_age() as f32 + 1e-4);
         if p.wind.y > 0.0 {
             assert!(report.expired > 100, "{report:?}");
-            assert!(oldest > sim.pre_roll() as f32 - 0.05, "{oldest} s");
+            assert!(oldest > sim.max_age() as f32 - 0.05, "{oldest} s");
         }
         // Another seed, other flakes.
         let other = Snowfall::new(&solid, &p, &anim(0.5, 150.0), region(), 5).unwrap();
