@@ -7,7 +7,9 @@
 //! a vortex, an hour of melt and a warm post) with one key changed, and compares the files
 //! with those of the unchanged scene: `snow.npy` for what accumulate reads,
 //! `snow_melted.npy` (and the time-lapse frames) for what melt reads, `image.png` (and whether `image.exr` exists) for
-//! what render reads. A key reserved for a stage not built yet must change nothing.
+//! what render reads, the snowfall's frames and preview for what the animation reads (its keys
+//! against the scene with a short animation added). A key reserved for a stage not built yet
+//! must change nothing.
 
 use crate::util::{run, tempdir, text};
 use snowscape_core::Stage;
@@ -160,18 +162,85 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("melt.sky_samples", "16"),
         ("melt.heat.object", "\"plate\""),
         ("melt.heat.temperature", "200.0"),
+        // The animation's keys, against the animated base (`animated`).
+        ("snowfall.animation.duration", "0.5"),
+        ("snowfall.animation.fps", "12.0"),
+        ("snowfall.animation.rate", "6000.0"),
+        ("snowfall.animation.count", "3000"),
+        ("snowfall.animation.far", "1.2"),
+        ("snowfall.animation.shutter", "0.0"),
+        ("snowfall.animation.aperture", "0.05"),
+        ("snowfall.animation.focus", "0.3"),
+        ("snowfall.animation.size_spread", "0.9"),
+        ("snowfall.animation.orientation", "\"full\""),
+        ("snowfall.animation.timelapse", "false"),
+        ("snowfall.animation.checkpoints", "1"),
+        ("snowfall.animation.preview_width", "120"),
+        ("snowfall.animation.camera.time", "0.1"),
+        ("snowfall.animation.camera.position", "[0.8, 0.8, 1.2]"),
+        ("snowfall.animation.camera.look_at", "[0.1, 0.3, 0.0]"),
     ])
 }
 
-/// The scene text with `key` set to `value` (a key of the form `table.key`).
-fn scene_text(change: Option<(&str, &str)>) -> String {
-    let mut tables = base();
+/// The base scene with a snowfall animation: two frames of a time-lapse of two covers, dense
+/// large ぼたん雪 flakes from a warm cloud (some near enough to be ray-marched, in focus 0.45 m
+/// from the lens), a camera path of two keys.
+fn animated() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
+    let mut t = base();
+    let snowfall = t.iter_mut().find(|(n, _)| *n == "snowfall").unwrap();
+    snowfall.1.retain(|(k, _)| *k != "cloud_temperature");
+    snowfall.1.push(("cloud_temperature", "-0.5"));
+    let at = t.iter().position(|(n, _)| *n == "melt").unwrap();
+    t.insert(
+        at,
+        (
+            "snowfall.animation",
+            vec![
+                ("duration", "0.25"),
+                ("fps", "8.0"),
+                ("rate", "3000.0"),
+                ("far", "2.0"),
+                ("aperture", "0.01"),
+                ("focus", "0.45"),
+                ("timelapse", "true"),
+                ("checkpoints", "2"),
+                ("preview_width", "64"),
+            ],
+        ),
+    );
+    for (time, position) in [("0.25", "[0.7, 0.6, 1.2]"), ("0.0", "[0.9, 0.7, 1.1]")] {
+        t.insert(
+            at + 1,
+            (
+                "[snowfall.animation.camera]",
+                vec![
+                    ("time", time),
+                    ("position", position),
+                    ("look_at", "[0.0, 0.2, 0.0]"),
+                ],
+            ),
+        );
+    }
+    t
+}
+
+/// Whether `key` belongs to the snowfall animation (tested against the animated base).
+fn animates(key: &str) -> bool {
+    key.starts_with("snowfall.animation.")
+}
+
+/// The scene text (the animated one for the animation's keys) with `key` set to `value` (a
+/// key of the form `table.key`).
+fn scene_text(change: Option<(&str, &str)>, animate: bool) -> String {
+    let mut tables = if animate { animated() } else { base() };
     if let Some((key, value)) = change {
         let (table, k) = key.rsplit_once('.').unwrap_or(("", key));
         let table = match table {
             "materials.*" => "materials.rock".to_string(),
             "snowfall.vortex" => "[snowfall.vortex]".to_string(),
             "melt.heat" => "[melt.heat]".to_string(),
+            // The first key of the path.
+            "snowfall.animation.camera" => "[snowfall.animation.camera]".to_string(),
             t => t.to_string(),
         };
         let entry = tables
@@ -186,7 +255,7 @@ fn scene_text(change: Option<(&str, &str)>) -> String {
                 ("time", "\"2026-02-01T12:00+09:00\""),
             ];
         }
-        entry.1.retain(|(kk, _)| *kk != k);
+        entry.1.retain(|(kk, _)| *kk != k && !(k == "count" && *kk == "rate"));
         let k: &'static str = Box::leak(k.to_string().into_boxed_str());
         let v: &'static str = Box::leak(value.to_string().into_boxed_str());
         entry.1.push((k, v));
@@ -211,6 +280,8 @@ struct Written {
     frames: usize,
     image: Vec<u8>,
     exr: bool,
+    /// The snowfall's frames and preview, in name order.
+    snowfall: Vec<Vec<u8>>,
 }
 
 fn run_scene(dir: &Path, tag: &str, text_: &str) -> Written {
@@ -230,6 +301,17 @@ fn run_scene(dir: &Path, tag: &str, text_: &str) -> Written {
         frames: std::fs::read_dir(out.join("frames")).map_or(0, |d| d.count()),
         image: std::fs::read(out.join("image.png")).unwrap(),
         exr: out.join("image.exr").exists(),
+        snowfall: {
+            let mut names: Vec<_> = std::fs::read_dir(out.join("frames"))
+                .map(|d| d.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+                .unwrap_or_default();
+            names.push(out.join("snowfall_preview.png"));
+            names.retain(|p| {
+                p.exists() && p.file_name().unwrap().to_string_lossy().starts_with("snowfall")
+            });
+            names.sort();
+            names.iter().map(|p| std::fs::read(p).unwrap()).collect()
+        },
     }
 }
 
@@ -249,6 +331,8 @@ fn every_stage_key_changes_the_output() {
             .iter()
             .any(|p| k.starts_with(p))
                 && k != "snowfall.vortex"
+                && k != "snowfall.animation"
+                && k != "snowfall.animation.camera"
                 && k != "melt.heat"
         })
         .collect();
@@ -263,21 +347,26 @@ fn every_stage_key_changes_the_output() {
     );
 
     let dir = tempdir();
-    let base = run_scene(dir.path(), "base", &scene_text(None));
+    let plain = run_scene(dir.path(), "base", &scene_text(None, false));
+    let animated = run_scene(dir.path(), "animated", &scene_text(None, true));
+    assert!(animated.snowfall.len() == 3, "two frames and the preview");
+    assert!(plain.snowfall.is_empty());
     let mut dead = Vec::new();
     for (n, key) in keys.iter().enumerate() {
         let value = changed[key.as_str()];
+        let anim = animates(key);
+        let base = if anim { &animated } else { &plain };
         let got = run_scene(
             dir.path(),
             &format!("k{n}"),
-            &scene_text(Some((key, value))),
+            &scene_text(Some((key, value)), anim),
         );
         let reads = match schema::reader(key) {
             Some(Reader::Stages(s)) => s,
             Some(Reader::Reserved(stage)) => {
                 assert_eq!(stage, Stage::Melt, "{key}");
                 assert!(
-                    got == base,
+                    got == *base,
                     "{key} is reserved for {stage} but changed the output"
                 );
                 continue;
@@ -287,9 +376,11 @@ fn every_stage_key_changes_the_output() {
         let changed_snow = got.snow != base.snow;
         let changed_melt = got.melted != base.melted || got.frames != base.frames;
         let changed_render = got.image != base.image || got.exr != base.exr;
+        let changed_snowfall = got.snowfall != base.snowfall;
         let alive = (reads.contains(&Stage::Accumulate) && changed_snow)
             || (reads.contains(&Stage::Melt) && changed_melt)
-            || (reads.contains(&Stage::Render) && changed_render);
+            || (reads.contains(&Stage::Render) && changed_render)
+            || (reads.contains(&Stage::Snowfall) && changed_snowfall);
         if !alive {
             dead.push(format!("{key} = {value}"));
         }

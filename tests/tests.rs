@@ -7,5 +7,6 @@ mod cli;
 mod floor;
 mod keys;
 mod melt;
+mod snowfall;
 mod util;
 mod warnings;

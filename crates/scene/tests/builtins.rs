@@ -252,15 +252,15 @@ fn the_hut_animates_its_snowfall_and_the_lantern_does_not() {
     assert!(hut.configures(Stage::Snowfall));
     let a = hut.snowfall.as_ref().unwrap().animation.clone().unwrap();
     assert_eq!((a.duration, a.fps, a.frame_count()), (4.0, 24.0, 96));
-    assert_eq!((a.far, a.shutter, a.aperture), (10.0, 0.5, 0.02));
-    assert_eq!(a.rate, Some(250.0), "the preset's default rate, filled in");
+    assert_eq!((a.far, a.shutter, a.aperture), (10.0, 0.5, 0.006));
+    assert_eq!(a.rate, Some(600.0), "heavy snowfall");
     assert!(!a.timelapse && a.camera.is_empty());
     assert_eq!(a.preview_width, 480);
     let d = hut.describe();
     assert!(
         d.contains(
-            "snowfall animation: 96 frames (4 s at 24 fps), rate 250 flakes/s/m² (preset's default), \
-             far 10 m, shutter 0.5, compact orientation, aperture 0.02 m focused at 11.14 m\n"
+            "snowfall animation: 96 frames (4 s at 24 fps), rate 600 flakes/s/m², \
+             far 10 m, shutter 0.5, compact orientation, aperture 0.006 m focused at 11.14 m\n"
         ),
         "{d}"
     );
@@ -289,9 +289,12 @@ fn lantern_timelapse_grows_the_cover_over_24_frames() {
         (a.duration, a.fps, a.frame_count(), a.checkpoints),
         (1.0, 24.0, 24, 24)
     );
-    // Apart from the animation, the same snowfall as the lantern's.
+    // Apart from the animation and the warm cloud of its large flakes (ぼたん雪), the same
+    // snowfall as the lantern's.
+    assert_eq!(sf.cloud_temperature, -1.0);
     let mut without = sf.clone();
     without.animation = None;
+    without.cloud_temperature = lantern.snowfall.as_ref().unwrap().cloud_temperature;
     assert_eq!(without, lantern.snowfall.unwrap());
     let d = scene("lantern-timelapse").describe();
     assert!(d.contains(", time-lapse of 24 covers"), "{d}");

@@ -87,8 +87,8 @@ pub fn accumulate(
 /// [`accumulate`], handing `snapshot(i, cover)` the cover as it stands once a fraction
 /// `fractions[i]` (increasing, in 0..1) of the parcels has settled: the stages of a growing
 /// cover for the snowfall's time-lapse. A snapshot is taken at the end of the first batch
-/// that reaches its fraction, so the covers and the final grid are the same whatever the
-/// fractions (and the thread count).
+/// (8192 parcels) that reaches its fraction, so the covers and the final grid are the same
+/// whatever the fractions (and the thread count); fractions closer than a batch share one.
 pub fn accumulate_with_snapshots(
     solid: &SolidGrid,
     params: &SnowfallParams,

@@ -8,4 +8,5 @@ mod determinism;
 mod repose;
 mod scenes;
 mod slats;
+mod snapshots;
 mod wind_drift;
