@@ -24,7 +24,9 @@
 //! its size is marched per pixel at several moments across the shutter (motion blur) and
 //! averaged; any other is splatted: its crystals summed (the same σ₀, S and g per crystal) into
 //! an opaque area and a colour, spread over a disc of radius √(r² + c²) (r its own, c the
-//! circle of confusion of a thin lens, `c = f_px A |1/z − 1/z_f| / 2`) swept along its motion.
+//! circle of confusion of a thin lens, `c = f_px A |1/z − 1/z_f| / 2`; by the tent filter when
+//! that is under a pixel) swept along its motion, so its light is the same however it is
+//! spread.
 //! Flakes are composited back to front ("over") per tile of the image, each tile by one task
 //! in a fixed order, so any thread count gives the same picture.
 
@@ -276,6 +278,8 @@ struct Prepared {
     r_px: f32,
     r_eff: f32,
     march: bool,
+    /// Splat with the tent filter (see [`FlakeFrame::prepare`]).
+    tent: bool,
     bbox: (i64, i64, i64, i64),
     /// Splat: colour and opaque area (pixels²).
     colour: Vec3,
@@ -447,8 +451,18 @@ impl FlakeFrame<'_> {
             0.0
         };
         let march = r_px >= MARCH_RADIUS && coc < 0.5 * r_px;
-        let r_eff = (r_px * r_px + coc * coc).sqrt().max(0.75);
-        let reach = if march { r_px + 1.0 } else { r_eff + 1.5 };
+        // Splats no wider than a pixel are spread by the tent filter (a partition of unity
+        // over the pixel centres: no normaliser needed), wider ones by a soft disc.
+        let blur = (r_px * r_px + coc * coc).sqrt();
+        let tent = !march && blur <= 1.0;
+        let r_eff = if tent { 1.0 } else { blur.max(0.75) };
+        let reach = if march {
+            r_px + 1.0
+        } else if tent {
+            1.0
+        } else {
+            r_eff + 1.5
+        };
         let bbox = (
             (s0.0.min(s1.0) - reach).floor() as i64,
             (s0.1.min(s1.1) - reach).floor() as i64,
@@ -477,6 +491,7 @@ impl FlakeFrame<'_> {
             r_px,
             r_eff,
             march,
+            tent,
             bbox,
             colour: Vec3::ZERO,
             area_px: 0.0,
@@ -494,6 +509,10 @@ impl FlakeFrame<'_> {
             p.colour = colour;
             p.area_px = (area * r_px * r_px).min(0.95 * PI * r_px * r_px);
             let n = sweep_points(&p);
+            if tent {
+                p.norms = vec![1.0 / n as f32; n];
+                return Some(p);
+            }
             p.norms = (0..n)
                 .map(|m| {
                     let c = sweep_at(&p, m, n);
@@ -572,10 +591,20 @@ impl FlakeFrame<'_> {
         let n = p.norms.len();
         let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
         let mut wsum = 0.0;
-        for (m, norm) in p.norms.iter().enumerate() {
-            let c = sweep_at(p, m, n);
-            let d = ((cx - c.0).powi(2) + (cy - c.1).powi(2)).sqrt();
-            wsum += kernel(d, p.r_eff) * norm;
+        if p.tent {
+            for (m, norm) in p.norms.iter().enumerate() {
+                let c = sweep_at(p, m, n);
+                let (dx, dy) = ((cx - c.0).abs(), (cy - c.1).abs());
+                if dx < 1.0 && dy < 1.0 {
+                    wsum += (1.0 - dx) * (1.0 - dy) * norm;
+                }
+            }
+        } else {
+            for (m, norm) in p.norms.iter().enumerate() {
+                let c = sweep_at(p, m, n);
+                let d = ((cx - c.0).powi(2) + (cy - c.1).powi(2)).sqrt();
+                wsum += kernel(d, p.r_eff) * norm;
+            }
         }
         let a = (p.area_px * wsum).min(0.98);
         (p.colour * a, a)
@@ -752,6 +781,46 @@ mod tests {
         assert!(facing > 3.0 * tilted, "facing {facing} vs 45° {tilted}");
         assert!(tilted > 5.0 * edge_on, "45° {tilted} vs edge-on {edge_on}");
         assert!(edge_on >= 0.0);
+    }
+
+    #[test]
+    fn a_small_flake_adds_the_same_light_sharp_streaked_or_blurred() {
+        // A 3 mm aggregate 2.5 m away (under a pixel wide), sharp and still; streaked by a
+        // fall of 2 m/s over 1/24 s; blurred into a disc by a 2 cm aperture focused at 10 m.
+        let form = FlakeForm {
+            crystal: CrystalForm::Dendrite,
+            crystal_diameter: 1e-3,
+            aggregation: 2.0,
+        };
+        let set = FlakeSet::new(&form, 4, true);
+        let cam = camera(96);
+        let bd = backdrop(96, |_, _| f32::INFINITY);
+        let l = light(Vec3::new(0.3, 0.8, 0.5).normalize());
+        let flake = [FallingFlake {
+            id: 8,
+            position: Vec3::new(0.05, 0.1, -2.5),
+            velocity: Vec3::new(0.3, -2.0, 0.0),
+            diameter: 0.003,
+            age: 1.0,
+        }];
+        let look = |exposure_time: f32, aperture: f32| {
+            let mut f = frame(cam, &flake, &set, l, tumble);
+            f.lens = Lens {
+                exposure_time,
+                aperture,
+                focus: 10.0,
+            };
+            let (img, stats) = f.composite(&bd);
+            assert_eq!((stats.drawn, stats.marched), (1, 0));
+            added(&img, &bd)
+        };
+        let sharp = look(0.0, 0.0);
+        let streaked = look(1.0 / 24.0, 0.0);
+        let blurred = look(0.0, 0.02);
+        assert!(sharp > 0.0);
+        for (what, v) in [("streaked", streaked), ("blurred", blurred)] {
+            assert!((v - sharp).abs() < 0.02 * sharp, "{what} {v} vs sharp {sharp}");
+        }
     }
 
     #[test]
