@@ -74,7 +74,7 @@ pub struct AnimationParams {
     /// In a time-lapse, how many stages of the cover are rendered (1..1000); the frames
     /// between two show the earlier. Default 24 (at most one per frame).
     pub checkpoints: u32,
-    /// Width in pixels of the animated preview `snowfall.png` (APNG), 0 for none
+    /// Width in pixels of the animated preview `snowfall_preview.png` (APNG), 0 for none
     /// (0 or 64..1920). Default 480.
     pub preview_width: u32,
     /// A camera path: keys in time order, linear in between, held before the first and after
