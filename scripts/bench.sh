@@ -88,6 +88,28 @@ print(f\"melt lantern 1 cm 3 h: {m['seconds']:.2f} s (surface {m['surface_second
       f\"energy {m['energy_seconds']:.2f}, conduction {m['conduction_seconds']:.2f}, water {m['water_seconds']:.2f}); \"
       f\"conduction {rate/1e6:.0f} M updates/s, {rate/bound:.2f} of the bandwidth bound ({bound/1e6:.0f} M/s)\")"
 
+# 3c. The snowfall animation (issue 13 targets): 100 000 flakes simulated and drawn over the
+# cached backdrop at 1280x720 in <= 1 s a frame, 20 000 at 640x360 in <= 0.2 s a frame (the
+# hut's heavy snowfall, `count` flakes in its region, 48 frames, the steady frames: simulate
+# + draw, the start apart); the lantern's time-lapse, 24 frames at preview, <= 60 s whole.
+"$bin" run hut --stages accumulate --out "$work/hut" >/dev/null
+for case in "1280 720 100000" "640 360 20000"; do
+  set -- $case
+  "$bin" new hut | python3 scripts/camera_size.py "$1" "$2" |
+    sed -e "s/^rate = 600.0 /count = $3 /" -e 's/^duration = 4.0 /duration = 2.0 /' \
+        -e 's/^preview_width = 480 /preview_width = 0 /' >"$work/hut-$1.toml"
+  "$bin" run "$work/hut-$1.toml" --stages snowfall --snow "$work/hut/snow.npy" --out "$work/sf-$1" >/dev/null
+  python3 -c "
+import json; s=json.load(open('$work/sf-$1/report.json'))['stages']['snowfall']; m=s['simulation']
+n = s['frames_drawn']
+print(f\"snowfall hut $1x$2 count $3: {(s['simulate_seconds'] + s['draw_seconds']) / (n - 1):.3f} s a frame \"
+      f\"(simulate {s['simulate_seconds'] / (n - 1):.3f}, draw {s['draw_seconds'] / n:.3f}; {m['alive_mean']:.0f} alive, \"
+      f\"{s['drawn_mean']:.0f} drawn, {s['marched_mean']:.0f} marched), start {s['start_seconds']:.2f} s, backdrop {s['backdrop_seconds']:.2f} s, \"
+      f\"whole stage {s['seconds']:.2f} s for {n} frames\")"
+done
+t=$(best_of 1 "$bin" run lantern-timelapse --quality preview --out "$work/lapse")
+echo "snowfall lantern-timelapse preview, 24 frames: ${t} s whole command (target <= 60 s)"
+
 # 4. The demo end to end.
 t=$(best_of 1 "$bin" demo --out "$work/demo")
 echo "demo (lantern, final quality, all stages): ${t} s"

@@ -2,7 +2,7 @@
 # Renders the README's pictures (docs/images/*.jpg) from the built-in scenes:
 #   scripts/readme_pictures.sh [python]
 # `python` (default python3) needs Pillow, for the scaling to 800 pixels and the JPEG.
-# Takes about two minutes on 2 cores (1 min 40 s measured); the scenes and the edits are the README's captions.
+# Takes a few minutes on 2 cores; the scenes and the edits are the README's captions.
 set -euo pipefail
 py=${1:-python3}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -32,7 +32,20 @@ trap 'rm -rf "$work"' EXIT
 "$bin" render lantern-sunny --snow "$work/sunny/snow.npy" --out "$work/sunny_before"
 "$bin" run hut-chimney --out "$work/chimney"
 
+# Falling snow (the seed's chapter 5): the hut in heavy snowfall (two of its four seconds, for
+# the README's animation), and the lantern's cover growing under ぼたん雪 (its time-lapse).
+"$bin" new hut |
+    sed -e 's/^duration = 4.0 /duration = 2.0 /' \
+        -e 's/^preview_width = 480 /preview_width = 360 /' >"$work/hut_snowfall.toml"
+"$bin" run "$work/hut_snowfall.toml" --out "$work/hut_snowfall"
+"$bin" new lantern-timelapse |
+    sed -e 's/^# preview_width = 480 /preview_width = 360 /' >"$work/lantern_lapse.toml"
+"$bin" run "$work/lantern_lapse.toml" --out "$work/lantern_lapse"
+
 mkdir -p docs/images
+# The animated previews as the program writes them (APNG).
+cp "$work/hut_snowfall/snowfall_preview.png" docs/images/hut_snowfall.png
+cp "$work/lantern_lapse/snowfall_preview.png" docs/images/lantern_timelapse.png
 "$py" - "$work" <<'EOF'
 import sys
 from PIL import Image
@@ -48,6 +61,8 @@ for src, dst in [
     ("sunny_before/image.png", "lantern_sunny_before"),
     ("sunny/image.png", "lantern_sunny_after"),
     ("chimney/image.png", "hut_chimney"),
+    ("hut_snowfall/frames/snowfall_0024.png", "hut_snowfall"),
+    ("lantern_lapse/frames/snowfall_0023.png", "lantern_snowfall"),
 ]:
     im = Image.open(f"{work}/{src}").convert("RGB")
     im = im.resize((800, round(800 * im.height / im.width)), Image.LANCZOS)

@@ -1,10 +1,15 @@
 //! Animated PNG (APNG) output: a short loop of 8-bit sRGB frames that browsers (and GitHub's
 //! README view) play, while viewers that know only PNG show the first frame.
 //!
-//! Every frame is a full picture (no cropping to the changed region, no blending with the
-//! previous frame): one `fcTL` and one `IDAT` (first frame) or `fdAT` (later frames) chunk
-//! each, filtered row by row with the adaptive filter and deflated at the highest level. The
-//! file is tagged sRGB and written atomically (temporary name, then rename).
+//! Frames are RGBA. The first is the whole picture; each later one holds only the pixels that
+//! differ from what the viewer already shows by more than `tolerance` codes in some channel,
+//! opaque, and leaves the others fully transparent, blended *over* the previous frame (APNG
+//! `blend_op` OVER, `dispose_op` NONE): a still background costs nothing after the first
+//! frame. What the viewer shows is tracked exactly, so a shown pixel is never more than
+//! `tolerance` off its frame (0: lossless). One `fcTL` and one `IDAT` (first frame) or `fdAT`
+//! (later frames) chunk each, filtered row by row with the adaptive filter and deflated at
+//! the highest level. The file is tagged sRGB and written atomically (temporary name, then
+//! rename).
 
 use crate::atomic::write_atomic;
 use std::io;
@@ -81,7 +86,8 @@ pub enum ApngError {
 
 /// Writes `frames` (8-bit sRGB RGB, row-major, top row first, each `width × height × 3`
 /// bytes) as an animated PNG shown at `fps` frames per second, played `loops` times
-/// (0 = forever).
+/// (0 = forever), each later frame keeping what it does not change by more than `tolerance`
+/// codes (see the module documentation; 0 is lossless).
 ///
 /// The inputs are checked before anything is written: at least one frame, a non-empty size,
 /// every frame the right length (the error names the first wrong one), `fps` in (0, 120].
@@ -95,6 +101,7 @@ pub fn write_apng(
     frames: &[Vec<u8>],
     fps: f32,
     loops: u32,
+    tolerance: u8,
 ) -> Result<(), ApngError> {
     let path_buf = || path.to_path_buf();
     if frames.is_empty() {
@@ -133,7 +140,7 @@ pub fn write_apng(
 
     write_atomic(path, |w| {
         let mut enc = png::Encoder::new(w, width, height);
-        enc.set_color(png::ColorType::Rgb);
+        enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         enc.set_compression(png::Compression::High);
@@ -141,9 +148,23 @@ pub fn write_apng(
         enc.set_animated(num_frames, loops).map_err(enc_to_io)?;
         enc.set_frame_delay(delay_num, delay_den)
             .map_err(enc_to_io)?;
+        enc.set_blend_op(png::BlendOp::Over).map_err(enc_to_io)?;
+        enc.set_dispose_op(png::DisposeOp::None).map_err(enc_to_io)?;
         let mut writer = enc.write_header().map_err(enc_to_io)?;
-        for f in frames {
-            writer.write_image_data(f).map_err(enc_to_io)?;
+        // What the viewer shows after each frame.
+        let mut shown: Vec<u8> = frames[0].clone();
+        let mut rgba = vec![0u8; width as usize * height as usize * 4];
+        for (k, f) in frames.iter().enumerate() {
+            for ((px, s), out) in f.chunks(3).zip(shown.chunks_mut(3)).zip(rgba.chunks_mut(4)) {
+                let differs = k == 0 || (0..3).any(|c| px[c].abs_diff(s[c]) > tolerance);
+                if differs {
+                    out.copy_from_slice(&[px[0], px[1], px[2], 255]);
+                    s.copy_from_slice(px);
+                } else {
+                    out.copy_from_slice(&[0, 0, 0, 0]);
+                }
+            }
+            writer.write_image_data(&rgba).map_err(enc_to_io)?;
         }
         writer.finish().map_err(enc_to_io)
     })

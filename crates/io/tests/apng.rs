@@ -35,13 +35,13 @@ fn three_frames_read_back_exactly_with_their_delay_and_loop_count() {
         ("c.png", 0.5, 1, (2, 1)),
     ] {
         let path = dir.join(name);
-        write_apng(&path, w, h, &frames, fps, loops).unwrap();
+        write_apng(&path, w, h, &frames, fps, loops, 0).unwrap();
         let file = std::fs::File::open(&path).unwrap();
         let mut reader = png::Decoder::new(BufReader::new(file)).read_info().unwrap();
         {
             let info = reader.info();
             assert_eq!((info.width, info.height), (w, h));
-            assert_eq!(info.color_type, png::ColorType::Rgb);
+            assert_eq!(info.color_type, png::ColorType::Rgba);
             assert_eq!(info.bit_depth, png::BitDepth::Eight);
             assert!(info.srgb.is_some(), "sRGB chunk");
             let actl = info.animation_control.expect("acTL present");
@@ -51,10 +51,12 @@ fn three_frames_read_back_exactly_with_their_delay_and_loop_count() {
             assert!(info.frame_control.is_some());
         }
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let mut shown = vec![0u8; (w * h * 3) as usize];
         for (k, want) in frames.iter().enumerate() {
             let out = reader.next_frame(&mut buf).unwrap();
             assert_eq!((out.width, out.height), (w, h), "frame {k}");
-            assert_eq!(&buf[..out.buffer_size()], &want[..], "frame {k} pixels");
+            compose(&mut shown, &buf[..out.buffer_size()]);
+            assert_eq!(&shown, want, "frame {k} pixels as shown");
             let fctl = reader.info().frame_control.expect("fcTL");
             assert_eq!(
                 (fctl.width, fctl.height, fctl.x_offset, fctl.y_offset),
@@ -78,6 +80,59 @@ fn three_frames_read_back_exactly_with_their_delay_and_loop_count() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Blends an RGBA frame whose pixels are opaque or fully transparent over what is shown.
+fn compose(shown: &mut [u8], rgba: &[u8]) {
+    for (s, p) in shown.chunks_mut(3).zip(rgba.chunks(4)) {
+        match p[3] {
+            255 => s.copy_from_slice(&p[..3]),
+            0 => {}
+            a => panic!("alpha {a}: pixels are opaque or transparent"),
+        }
+    }
+}
+
+#[test]
+fn a_tolerance_keeps_every_shown_pixel_within_it_and_shrinks_the_file() {
+    let dir = temp_dir("tolerance");
+    let (w, h) = (64u32, 48u32);
+    // A still noisy background with a moving bright square and a faint flicker of ±2 codes.
+    let noise = |i: usize| ((i * 2654435761) >> 7) as u8 & 0x3f;
+    let frames: Vec<Vec<u8>> = (0..6usize)
+        .map(|k| {
+            let mut f = Vec::with_capacity((w * h * 3) as usize);
+            for y in 0..h as usize {
+                for x in 0..w as usize {
+                    let i = y * w as usize + x;
+                    let v = if (x / 8) == k && y < 8 {
+                        250
+                    } else {
+                        100 + noise(i) + ((i + k) % 3) as u8
+                    };
+                    f.extend_from_slice(&[v, v, v / 2]);
+                }
+            }
+            f
+        })
+        .collect();
+    let exact = dir.join("exact.png");
+    let near = dir.join("near.png");
+    write_apng(&exact, w, h, &frames, 12.0, 0, 0).unwrap();
+    write_apng(&near, w, h, &frames, 12.0, 0, 3).unwrap();
+    let size = |p: &PathBuf| std::fs::metadata(p).unwrap().len();
+    assert!(size(&near) < size(&exact), "{} vs {}", size(&near), size(&exact));
+    let file = std::fs::File::open(&near).unwrap();
+    let mut reader = png::Decoder::new(BufReader::new(file)).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let mut shown = vec![0u8; (w * h * 3) as usize];
+    for (k, want) in frames.iter().enumerate() {
+        let out = reader.next_frame(&mut buf).unwrap();
+        compose(&mut shown, &buf[..out.buffer_size()]);
+        let worst = shown.iter().zip(want).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        assert!(worst <= 3, "frame {k}: {worst} codes off");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn bad_inputs_are_refused_with_errors_that_name_the_file_and_frame() {
     let dir = temp_dir("errors");
@@ -87,7 +142,7 @@ fn bad_inputs_are_refused_with_errors_that_name_the_file_and_frame() {
 
     let mut frames = vec![good.clone(), good.clone(), good.clone()];
     frames[2].pop();
-    let e = write_apng(&path, w, h, &frames, 24.0, 0).unwrap_err();
+    let e = write_apng(&path, w, h, &frames, 24.0, 0, 0).unwrap_err();
     assert!(
         matches!(
             e,
@@ -103,29 +158,29 @@ fn bad_inputs_are_refused_with_errors_that_name_the_file_and_frame() {
     let msg = e.to_string();
     assert!(msg.contains("bad.png") && msg.contains("frame 2"), "{msg}");
 
-    let e = write_apng(&path, w, h, &[], 24.0, 0).unwrap_err();
+    let e = write_apng(&path, w, h, &[], 24.0, 0, 0).unwrap_err();
     assert!(matches!(e, ApngError::NoFrames { .. }), "{e:?}");
     assert!(e.to_string().contains("bad.png"));
 
-    let e = write_apng(&path, 0, h, &[Vec::new()], 24.0, 0).unwrap_err();
+    let e = write_apng(&path, 0, h, &[Vec::new()], 24.0, 0, 0).unwrap_err();
     assert!(matches!(e, ApngError::EmptySize { .. }), "{e:?}");
 
     for fps in [0.0f32, -1.0, 120.5, f32::NAN, f32::INFINITY] {
-        let e = write_apng(&path, w, h, std::slice::from_ref(&good), fps, 0).unwrap_err();
+        let e = write_apng(&path, w, h, std::slice::from_ref(&good), fps, 0, 0).unwrap_err();
         assert!(matches!(e, ApngError::Fps { .. }), "{fps}: {e:?}");
         assert!(e.to_string().contains("bad.png"), "{e}");
     }
     assert!(!path.exists(), "nothing written for refused inputs");
 
     // 120 fps is the top of the range, and one frame is an animation too.
-    write_apng(&path, w, h, &[good], 120.0, 0).unwrap();
+    write_apng(&path, w, h, &[good], 120.0, 0, 0).unwrap();
     assert!(path.exists());
 
     // A write that cannot happen names the file and keeps the OS error as its cause.
     let blocked = dir.join("file-not-dir");
     std::fs::write(&blocked, b"x").unwrap();
     let inside = blocked.join("a.png");
-    let e = write_apng(&inside, w, h, &[frame(1, w, h)], 24.0, 0).unwrap_err();
+    let e = write_apng(&inside, w, h, &[frame(1, w, h)], 24.0, 0, 0).unwrap_err();
     assert!(matches!(e, ApngError::Write { .. }), "{e:?}");
     assert!(e.to_string().contains("a.png"), "{e}");
     assert!(std::error::Error::source(&e).is_some());
