@@ -255,7 +255,9 @@ fn scene_text(change: Option<(&str, &str)>, animate: bool) -> String {
                 ("time", "\"2026-02-01T12:00+09:00\""),
             ];
         }
-        entry.1.retain(|(kk, _)| *kk != k && !(k == "count" && *kk == "rate"));
+        entry
+            .1
+            .retain(|(kk, _)| *kk != k && !(k == "count" && *kk == "rate"));
         let k: &'static str = Box::leak(k.to_string().into_boxed_str());
         let v: &'static str = Box::leak(value.to_string().into_boxed_str());
         entry.1.push((k, v));
@@ -307,7 +309,11 @@ fn run_scene(dir: &Path, tag: &str, text_: &str) -> Written {
                 .unwrap_or_default();
             names.push(out.join("snowfall_preview.png"));
             names.retain(|p| {
-                p.exists() && p.file_name().unwrap().to_string_lossy().starts_with("snowfall")
+                p.exists()
+                    && p.file_name()
+                        .unwrap()
+                        .to_string_lossy()
+                        .starts_with("snowfall")
             });
             names.sort();
             names.iter().map(|p| std::fs::read(p).unwrap()).collect()

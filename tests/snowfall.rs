@@ -55,7 +55,14 @@ fn a_frame_is_the_same_file_alone_in_a_range_and_on_any_thread_count() {
     let dir = tempdir();
     let scene = write_scene(dir.path(), SCENE);
     let whole = dir.path().join("whole");
-    let o = run(&["run", &scene, "--out", whole.to_str().unwrap(), "--threads", "2"]);
+    let o = run(&[
+        "run",
+        &scene,
+        "--out",
+        whole.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("frames 0..3 of 4"), "{}", text(&o));
     for name in [
@@ -70,19 +77,45 @@ fn a_frame_is_the_same_file_alone_in_a_range_and_on_any_thread_count() {
     // The depth is (height, width) float32, finite where the ground is in view.
     let depth = std::fs::read(whole.join("snowfall_depth.npy")).unwrap();
     let header = String::from_utf8_lossy(&depth[..128]);
-    assert!(header.contains("'shape': (64, 96)") && header.contains("<f4"), "{header}");
+    assert!(
+        header.contains("'shape': (64, 96)") && header.contains("<f4"),
+        "{header}"
+    );
     // Frame 2 alone on one thread, and within 1..3 on two.
     let alone = dir.path().join("alone");
     let o = run(&[
-        "run", &scene, "--out", alone.to_str().unwrap(), "--frames", "2..2", "--threads", "1",
+        "run",
+        &scene,
+        "--out",
+        alone.to_str().unwrap(),
+        "--frames",
+        "2..2",
+        "--threads",
+        "1",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let ranged = dir.path().join("ranged");
-    let o = run(&["run", &scene, "--out", ranged.to_str().unwrap(), "--frames", "1..3"]);
+    let o = run(&[
+        "run",
+        &scene,
+        "--out",
+        ranged.to_str().unwrap(),
+        "--frames",
+        "1..3",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(frame(&whole, 2) == frame(&alone, 2), "frame 2 alone differs");
-    assert!(frame(&whole, 2) == frame(&ranged, 2), "frame 2 of 1..3 differs");
-    assert!(frame(&whole, 3) == frame(&ranged, 3), "frame 3 of 1..3 differs");
+    assert!(
+        frame(&whole, 2) == frame(&alone, 2),
+        "frame 2 alone differs"
+    );
+    assert!(
+        frame(&whole, 2) == frame(&ranged, 2),
+        "frame 2 of 1..3 differs"
+    );
+    assert!(
+        frame(&whole, 3) == frame(&ranged, 3),
+        "frame 3 of 1..3 differs"
+    );
     assert!(!alone.join("frames").join("snowfall_0001.png").exists());
     // A part of the animation makes no preview.
     assert!(!alone.join("snowfall_preview.png").exists());
@@ -96,24 +129,49 @@ fn the_stage_alone_draws_over_bare_ground_or_a_given_cover() {
     let scene = write_scene(dir.path(), SCENE);
     let bare = dir.path().join("bare");
     let o = run(&[
-        "run", &scene, "--stages", "snowfall", "--out", bare.to_str().unwrap(), "--frames", "0..0",
+        "run",
+        &scene,
+        "--stages",
+        "snowfall",
+        "--out",
+        bare.to_str().unwrap(),
+        "--frames",
+        "0..0",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("bare ground"), "{}", text(&o));
     assert!(!bare.join("snow.npy").exists());
     // With the cover of a full run.
     let full = dir.path().join("full");
-    let o = run(&["run", &scene, "--out", full.to_str().unwrap(), "--frames", "0..0"]);
+    let o = run(&[
+        "run",
+        &scene,
+        "--out",
+        full.to_str().unwrap(),
+        "--frames",
+        "0..0",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let covered = dir.path().join("covered");
     let snow = full.join("snow.npy");
     let o = run(&[
-        "run", &scene, "--stages", "snowfall", "--snow", snow.to_str().unwrap(), "--out",
-        covered.to_str().unwrap(), "--frames", "0..0",
+        "run",
+        &scene,
+        "--stages",
+        "snowfall",
+        "--snow",
+        snow.to_str().unwrap(),
+        "--out",
+        covered.to_str().unwrap(),
+        "--frames",
+        "0..0",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!text(&o).contains("bare ground"), "{}", text(&o));
-    assert!(frame(&covered, 0) == frame(&full, 0), "the given cover draws as the run's own");
+    assert!(
+        frame(&covered, 0) == frame(&full, 0),
+        "the given cover draws as the run's own"
+    );
     assert!(frame(&bare, 0) != frame(&full, 0));
 }
 
@@ -127,18 +185,35 @@ fn bad_frame_ranges_and_a_time_lapse_without_its_snowfall_are_refused() {
         ("0..9", "the animation has 4 frames, 0..3"),
         ("a..b", "expected A..B"),
     ] {
-        let o = run(&["run", &scene, "--out", out.to_str().unwrap(), "--frames", frames]);
+        let o = run(&[
+            "run",
+            &scene,
+            "--out",
+            out.to_str().unwrap(),
+            "--frames",
+            frames,
+        ]);
         assert_eq!(o.status.code(), Some(2), "{frames}: {}", text(&o));
         assert!(text(&o).contains(says), "{frames}: {}", text(&o));
     }
     let lapse = SCENE.replace("preview_width = 64", "preview_width = 64\ntimelapse = true");
     let scene = write_scene(dir.path(), &lapse);
     let o = run(&[
-        "run", &scene, "--stages", "snowfall", "--snow", "snow.npy", "--out",
+        "run",
+        &scene,
+        "--stages",
+        "snowfall",
+        "--snow",
+        "snow.npy",
+        "--out",
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("timelapse grows the cover"), "{}", text(&o));
+    assert!(
+        text(&o).contains("timelapse grows the cover"),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]
@@ -161,7 +236,10 @@ fn a_time_lapse_grows_the_cover_under_the_falling_snow() {
     };
     let (first, last) = (mean(0), mean(3));
     assert!(last > first + 20.0, "ground {first:.1} → {last:.1}");
-    assert!(!out.join("snowfall_preview.png").exists(), "preview_width = 0 makes none");
+    assert!(
+        !out.join("snowfall_preview.png").exists(),
+        "preview_width = 0 makes none"
+    );
 }
 
 #[test]
@@ -175,7 +253,11 @@ fn video_without_ffmpeg_says_so_and_keeps_the_frames() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("ffmpeg is not on the PATH"), "{}", text(&o));
+    assert!(
+        text(&o).contains("ffmpeg is not on the PATH"),
+        "{}",
+        text(&o)
+    );
     assert!(!out.join("snowfall.mp4").exists());
     assert!(out.join("frames").join("snowfall_0003.png").exists());
 }

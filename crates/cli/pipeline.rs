@@ -395,8 +395,8 @@ impl Run<'_> {
         };
         let fig = crate::snowfall::animate(&ctx)?;
         let seconds = t0.elapsed().as_secs_f64();
-        let per_frame = (fig.start_seconds + fig.simulate_seconds + fig.draw_seconds)
-            / fig.frames_drawn as f64;
+        let per_frame =
+            (fig.start_seconds + fig.simulate_seconds + fig.draw_seconds) / fig.frames_drawn as f64;
         self.summary.stage(
             stage,
             seconds,

@@ -27,6 +27,10 @@ use snowscape_snowfall::{CoverMask, Snowfall};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Codes of 255 by which the animated preview may leave a pixel as the frame before showed
+/// it (see `snowscape_io::apng`): the faint shimmer of far flakes costs no bytes.
+const PREVIEW_TOLERANCE: u8 = 3;
+
 /// Frames of the animation to draw, inclusive and 0-based (`--frames A..B`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FrameRange {
@@ -42,9 +46,9 @@ impl std::str::FromStr for FrameRange {
     /// `A..B` (inclusive) or a single frame `N`.
     fn from_str(s: &str) -> Result<Self, String> {
         let num = |t: &str| {
-            t.trim()
-                .parse::<u32>()
-                .map_err(|_| format!("expected A..B with whole frame numbers (e.g. 0..95), found '{s}'"))
+            t.trim().parse::<u32>().map_err(|_| {
+                format!("expected A..B with whole frame numbers (e.g. 0..95), found '{s}'")
+            })
         };
         let (first, last) = match s.split_once("..") {
             Some((a, b)) => (num(a)?, num(b.trim_start_matches('='))?),
@@ -54,7 +58,9 @@ impl std::str::FromStr for FrameRange {
             }
         };
         if last < first {
-            return Err(format!("the last frame {last} comes before the first {first}"));
+            return Err(format!(
+                "the last frame {last} comes before the first {first}"
+            ));
         }
         Ok(FrameRange { first, last })
     }
@@ -109,7 +115,10 @@ pub struct Figures {
     pub backdrops: u32,
     /// Seconds rendering backdrops.
     pub backdrop_seconds: f64,
-    /// Seconds simulating flakes (the pre-roll's included).
+    /// Seconds simulating the flakes up to the first frame drawn (the region's fill, the
+    /// spin-up, and for a later first frame the flakes' lives before it).
+    pub start_seconds: f64,
+    /// Seconds simulating flakes from frame to frame after the first.
     pub simulate_seconds: f64,
     /// Seconds drawing and compositing flakes.
     pub draw_seconds: f64,
@@ -163,7 +172,7 @@ fn outside_depth(scene: &Scene, solid: &SolidGrid, snow: &Grid3<f32>) -> f32 {
 }
 
 /// The flakes' region for the scene's camera (or camera path) up to `far`.
-fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_core::Aabb {
+fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_snowfall::FlakeRegion {
     let cameras: Vec<Camera> = if anim.camera.is_empty() {
         vec![scene.camera]
     } else {
@@ -173,7 +182,22 @@ fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_core::Aabb {
             .collect()
     };
     let b = scene.domain.bounds();
-    snowscape_snowfall::flake_region(&cameras, anim.far, b.min.y - 1.0, b.max.y)
+    // The floor: the lowest ground under the region (over a first region floored well below
+    // the domain), so no air under the ground is filled with flakes.
+    let first = snowscape_snowfall::flake_region(&cameras, anim.far, b.min.y - 50.0, b.max.y);
+    let mut floor = f32::INFINITY;
+    for i in 0..=8 {
+        for k in 0..=8 {
+            let p = first.sample_top(i as f32 / 8.0, k as f32 / 8.0);
+            floor = floor.min(scene.ground.height_at(p.x, p.z));
+        }
+    }
+    let floor = if floor.is_finite() {
+        floor.min(b.min.y)
+    } else {
+        b.min.y - 1.0
+    };
+    snowscape_snowfall::flake_region(&cameras, anim.far, floor - 0.05, b.max.y)
 }
 
 /// Peak memory of the stage: the flakes and wind frames, a backdrop render, the frame's
@@ -238,8 +262,13 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
     let mut mask = CoverMask::new(scene.domain, move |x, z| ground.height_at(x, z));
     let cover_of: Box<dyn Fn(u32) -> usize> = match &ctx.covers {
         Covers::Fixed(snow) => {
-            mask.push_stage(-1.0e9, ctx.solid, snow, outside_depth(scene, ctx.solid, snow))
-                .map_err(CliError::stage(Stage::Snowfall))?;
+            mask.push_stage(
+                -1.0e9,
+                ctx.solid,
+                snow,
+                outside_depth(scene, ctx.solid, snow),
+            )
+            .map_err(CliError::stage(Stage::Snowfall))?;
             Box::new(|_| 0)
         }
         Covers::Growing(covers) => {
@@ -288,7 +317,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
 
     let t0 = Instant::now();
     let mut run = sim.run(range.first, &mask);
-    t_sim += t0.elapsed().as_secs_f64();
+    let t_start = t0.elapsed().as_secs_f64();
     for f in range.first..=range.last {
         if f > range.first {
             let t0 = Instant::now();
@@ -358,8 +387,16 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
 
     let preview_name = if preview_w > 0 && !preview.is_empty() {
         let path = ctx.out.join("snowfall_preview.png");
-        snowscape_io::apng::write_apng(&path, preview_size.0, preview_size.1, &preview, fps, 0)
-            .map_err(|e| CliError::input(e.to_string()))?;
+        snowscape_io::apng::write_apng(
+            &path,
+            preview_size.0,
+            preview_size.1,
+            &preview,
+            fps,
+            0,
+            PREVIEW_TOLERANCE,
+        )
+        .map_err(|e| CliError::input(e.to_string()))?;
         Some(path.display().to_string())
     } else {
         None
@@ -375,6 +412,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         frame_count: n_frames,
         backdrops,
         backdrop_seconds: t_backdrop,
+        start_seconds: t_start,
         simulate_seconds: t_sim,
         draw_seconds: t_draw,
         write_seconds: t_write,
@@ -427,22 +465,13 @@ fn write_backdrop(out: &Path, b: &Backdrop) -> Result<(), CliError> {
     snowscape_io::image::write_exr_rgb32f(&path, img.width, img.height, &img.rgb)
         .map_err(CliError::write(&path))?;
     let path = out.join("snowfall_depth.npy");
-    snowscape_io::npy::write_array_f32(
-        &path,
-        &[img.height as usize, img.width as usize],
-        &b.depth,
-    )
-    .map_err(CliError::write(&path))
+    snowscape_io::npy::write_array_f32(&path, &[img.height as usize, img.width as usize], &b.depth)
+        .map_err(CliError::write(&path))
 }
 
 /// `snowfall.mp4` from every frame in `frames_dir` with `ffmpeg` (H.264, yuv420p, so players
 /// and browsers open it), or the reason there is none.
-fn make_video(
-    out: &Path,
-    frames_dir: &Path,
-    n_frames: u32,
-    fps: f32,
-) -> Result<String, CliError> {
+fn make_video(out: &Path, frames_dir: &Path, n_frames: u32, fps: f32) -> Result<String, CliError> {
     let missing: Vec<u32> = (0..n_frames)
         .filter(|&f| !frames_dir.join(frame_name(f, n_frames)).exists())
         .collect();
@@ -466,8 +495,16 @@ fn make_video(
         .arg("-i")
         .arg(&pattern)
         .args([
-            "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "18", "-movflags", "+faststart",
-            "-f", "mp4",
+            "-c:v",
+            "libx264",
+            "-pix_fmt",
+            "yuv420p",
+            "-crf",
+            "18",
+            "-movflags",
+            "+faststart",
+            "-f",
+            "mp4",
         ])
         .arg(&tmp)
         .status();

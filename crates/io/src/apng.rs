@@ -149,7 +149,8 @@ pub fn write_apng(
         enc.set_frame_delay(delay_num, delay_den)
             .map_err(enc_to_io)?;
         enc.set_blend_op(png::BlendOp::Over).map_err(enc_to_io)?;
-        enc.set_dispose_op(png::DisposeOp::None).map_err(enc_to_io)?;
+        enc.set_dispose_op(png::DisposeOp::None)
+            .map_err(enc_to_io)?;
         let mut writer = enc.write_header().map_err(enc_to_io)?;
         // What the viewer shows after each frame.
         let mut shown: Vec<u8> = frames[0].clone();

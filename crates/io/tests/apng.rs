@@ -119,7 +119,12 @@ fn a_tolerance_keeps_every_shown_pixel_within_it_and_shrinks_the_file() {
     write_apng(&exact, w, h, &frames, 12.0, 0, 0).unwrap();
     write_apng(&near, w, h, &frames, 12.0, 0, 3).unwrap();
     let size = |p: &PathBuf| std::fs::metadata(p).unwrap().len();
-    assert!(size(&near) < size(&exact), "{} vs {}", size(&near), size(&exact));
+    assert!(
+        size(&near) < size(&exact),
+        "{} vs {}",
+        size(&near),
+        size(&exact)
+    );
     let file = std::fs::File::open(&near).unwrap();
     let mut reader = png::Decoder::new(BufReader::new(file)).read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size().unwrap()];
@@ -127,7 +132,12 @@ fn a_tolerance_keeps_every_shown_pixel_within_it_and_shrinks_the_file() {
     for (k, want) in frames.iter().enumerate() {
         let out = reader.next_frame(&mut buf).unwrap();
         compose(&mut shown, &buf[..out.buffer_size()]);
-        let worst = shown.iter().zip(want).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        let worst = shown
+            .iter()
+            .zip(want)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
         assert!(worst <= 3, "frame {k}: {worst} codes off");
     }
     std::fs::remove_dir_all(&dir).unwrap();

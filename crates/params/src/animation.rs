@@ -110,7 +110,10 @@ impl AnimationParams {
         if !(self.duration > 0.0 && self.duration <= 600.0) {
             c.fail(
                 "duration",
-                format!("a number of seconds in 0 < duration <= 600, found {}", self.duration),
+                format!(
+                    "a number of seconds in 0 < duration <= 600, found {}",
+                    self.duration
+                ),
             );
         }
         c.range("fps", self.fps as f64, 1.0, 120.0);
@@ -138,8 +141,7 @@ impl AnimationParams {
             let mut last = f32::NEG_INFINITY;
             for (n, k) in self.camera.iter().enumerate() {
                 c.within(n, |c| {
-                    if !(k.time.is_finite() && k.time >= 0.0 && k.time <= self.duration.max(0.0))
-                    {
+                    if !(k.time.is_finite() && k.time >= 0.0 && k.time <= self.duration.max(0.0)) {
                         c.fail(
                             "time",
                             format!(
@@ -194,10 +196,7 @@ impl AnimationParams {
             let (a, b) = (w[0], w[1]);
             if t <= b.time {
                 let s = ((t - a.time) / (b.time - a.time)).clamp(0.0, 1.0);
-                return Some((
-                    a.position.lerp(b.position, s),
-                    a.look_at.lerp(b.look_at, s),
-                ));
+                return Some((a.position.lerp(b.position, s), a.look_at.lerp(b.look_at, s)));
             }
         }
         let last = keys[keys.len() - 1];

@@ -103,7 +103,11 @@ impl FlakeShape {
             let (center, normal) = if c == 0 {
                 // A single crystal lies in the flake's own x–y plane (the tumbling frame
                 // decides how it falls); the first crystal of an aggregate anywhere.
-                let n = if n_c == 1 { Vec3::Z } else { unit(next(), next()) };
+                let n = if n_c == 1 {
+                    Vec3::Z
+                } else {
+                    unit(next(), next())
+                };
                 (Vec3::ZERO, n)
             } else {
                 let j = ((next() * c as f32) as usize).min(c - 1);
@@ -345,9 +349,9 @@ pub const TAU_CROSSING: f32 = 1.5;
 /// orientation, see [`crate::flakes`]), so that crossing one crystal straight through has
 /// optical depth [`TAU_CROSSING`]: τ / the crystals' area-weighted mean thickness.
 pub fn crossing_sigma(crystals: &[CrystalSummary]) -> f32 {
-    let (a, at) = crystals
-        .iter()
-        .fold((0.0, 0.0), |(a, at), c| (a + c.area, at + c.area * c.thickness));
+    let (a, at) = crystals.iter().fold((0.0, 0.0), |(a, at), c| {
+        (a + c.area, at + c.area * c.thickness)
+    });
     if at > 0.0 { TAU_CROSSING * a / at } else { 0.0 }
 }
 
@@ -612,17 +616,31 @@ mod tests {
         let shape = FlakeShape::new(&form(CrystalForm::Dendrite, 4.0), 1, 0);
         let full = FullTexture::new(&shape);
         let compact = CompactTexture::new(&shape);
-        assert!(full.bytes() >= 7 * compact.bytes(), "{} vs {}", full.bytes(), compact.bytes());
+        assert!(
+            full.bytes() >= 7 * compact.bytes(),
+            "{} vs {}",
+            full.bytes(),
+            compact.bytes()
+        );
         let ice_full: f32 = full.texels.iter().map(|t| t[0]).sum();
         let ice_compact: f32 = compact.fraction.iter().map(|&f| f as f32 / 255.0).sum();
         assert!(ice_full > 20.0, "a flake of ice: {ice_full} texels");
         assert!((ice_full - ice_compact).abs() < 0.01 * ice_full);
         // The ridges tilt the full normals a few degrees off their crystal's.
         let mut max_angle = 0.0f32;
-        for ((t, &c), &f) in full.texels.iter().zip(&compact.crystal).zip(&compact.fraction) {
+        for ((t, &c), &f) in full
+            .texels
+            .iter()
+            .zip(&compact.crystal)
+            .zip(&compact.fraction)
+        {
             if f > 0 {
                 let o = Vec3::new(t[1], t[2], t[3]);
-                let a = o.dot(compact.crystals[c as usize].orientation).abs().min(1.0).acos();
+                let a = o
+                    .dot(compact.crystals[c as usize].orientation)
+                    .abs()
+                    .min(1.0)
+                    .acos();
                 max_angle = max_angle.max(a);
             }
         }

@@ -263,7 +263,11 @@ pub fn snowfall_haze(
         }
     }
     let mean_area = area / count.max(1) as f32;
-    let airlight = if area > 0.0 { colour / area } else { Vec3::ZERO };
+    let airlight = if area > 0.0 {
+        colour / area
+    } else {
+        Vec3::ZERO
+    };
     Haze::from_flakes(n, mean_area * 0.25 * mean_d2, start, airlight)
 }
 
@@ -394,8 +398,14 @@ impl FlakeFrame<'_> {
         let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tx * ty];
         for &i in &order {
             let (x0, y0, x1, y1) = prepared[i as usize].bbox;
-            let (a0, a1) = ((x0.max(0) as usize) / TILE, ((x1.max(0) as usize) / TILE).min(tx - 1));
-            let (b0, b1) = ((y0.max(0) as usize) / TILE, ((y1.max(0) as usize) / TILE).min(ty - 1));
+            let (a0, a1) = (
+                (x0.max(0) as usize) / TILE,
+                ((x1.max(0) as usize) / TILE).min(tx - 1),
+            );
+            let (b0, b1) = (
+                (y0.max(0) as usize) / TILE,
+                ((y1.max(0) as usize) / TILE).min(ty - 1),
+            );
             for b in b0..=b1 {
                 for a in a0..=a1 {
                     bins[b * tx + a].push(i);
@@ -518,16 +528,27 @@ impl FlakeFrame<'_> {
                     let c = sweep_at(&p, m, n);
                     let r = p.r_eff;
                     let mut sum = 0.0;
-                    let (xa, xb) = ((c.0 - r - 1.0).floor() as i64, (c.0 + r + 1.0).ceil() as i64);
-                    let (ya, yb) = ((c.1 - r - 1.0).floor() as i64, (c.1 + r + 1.0).ceil() as i64);
+                    let (xa, xb) = (
+                        (c.0 - r - 1.0).floor() as i64,
+                        (c.0 + r + 1.0).ceil() as i64,
+                    );
+                    let (ya, yb) = (
+                        (c.1 - r - 1.0).floor() as i64,
+                        (c.1 + r + 1.0).ceil() as i64,
+                    );
                     for y in ya..=yb {
                         for x in xa..=xb {
-                            let d = ((x as f32 + 0.5 - c.0).powi(2) + (y as f32 + 0.5 - c.1).powi(2))
-                                .sqrt();
+                            let d = ((x as f32 + 0.5 - c.0).powi(2)
+                                + (y as f32 + 0.5 - c.1).powi(2))
+                            .sqrt();
                             sum += kernel(d, r);
                         }
                     }
-                    if sum > 0.0 { 1.0 / (sum * n as f32) } else { 0.0 }
+                    if sum > 0.0 {
+                        1.0 / (sum * n as f32)
+                    } else {
+                        0.0
+                    }
                 })
                 .collect();
         }
@@ -561,7 +582,10 @@ impl FlakeFrame<'_> {
         }
         for &fi in list {
             let p = &prepared[fi as usize];
-            let (bx0, by0) = (p.bbox.0.max(x0 as i64) as usize, p.bbox.1.max(y0 as i64) as usize);
+            let (bx0, by0) = (
+                p.bbox.0.max(x0 as i64) as usize,
+                p.bbox.1.max(y0 as i64) as usize,
+            );
             let (bx1, by1) = (
                 (p.bbox.2 + 1).min(x1 as i64).max(0) as usize,
                 (p.bbox.3 + 1).min(y1 as i64).max(0) as usize,
@@ -624,8 +648,7 @@ impl FlakeFrame<'_> {
         let d_loc = inv * d / p.radius;
         let v_loc = -(inv * d);
         let ambient = light.ambient * light.k_d;
-        let jitter =
-            rng::hash01(p.id, "flake-shutter", (y as u64) << 32 | x as u64) as f32;
+        let jitter = rng::hash01(p.id, "flake-shutter", (y as u64) << 32 | x as u64) as f32;
         let (mut colour, mut opacity) = (Vec3::ZERO, 0.0f32);
         for s in 0..n_t {
             let t = ((s as f32 + jitter) / n_t as f32 - 0.5) * self.lens.exposure_time;
@@ -643,8 +666,8 @@ impl FlakeFrame<'_> {
             // Texture coordinates along the ray: a + d_loc t.
             let a = inv * (cam.eye - c) / p.radius;
             let chord = (t1 - t0) / p.radius;
-            let steps = ((chord * 0.5 * crate::flake_texture::TEXELS as f32).ceil() as usize)
-                .clamp(4, 48);
+            let steps =
+                ((chord * 0.5 * crate::flake_texture::TEXELS as f32).ceil() as usize).clamp(4, 48);
             let ds = chord / steps as f32;
             let (mut trans, mut l) = (1.0f32, Vec3::ZERO);
             for k in 0..steps {
@@ -819,7 +842,10 @@ mod tests {
         let blurred = look(0.0, 0.02);
         assert!(sharp > 0.0);
         for (what, v) in [("streaked", streaked), ("blurred", blurred)] {
-            assert!((v - sharp).abs() < 0.02 * sharp, "{what} {v} vs sharp {sharp}");
+            assert!(
+                (v - sharp).abs() < 0.02 * sharp,
+                "{what} {v} vs sharp {sharp}"
+            );
         }
     }
 
@@ -930,7 +956,11 @@ mod tests {
         let l = light(Vec3::new(0.0, 1.0, 1.0).normalize());
         let mut f = frame(cam, &flakes, &set, l, tumble);
         f.lens.exposure_time = 1.0 / 48.0;
-        let far: Vec<FallingFlake> = flakes.iter().copied().filter(|f| f.position.z < -2.0).collect();
+        let far: Vec<FallingFlake> = flakes
+            .iter()
+            .copied()
+            .filter(|f| f.position.z < -2.0)
+            .collect();
         let only_far = FlakeFrame {
             flakes: &far,
             ..frame(cam, &far, &set, l, tumble)
@@ -946,7 +976,10 @@ mod tests {
                 right += d;
             }
         }
-        assert!(right > 0.1, "the far flakes show where nothing hides them: {right}");
+        assert!(
+            right > 0.1,
+            "the far flakes show where nothing hides them: {right}"
+        );
         let (all, _) = f.composite(&bd);
         let left: f32 = all
             .rgb
@@ -958,7 +991,10 @@ mod tests {
             .sum();
         assert!(left > 0.1, "near flakes draw over the wall: {left}");
         // Any thread count, the same picture.
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         let (single, _) = one.install(|| f.composite(&bd));
         let bits = |i: &LinearImage| -> Vec<u32> {
             i.rgb.iter().flat_map(|p| p.map(f32::to_bits)).collect()

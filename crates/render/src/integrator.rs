@@ -139,7 +139,9 @@ impl Integrator<'_> {
 
     /// The radiance of what a camera ray hit (or of the sky).
     fn shade(&self, ray: &Ray, hit: Option<SurfaceHit>) -> Sample {
-        let depth = hit.as_ref().map_or(f32::INFINITY, |h| h.t * ray.dir.length());
+        let depth = hit
+            .as_ref()
+            .map_or(f32::INFINITY, |h| h.t * ray.dir.length());
         Sample {
             depth,
             ..self.shade_hit(ray, hit)

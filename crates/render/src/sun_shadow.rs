@@ -42,15 +42,31 @@ impl SunShadow {
         hit: impl Fn(&Ray) -> Option<f32> + Sync,
     ) -> Self {
         let to_sun = to_sun.normalize();
-        let a = if to_sun.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
+        let a = if to_sun.y.abs() < 0.9 {
+            Vec3::Y
+        } else {
+            Vec3::X
+        };
         let e1 = to_sun.cross(a).normalize();
         let e2 = to_sun.cross(e1);
         // The box's corners across the light and along it.
         let corners = (0..8).map(|c| {
             Vec3::new(
-                if c & 1 == 0 { casters.min.x } else { casters.max.x },
-                if c & 2 == 0 { casters.min.y } else { casters.max.y },
-                if c & 4 == 0 { casters.min.z } else { casters.max.z },
+                if c & 1 == 0 {
+                    casters.min.x
+                } else {
+                    casters.max.x
+                },
+                if c & 2 == 0 {
+                    casters.min.y
+                } else {
+                    casters.max.y
+                },
+                if c & 4 == 0 {
+                    casters.min.z
+                } else {
+                    casters.max.z
+                },
             )
         });
         let (mut lo, mut hi, mut far) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN), f32::MIN);

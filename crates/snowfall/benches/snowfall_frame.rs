@@ -48,11 +48,12 @@ fn bench(c: &mut Criterion) {
     let second = t.elapsed().as_secs_f64();
     let r = run.report();
     println!(
-        "snowfall frame: region {:?} .. {:?}, {} flakes alive ({:.0} expected), wind {} frames \
-         ({:.1} s, built with the sim in {built:.2} s), pre-roll {:.1} s simulated in {pre:.2} s, \
-         24 frames in {second:.3} s = {:.1} ms per frame",
-        region.min,
-        region.max,
+        "snowfall frame: region {:?} .. {:?} (yaw {:.1}°), {} flakes alive ({:.0} expected), \
+         wind {} frames ({:.1} s, built with the sim in {built:.2} s), pre-roll {:.1} s \
+         simulated in {pre:.2} s, 24 frames in {second:.3} s = {:.1} ms per frame",
+        region.bounds().min,
+        region.bounds().max,
+        region.yaw_degrees(),
         run.flakes().len(),
         sim.flakes_in_region(),
         r.wind_frames,

@@ -97,7 +97,15 @@ pub fn accumulate_with_snapshots(
     progress: &dyn Progress,
     snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
 ) -> Result<Accumulation, SnowfallError> {
-    accumulate_from_with(solid, params, seed, Source::Sky, progress, fractions, snapshot)
+    accumulate_from_with(
+        solid,
+        params,
+        seed,
+        Source::Sky,
+        progress,
+        fractions,
+        snapshot,
+    )
 }
 
 /// Accumulates snow from `source` on `solid`.

@@ -11,7 +11,9 @@
 //! the Ornstein–Uhlenbeck process's stationary distribution (N(0, σ²) per component). It
 //! moves by [`Flake::step_by`] (implicit drag, exact OU flutter), the wind read at the
 //! step's predicted midpoint (as the accumulation's flights do, second order in Δt). Its
-//! horizontal position wraps within the region's x and z extent, so no wind empties the box.
+//! horizontal position wraps within the region's two horizontal sides (those of the box's
+//! own frame, turned to the view: [`FlakeRegion::wrap`]), so no wind empties the box; the
+//! flakes, the wind and the cover stay in world coordinates.
 //! It disappears where its step enters the cover ([`CoverMask::stop`]), below the region, or
 //! when older than the maximum age.
 //!
@@ -48,13 +50,14 @@ use crate::cover_mask::{CoverMask, CoverView, Stop};
 use crate::error::SnowfallError;
 use crate::flake::{Flake, FlutterStep, normals3};
 use crate::habit::{FlakeType, Habit};
+use crate::region::FlakeRegion;
 use glam::Vec3;
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::Serialize;
 use snowscape_core::rng::{self, Rng};
 use snowscape_core::{
-    Aabb, Checker, CrystalForm, FallingFlake, FlakeForm, GridSpec, MemoryEstimate, SolidGrid,
+    Checker, CrystalForm, FallingFlake, FlakeForm, GridSpec, MemoryEstimate, SolidGrid,
 };
 use snowscape_params::{AnimationParams, SnowfallParams};
 
@@ -105,17 +108,13 @@ struct Plan {
 impl Plan {
     /// The plan for flakes like `base` (the cloud's), the animation `anim`, flakes arriving
     /// at `rate` per m² per second unless `anim.count` fixes their number, in `region`.
-    fn new(base: &FlakeType, anim: &AnimationParams, rate: f64, region: &Aabb) -> Plan {
+    fn new(base: &FlakeType, anim: &AnimationParams, rate: f64, region: &FlakeRegion) -> Plan {
         let fps = anim.fps;
         let n_sub = ((1.0 / fps as f64) / MAX_STEP as f64 - 1e-9)
             .ceil()
             .max(1.0) as u32;
         let dt = 1.0 / (fps as f64 * n_sub as f64);
-        let size = region.size();
-        let (area, volume) = (
-            size.x as f64 * size.z as f64,
-            size.as_dvec3().element_product(),
-        );
+        let (area, volume) = (region.top_area(), region.volume());
         // Size moments over the truncated normal z of ln D = ln D₀ + σ z (Simpson's rule).
         let sigma = anim.size_spread as f64;
         let (mut w_sum, mut inv_v, mut d_v, mut d2_v) = (0.0, 0.0, 0.0, 0.0);
@@ -147,7 +146,7 @@ impl Plan {
             }
             None => (rate, rate * inv_v),
         };
-        let max_age = MAX_AGE_FACTOR * size.y / v_min;
+        let max_age = MAX_AGE_FACTOR * region.height() / v_min;
         let age_frames = (max_age as f64 * fps as f64).ceil().max(1.0) as u64;
         let pre_frames = (SPIN_UP * fps as f64).ceil().max(1.0) as u64;
         Plan {
@@ -225,7 +224,7 @@ enum Fate {
 #[derive(Debug)]
 pub struct Snowfall {
     plan: Plan,
-    region: Aabb,
+    region: FlakeRegion,
     base: FlakeType,
     size_spread: f64,
     wind: AnimationWind,
@@ -268,10 +267,14 @@ pub struct AnimationReport {
     pub slowest_terminal_speed_m_s: f32,
     /// Crystal habit.
     pub crystal_habit: Habit,
-    /// The region's corners, m.
+    /// The corners of the region's world bounds (the axis-aligned box around the turned
+    /// one), m.
     pub region_min: [f32; 3],
     /// See `region_min`.
     pub region_max: [f32; 3],
+    /// The region's turn about the vertical axis, degrees: its first horizontal side runs
+    /// along (cos yaw, 0, sin yaw), the cameras' mean horizontal view direction.
+    pub region_yaw_deg: f32,
     /// Flakes born in this run.
     pub flakes_born: u64,
     /// Mean flakes alive over the frames reported.
@@ -303,7 +306,8 @@ pub struct AnimationReport {
 
 impl Snowfall {
     /// The animation `anim` of the weather `params` over `solid`'s domain, flakes in
-    /// `region` (see [`crate::flake_region`]), randomness from `seed`.
+    /// `region` (see [`crate::flake_region`]; an axis-aligned box converts with
+    /// [`FlakeRegion::from`]), randomness from `seed`.
     ///
     /// `params` may still carry its preset (applied here with [`SnowfallParams::effective`]);
     /// without `anim.rate` or `anim.count` the rate is the preset's
@@ -313,9 +317,10 @@ impl Snowfall {
         solid: &SolidGrid,
         params: &SnowfallParams,
         anim: &AnimationParams,
-        region: Aabb,
+        region: impl Into<FlakeRegion>,
         seed: u64,
     ) -> Result<Self, SnowfallError> {
+        let region = region.into();
         check(solid, params, anim, &region)?;
         let p = params.effective();
         let base = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
@@ -372,7 +377,7 @@ impl Snowfall {
     }
 
     /// The region the flakes live in.
-    pub fn region(&self) -> Aabb {
+    pub fn region(&self) -> FlakeRegion {
         self.region
     }
 
@@ -479,7 +484,7 @@ impl Snowfall {
         let mut r = rng::stream(self.seed, "snowfall-births", s);
         let n = poisson(&mut r, self.plan.births_per_step);
         let t = self.plan.time(s);
-        let (b, size) = (self.region, self.region.size());
+        let region = &self.region;
         for i in 0..n {
             let id = s << 32 | i;
             let mut fr = rng::stream(self.seed, "snowfall-flake", id);
@@ -487,11 +492,8 @@ impl Snowfall {
             let ft = sized(&self.base, self.size_spread, z);
             // At the top, at a random depth within one step's fall (no sheets of births).
             let (u, v, w) = (fr.random::<f32>(), fr.random::<f32>(), fr.random::<f32>());
-            let x = Vec3::new(
-                b.min.x + u * size.x,
-                b.max.y - w * ft.terminal_speed * self.plan.dt as f32,
-                b.min.z + v * size.z,
-            );
+            let mut x = region.sample_top(u, v);
+            x.y -= w * ft.terminal_speed * self.plan.dt as f32;
             // Flutter from its stationary distribution, N(0, σ²) per component.
             let a0 = ft.flutter_sigma * normals3(fr.random(), fr.random());
             let f = Flake::at_rest_in(x, self.wind.velocity(x, t), &ft, a0);
@@ -514,7 +516,7 @@ impl Snowfall {
         let mut r = rng::stream(self.seed, "snowfall-fill", 0);
         let n = poisson(&mut r, self.plan.expected());
         let t = self.plan.time(0);
-        let (b, size) = (self.region, self.region.size());
+        let region = &self.region;
         for i in 0..n {
             let id = 1 << 63 | i;
             let mut fr = rng::stream(self.seed, "snowfall-flake", id);
@@ -526,7 +528,7 @@ impl Snowfall {
                 }
             };
             let (u, v, w) = (fr.random::<f32>(), fr.random::<f32>(), fr.random::<f32>());
-            let x = b.min + Vec3::new(u, w, v) * size;
+            let x = region.sample_volume(u, v, w);
             let a0 = ft.flutter_sigma * normals3(fr.random(), fr.random());
             let f = Flake::at_rest_in(x, self.wind.velocity(x, t), &ft, a0);
             out.push(Live {
@@ -558,7 +560,7 @@ impl Snowfall {
             Fate::Lost
         } else if let Some(stop) = mask.stop(view, a, b) {
             Fate::Hit(stop)
-        } else if b.y < self.region.min.y {
+        } else if b.y < self.region.bottom() {
             Fate::FellOut
         } else if s + 1 - fl.born > self.plan.max_age_steps {
             Fate::Expired
@@ -566,21 +568,13 @@ impl Snowfall {
             Fate::Alive
         };
         // Round the region's sides (no wind empties it).
-        let r = &self.region;
-        let wrap = |x: f32, lo: f32, hi: f32| {
-            if x >= lo && x < hi {
-                x
-            } else {
-                lo + (x - lo).rem_euclid(hi - lo)
-            }
-        };
-        fl.f.x.x = wrap(b.x, r.min.x, r.max.x);
-        fl.f.x.z = wrap(b.z, r.min.z, r.max.z);
+        fl.f.x = self.region.wrap(b);
     }
 
     /// The report's figures that follow from the set-up.
     fn report_base(&self) -> AnimationReport {
         let p = &self.plan;
+        let bounds = self.region.bounds();
         AnimationReport {
             first_frame: 0,
             last_frame: 0,
@@ -597,8 +591,9 @@ impl Snowfall {
             median_diameter_m: self.base.diameter_m,
             slowest_terminal_speed_m_s: p.v_min,
             crystal_habit: self.base.habit,
-            region_min: self.region.min.to_array(),
-            region_max: self.region.max.to_array(),
+            region_min: bounds.min.to_array(),
+            region_max: bounds.max.to_array(),
+            region_yaw_deg: self.region.yaw_degrees(),
             flakes_born: 0,
             alive_mean: 0.0,
             alive_max: 0,
@@ -758,7 +753,7 @@ fn check(
     solid: &SolidGrid,
     params: &SnowfallParams,
     anim: &AnimationParams,
-    region: &Aabb,
+    region: &FlakeRegion,
 ) -> Result<(), SnowfallError> {
     let mut c = Checker::new();
     params.check(&mut c);
@@ -774,8 +769,7 @@ fn check(
             d
         )));
     }
-    let size = region.size();
-    if !(region.min.is_finite() && region.max.is_finite() && size.min_element() > 0.0) {
+    if !region.is_valid() {
         return Err(SnowfallError::Region(format!(
             "the flakes' region {region:?} is empty or not finite"
         )));
@@ -791,11 +785,11 @@ pub fn estimate_memory(
     spec: &GridSpec,
     params: &SnowfallParams,
     anim: &AnimationParams,
-    region: Aabb,
+    region: impl Into<FlakeRegion>,
 ) -> MemoryEstimate {
     let p = params.effective();
     let base = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
-    let plan = Plan::new(&base, anim, rate_of(params, anim), &region);
+    let plan = Plan::new(&base, anim, rate_of(params, anim), &region.into());
     let per_flake = (std::mem::size_of::<Live>() + std::mem::size_of::<FallingFlake>()) as f64;
     let flakes = (1.1 * plan.expected() * per_flake).min(u64::MAX as f64 / 2.0) as u64;
     let wind = animation_wind::estimate_bytes(spec, &p, anim.duration);
@@ -904,7 +898,10 @@ mod tests {
     #[test]
     fn density_is_the_rate_over_each_size_class_speed() {
         let base = FlakeType::from_cloud(-2.0, 1.0);
-        let region = Aabb::new(Vec3::ZERO, Vec3::new(4.0, 3.0, 2.0));
+        let region = FlakeRegion::aligned(snowscape_core::Aabb::new(
+            Vec3::ZERO,
+            Vec3::new(4.0, 3.0, 2.0),
+        ));
         let one = AnimationParams {
             size_spread: 0.0,
             ..Default::default()

@@ -8,16 +8,18 @@
 //! - [`wind_grid`]: the field sampled on a coarse grid per frame, flowing around obstacles;
 //! - [`flake`]: one flake's equation of motion with implicit drag and flutter;
 //! - [`accumulate`]: parcels released, flown and settled into the snow grid;
-//! - [`animation`]: the snowfall animation's flakes, born over the camera's [`region`],
-//!   flown through the [`animation_wind`] (the grid for the whole animation, and beyond the
-//!   domain), stopped by the [`cover_mask`], handed out frame by frame;
+//! - [`animation`]: the snowfall animation's flakes, born over the camera's [`region`] (a
+//!   box turned to the view, [`FlakeRegion`]), flown through the [`animation_wind`] (the
+//!   grid for the whole animation, and beyond the domain), stopped by the [`cover_mask`],
+//!   handed out frame by frame;
 //! - [`snow`]: the stability rules (support, lateral hold, repose, sliding);
 //! - [`report`]: the figures for `report.json`;
 //! - [`testbed`]: solid grids of test and benchmark scenes (ground, box fills, a plate on a
 //!   post) and the bench weather; the benches' lantern is the built-in scene.
 //!
 //! Entry points: [`accumulate()`] and [`estimate_memory`]; for the animation
-//! [`flake_region`], [`CoverMask`], [`Snowfall`] and [`estimate_animation_memory`].
+//! [`flake_region`] ([`FlakeRegion`]), [`CoverMask`], [`Snowfall`] and
+//! [`estimate_animation_memory`].
 // Unsafe code only in `wind_grid::prefetch_line`, a cache hint that reads nothing.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
@@ -51,7 +53,7 @@ pub use density::SnowRules;
 pub use error::SnowfallError;
 pub use flake::Flake;
 pub use habit::{FlakeType, Habit};
-pub use region::flake_region;
+pub use region::{FlakeRegion, flake_region};
 pub use report::AccumulateReport;
 pub use snow::stability_violations;
 /// The stage's parameters, defined in `snowscape-params` so the scene can name them.

@@ -7,8 +7,8 @@ use snowscape_core::{Aabb, Camera, FallingFlake, Grid3, SolidGrid, Vec3};
 use snowscape_snowfall::testbed::{fill, ground, in_box};
 use snowscape_snowfall::wind_grid::{WindGrid, WindGridOptions};
 use snowscape_snowfall::{
-    AnimationParams, AnimationWind, CoverMask, Snowfall, SnowfallParams, VortexField, WindPreset,
-    estimate_animation_memory, flake_region,
+    AnimationParams, AnimationWind, CoverMask, FlakeRegion, Snowfall, SnowfallParams, VortexField,
+    WindPreset, estimate_animation_memory, flake_region,
 };
 
 /// Ground top of the test domains, metres.
@@ -242,6 +242,62 @@ fn a_frame_alone_is_the_frame_of_the_whole_run_for_any_thread_count() {
     }
 }
 
+#[test]
+fn a_turned_region_keeps_its_flakes_inside_and_its_frames_the_same() {
+    // A box of 3.2 × 1.92 × 3.2 m about the domain's centre, turned by 35°, in a breeze
+    // across its sides: the flakes wrap around the turned sides, not the world's.
+    let solid = open_ground();
+    let mask = bare(&solid);
+    let frame = FlakeRegion::new(35f32.to_radians(), Vec3::ZERO, Vec3::ZERO);
+    let c = frame.to_local(Vec3::new(1.0, 0.0, 1.0));
+    let half = Vec3::new(1.6, 0.0, 1.6);
+    let r = FlakeRegion::new(
+        frame.yaw(),
+        Vec3::new(c.x - half.x, GROUND, c.z - half.z),
+        Vec3::new(c.x + half.x, 2.0, c.z + half.z),
+    );
+    let p = SnowfallParams {
+        wind: Vec3::new(1.5, 0.0, -0.6),
+        shedding: 0.0,
+        ..weather(WindPreset::None, 1.0)
+    };
+    let a = anim(0.5, 150.0);
+    let sim = Snowfall::new(&solid, &p, &a, r, 8).unwrap();
+    let aligned = Snowfall::new(&solid, &p, &a, region(), 8).unwrap();
+    // The same air per m³, as many flakes as its volume holds.
+    assert_eq!(sim.number_density(), aligned.number_density());
+    assert!((sim.flakes_in_region() / sim.number_density() - r.volume()).abs() < 1e-6);
+    let n = ((sim.max_age() - sim.pre_roll()) * a.fps as f64).ceil() as u32 + 2;
+    let frames = all_frames(&sim, &mask, n);
+    let (lo, hi) = (r.local_min(), r.local_max());
+    let mut count = 0usize;
+    for f in frames.iter().flatten() {
+        let l = r.to_local(f.position);
+        assert!(
+            l.x >= lo.x - 1e-4 && l.x <= hi.x + 1e-4 && l.z >= lo.z - 1e-4 && l.z <= hi.z + 1e-4,
+            "{} ({l} in the box's frame) outside {r:?}",
+            f.position
+        );
+        count += 1;
+    }
+    // Spread over the whole box: as many in each half across the wind as in the other.
+    let last = &frames[n as usize];
+    let mid = 0.5 * (lo.z + hi.z);
+    let left = last
+        .iter()
+        .filter(|f| r.to_local(f.position).z < mid)
+        .count() as f64;
+    let share = left / last.len() as f64;
+    assert!(
+        (share - 0.5).abs() < 0.03,
+        "{share} of the flakes in one half"
+    );
+    assert!(count > 10_000);
+    let mut alone = Vec::new();
+    sim.frames(n, n, &mask, |_, f| alone = f.to_vec());
+    assert!(bits(last) == bits(&alone), "frame {n} alone differs");
+}
+
 /// Correlation of two sets of vectors (all components together).
 fn correlation(a: &[Vec3], b: &[Vec3]) -> f64 {
     let dot =
@@ -363,8 +419,10 @@ fn the_region_holds_a_camera_path_and_reaches_the_sky() {
             }
         }
     }
-    assert_eq!(r.min.y, 0.0);
-    assert!(r.max.y >= 2.1);
+    assert_eq!(r.bottom(), 0.0);
+    assert!(r.top() >= 2.1);
+    // Turned to the path's mean view (straight down −z here: yaw −90°).
+    assert!((r.yaw_degrees() + 90.0).abs() < 1e-3, "{}", r.yaw_degrees());
 }
 
 #[test]

@@ -34,7 +34,10 @@ fn snapshots_grow_to_the_final_cover_whatever_is_asked() {
     for w in v.windows(2) {
         assert!(w[1] > w[0], "the cover grows: {v:?}");
     }
-    assert!(v[0] > 0.15 * v[3] && v[0] < 0.35 * v[3], "a quarter of the snow: {v:?}");
+    assert!(
+        v[0] > 0.15 * v[3] && v[0] < 0.35 * v[3],
+        "a quarter of the snow: {v:?}"
+    );
     assert_eq!(four[3], plain.snow, "the last snapshot is the whole cover");
     // Asking for one fraction gives the same cover at it.
     let mut half = Vec::new();
