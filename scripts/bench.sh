@@ -91,9 +91,11 @@ print(f\"melt lantern 1 cm 3 h: {m['seconds']:.2f} s (surface {m['surface_second
 # 3c. The snowfall animation (issue 13 targets): 100 000 flakes simulated and drawn over the
 # cached backdrop at 1280x720 in <= 1 s a frame, 20 000 at 640x360 in <= 0.2 s a frame (the
 # hut's heavy snowfall, `count` flakes in its region, 48 frames, the steady frames: simulate
-# + draw, the start apart); the lantern's time-lapse, 24 frames at preview, <= 60 s whole.
+# + draw, the start apart). The region holds about 4.5 times the flakes in view, so the last
+# two cases put 100 000 and 20 000 flakes in view (drawn). Then the lantern's time-lapse,
+# 24 frames at preview, <= 60 s whole.
 "$bin" run hut --stages accumulate --out "$work/hut" >/dev/null
-for case in "1280 720 100000" "640 360 20000"; do
+for case in "1280 720 100000" "640 360 20000" "1280 720 450000" "640 360 90000"; do
   set -- $case
   "$bin" new hut | python3 scripts/camera_size.py "$1" "$2" |
     sed -e "s/^rate = 600.0 /count = $3 /" -e 's/^duration = 4.0 /duration = 2.0 /' \

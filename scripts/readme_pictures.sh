@@ -43,6 +43,9 @@ trap 'rm -rf "$work"' EXIT
 "$bin" run "$work/lantern_lapse.toml" --out "$work/lantern_lapse"
 
 mkdir -p docs/images
+# Single flakes, large, as the animation draws them (the render crate's gallery example).
+cargo run --release --quiet -p snowscape-render --features bench --example flake_gallery -- \
+    docs/images/flake_gallery.png
 # The animated previews as the program writes them (APNG).
 cp "$work/hut_snowfall/snowfall_preview.png" docs/images/hut_snowfall.png
 cp "$work/lantern_lapse/snowfall_preview.png" docs/images/lantern_timelapse.png

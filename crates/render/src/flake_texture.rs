@@ -355,6 +355,16 @@ pub fn crossing_sigma(crystals: &[CrystalSummary]) -> f32 {
     if at > 0.0 { TAU_CROSSING * a / at } else { 0.0 }
 }
 
+/// Extinction toward the sun inside a flake, per texture unit of path: its ice spread evenly
+/// over its ball (the crystals' volume Σ a t over 4π/3) at the crossing extinction, half of
+/// it projected (random orientations, ⟨|o·l|⟩ = ½). A flake's far side from the sun sees the
+/// sun through `exp(−κ s)`, `s` the way out of the ball toward it: across a ぼたん雪 aggregate
+/// of sixteen crystals about e^−1.3, so it shades itself like the soft clump it is.
+pub fn self_shadow(crystals: &[CrystalSummary]) -> f32 {
+    let volume: f32 = crystals.iter().map(|c| c.area * c.thickness).sum();
+    0.5 * crossing_sigma(crystals) * volume / (4.0 / 3.0 * std::f32::consts::PI)
+}
+
 fn summaries(shape: &FlakeShape, raster: &Raster) -> Vec<CrystalSummary> {
     let texel = 2.0 / TEXELS as f32;
     let v_texel = texel * texel * texel;

@@ -18,7 +18,8 @@
 //! `n*` the part of the half vector across the axis (Kajiya–Kay). So a flake flashes when its
 //! plates face the sun at the mirror angle and dims when they turn edge-on. σ₀ makes one
 //! straight crossing of a crystal an optical depth of [`TAU_CROSSING`]. `V_sun` is the
-//! [`SunShadow`] at the flake's centre.
+//! [`SunShadow`] at the flake's centre times the flake's own shade toward the sun
+//! ([`self_shadow`]: its ice spread over its ball).
 //!
 //! **Drawing.** A flake whose disc is at least [`MARCH_RADIUS`] pixels and sharper than half
 //! its size is marched per pixel at several moments across the shutter (motion blur) and
@@ -37,7 +38,7 @@ use std::f32::consts::PI;
 
 use crate::LinearImage;
 use crate::aerial::Haze;
-use crate::flake_texture::{FlakeSet, FlakeVolume, TAU_CROSSING, crossing_sigma};
+use crate::flake_texture::{FlakeSet, FlakeVolume, TAU_CROSSING, crossing_sigma, self_shadow};
 use crate::scatter::FacetShading;
 use crate::sky::Sky;
 use crate::sun_shadow::SunShadow;
@@ -222,6 +223,9 @@ fn splat_look(
 ) -> (Vec3, f32) {
     let form = tex.form();
     let alpha = 1.0 - (-TAU_CROSSING).exp();
+    // The flake's own shade toward the sun, averaged over its ball (the mean way out of a
+    // unit ball along a fixed direction is 3/4).
+    let v_sun = v_sun * (-0.75 * self_shadow(tex.crystals())).exp();
     let (mut area, mut colour) = (0.0f32, Vec3::ZERO);
     for c in tex.crystals() {
         let o = c.orientation;
@@ -641,6 +645,7 @@ impl FlakeFrame<'_> {
         let form = tex.form();
         let light = &self.light;
         let sigma0 = crossing_sigma(tex.crystals());
+        let kappa = self_shadow(tex.crystals());
         let len = ((p.p1.0 - p.p0.0).powi(2) + (p.p1.1 - p.p0.1).powi(2)).sqrt();
         let n_t = ((len / (0.5 * p.r_px)).ceil() as usize).clamp(1, 12);
         let d = cam.dir(x as f32 + 0.5, y as f32 + 0.5);
@@ -680,7 +685,12 @@ impl FlakeFrame<'_> {
                 if dtau <= 0.0 {
                     continue;
                 }
-                let s_sun = p.v_sun * source(form, &light.shading, o, p.l_loc, p.h_loc);
+                // The sun through the flake's own ice: the way out of its ball toward l.
+                let ql = q.dot(p.l_loc);
+                let out = -ql + (ql * ql - q.length_squared() + 1.0).max(0.0).sqrt();
+                let s_sun = p.v_sun
+                    * (-kappa * out).exp()
+                    * source(form, &light.shading, o, p.l_loc, p.h_loc);
                 let absorbed = 1.0 - (-dtau).exp();
                 l += trans * absorbed * (light.sun * s_sun + ambient);
                 trans *= 1.0 - absorbed;
