@@ -76,6 +76,9 @@ impl StageSet {
     }
 }
 
+/// The cover at a time-lapse's checkpoints, bare ground first and the whole cover last.
+type LapseCovers = Vec<Grid3<f32>>;
+
 /// How a run is performed.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -310,7 +313,7 @@ impl Run<'_> {
         &mut self,
         solid: &SolidGrid,
         lapse: Option<usize>,
-    ) -> Result<(Grid3<f32>, Option<Vec<Grid3<f32>>>), CliError> {
+    ) -> Result<(Grid3<f32>, Option<LapseCovers>), CliError> {
         let stage = Stage::Accumulate;
         let params = self
             .scene

@@ -41,6 +41,9 @@ fn display(c: Vec3, exposure: f32) -> f32 {
     crate::tonemap::srgb_oetf(filmic(crate::sky::luminance(c) * exposure))
 }
 
+/// One row of pass 2: full and polygon radiance, depth, and how many pixels were refined.
+type Row = (Vec<Vec3>, Vec<Vec3>, Vec<f32>, u64);
+
 /// Renders the film with up to `spp` samples in pixels that need them.
 pub fn render_film(
     integ: &Integrator,
@@ -122,7 +125,7 @@ pub fn render_film(
         false
     };
     let k = (spp as f32).sqrt().ceil() as u32;
-    let rows: Vec<(Vec<Vec3>, Vec<Vec3>, Vec<f32>, u64)> = (0..h)
+    let rows: Vec<Row> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut full = Vec::with_capacity(w);
