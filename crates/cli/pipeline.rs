@@ -182,6 +182,12 @@ struct Run<'a> {
     grain: Option<Grid3<f32>>,
     /// Lines for the summary that belong to no stage's figures.
     notes: Vec<String>,
+    /// The render stage's picture with its depth and sun shadows, kept for the snowfall
+    /// animation when it draws over the same cover from the same camera.
+    backdrop: Option<(
+        snowscape_render::flakes::Backdrop,
+        snowscape_render::sun_shadow::SunShadow,
+    )>,
 }
 
 /// Prints warnings on stderr; with `strict`, refuses to go on if there are any.
@@ -206,6 +212,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         render_sun: scene.sun,
         grain: None,
         notes: Vec::new(),
+        backdrop: None,
     };
     run.warn(scene.warnings())?;
     check_memory(scene, &opts.stages, opts.budget)?;
@@ -395,6 +402,7 @@ impl Run<'_> {
             seed: self.opts.seed,
             frames: self.opts.frames,
             video: self.opts.video,
+            rendered: self.backdrop.take(),
         };
         let fig = crate::snowfall::animate(&ctx)?;
         let seconds = t0.elapsed().as_secs_f64();
@@ -404,14 +412,17 @@ impl Run<'_> {
             stage,
             seconds,
             format!(
-                "frames {}..{} of {}, {:.0} flakes drawn a frame, {:.3} s a frame for flakes, {} backdrop{}",
+                "frames {}..{} of {}, {:.0} flakes drawn a frame, {:.3} s a frame for flakes, {}",
                 fig.first_frame,
                 fig.last_frame,
                 fig.frame_count,
                 fig.drawn_mean,
                 per_frame,
-                fig.backdrops,
-                if fig.backdrops == 1 { "" } else { "s" }
+                match (fig.backdrop_reused, fig.backdrops) {
+                    (true, _) => "over the render's picture".to_string(),
+                    (false, 1) => "1 backdrop".to_string(),
+                    (false, n) => format!("{n} backdrops"),
+                }
             ),
         );
         if let Some(v) = &fig.video {
@@ -532,7 +543,27 @@ impl Run<'_> {
             grain: grain.as_ref(),
         };
         let bar = StageBar::new(stage);
-        let rendered = snowscape_render::render(&input, &bar).map_err(CliError::stage(stage))?;
+        // The snowfall animation over this very picture (one cover, a fixed camera) reuses it.
+        let keep = self.opts.stages.contains(Stage::Snowfall)
+            && scene
+                .snowfall
+                .as_ref()
+                .and_then(|s| s.animation.as_ref())
+                .is_some_and(|a| !a.timelapse && a.camera.is_empty());
+        let rendered = if keep {
+            let (r, shadow) = snowscape_render::render_backdrop(&input, &bar)
+                .map_err(CliError::stage(stage))?;
+            self.backdrop = Some((
+                snowscape_render::flakes::Backdrop {
+                    image: r.image.clone(),
+                    depth: r.depth.clone(),
+                },
+                shadow,
+            ));
+            r
+        } else {
+            snowscape_render::render(&input, &bar).map_err(CliError::stage(stage))?
+        };
         bar.finish();
         let out = &self.opts.out;
         let path = out.join("snow_surface.ply");

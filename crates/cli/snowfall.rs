@@ -98,6 +98,9 @@ pub struct Context<'a> {
     pub frames: Option<FrameRange>,
     /// `--video`.
     pub video: bool,
+    /// The render stage's picture of the same cover from the same camera, with its depth and
+    /// sun shadows, when it ran just before (a fixed cover and camera reuse it).
+    pub rendered: Option<(Backdrop, SunShadow)>,
 }
 
 /// What the stage did, for the summary and `report.json`.
@@ -111,8 +114,10 @@ pub struct Figures {
     pub last_frame: u32,
     /// Frames in the whole animation.
     pub frame_count: u32,
-    /// Backdrops rendered.
+    /// Backdrops rendered by this stage.
     pub backdrops: u32,
+    /// Whether the render stage's picture served as the backdrop.
+    pub backdrop_reused: bool,
     /// Seconds rendering backdrops.
     pub backdrop_seconds: f64,
     /// Seconds simulating the flakes up to the first frame drawn (the region's fill, the
@@ -309,11 +314,21 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
     let preview_w = if whole { anim.preview_width } else { 0 };
     let mut preview: Vec<Vec<u8>> = Vec::new();
     let (mut preview_size, mut backdrops) = ((0u32, 0u32), 0u32);
-    let mut key: Option<(usize, Option<u32>)> = None;
-    let mut current: Option<(Backdrop, SunShadow)> = None;
+
     let (mut t_backdrop, mut t_sim, mut t_draw, mut t_write) = (0.0, 0.0, 0.0, 0.0);
     let (mut drawn, mut marched) = (0u64, 0u64);
     let moving = !anim.camera.is_empty();
+    let fixed_view = !moving && matches!(ctx.covers, Covers::Fixed(_));
+    let reused = fixed_view && ctx.rendered.is_some();
+    let mut key: Option<(usize, Option<u32>)> = reused.then_some((0, None));
+    let mut current: Option<(Backdrop, SunShadow)> = if reused {
+        ctx.rendered.clone()
+    } else {
+        None
+    };
+    if let (true, Some((bd, _))) = (reused, &current) {
+        write_backdrop(ctx.out, bd)?;
+    }
 
     let t0 = Instant::now();
     let mut run = sim.run(range.first, &mask);
@@ -338,7 +353,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
             key = Some(want);
             backdrops += 1;
             t_backdrop += t0.elapsed().as_secs_f64();
-            if backdrops == 1 && !moving && matches!(ctx.covers, Covers::Fixed(_)) {
+            if backdrops == 1 && fixed_view {
                 write_backdrop(ctx.out, current.as_ref().map(|b| &b.0).unwrap())?;
             }
         }
@@ -411,6 +426,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         last_frame: range.last,
         frame_count: n_frames,
         backdrops,
+        backdrop_reused: reused,
         backdrop_seconds: t_backdrop,
         start_seconds: t_start,
         simulate_seconds: t_sim,
