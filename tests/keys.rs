@@ -163,7 +163,7 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("melt.heat.object", "\"plate\""),
         ("melt.heat.temperature", "200.0"),
         // The animation's keys, against the animated base (`animated`).
-        ("snowfall.animation.duration", "0.5"),
+        ("snowfall.animation.duration", "0.625"),
         ("snowfall.animation.fps", "12.0"),
         ("snowfall.animation.rate", "6000.0"),
         ("snowfall.animation.count", "3000"),
@@ -174,7 +174,7 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("snowfall.animation.size_spread", "0.9"),
         ("snowfall.animation.orientation", "\"full\""),
         ("snowfall.animation.timelapse", "false"),
-        ("snowfall.animation.checkpoints", "1"),
+        ("snowfall.animation.checkpoints", "3"),
         ("snowfall.animation.preview_width", "120"),
         ("snowfall.animation.camera.time", "0.1"),
         ("snowfall.animation.camera.position", "[0.8, 0.8, 1.2]"),
@@ -182,7 +182,7 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
     ])
 }
 
-/// The base scene with a snowfall animation: two frames of a time-lapse of two covers, dense
+/// The base scene with a snowfall animation: three frames of a time-lapse of two covers, dense
 /// large ぼたん雪 flakes from a warm cloud (some near enough to be ray-marched, in focus 0.45 m
 /// from the lens), a camera path of two keys.
 fn animated() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
@@ -196,7 +196,7 @@ fn animated() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
         (
             "snowfall.animation",
             vec![
-                ("duration", "0.25"),
+                ("duration", "0.375"),
                 ("fps", "8.0"),
                 ("rate", "3000.0"),
                 ("far", "2.0"),
@@ -355,7 +355,7 @@ fn every_stage_key_changes_the_output() {
     let dir = tempdir();
     let plain = run_scene(dir.path(), "base", &scene_text(None, false));
     let animated = run_scene(dir.path(), "animated", &scene_text(None, true));
-    assert!(animated.snowfall.len() == 3, "two frames and the preview");
+    assert!(animated.snowfall.len() == 4, "three frames and the preview");
     assert!(plain.snowfall.is_empty());
     let mut dead = Vec::new();
     for (n, key) in keys.iter().enumerate() {

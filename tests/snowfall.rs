@@ -195,6 +195,61 @@ fn bad_frame_ranges_and_a_time_lapse_without_its_snowfall_are_refused() {
         ]);
         assert_eq!(o.status.code(), Some(2), "{frames}: {}", text(&o));
         assert!(text(&o).contains(says), "{frames}: {}", text(&o));
+        // Refused before any stage ran.
+        assert!(
+            !out.join("snow.npy").exists(),
+            "{frames}: a stage ran first"
+        );
+    }
+    let o = run(&[
+        "run",
+        &scene,
+        "--stages",
+        "render",
+        "--frames",
+        "0..1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("belong to the snowfall stage"),
+        "{}",
+        text(&o)
+    );
+    // A camera path whose keys are fine but whose way between them looks at the eye.
+    let turn = SCENE.replace(
+        "preview_width = 64",
+        "preview_width = 64\n[[snowfall.animation.camera]]\ntime = 0.0\nposition = [0.9, 0.5, 1.1]\nlook_at = [1.9, 0.5, 1.1]\n[[snowfall.animation.camera]]\ntime = 0.25\nposition = [0.9, 0.5, 1.1]\nlook_at = [-0.1, 0.5, 1.1]",
+    );
+    let turn_scene = write_scene(dir.path(), &turn);
+    let o = run(&["check", &turn_scene]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("snowfall.animation.camera.1: on the way"),
+        "{}",
+        text(&o)
+    );
+    // A time-lapse needs two stages of the cover, and two frames.
+    for (edit, says) in [
+        ("timelapse = true\ncheckpoints = 1", "checkpoints"),
+        (
+            "timelapse = true\nfps = 2.0",
+            "a time-lapse of at least 2 frames",
+        ),
+    ] {
+        let t = SCENE
+            .replace("duration = 0.5\nfps = 8.0\n", "duration = 0.5\n")
+            .replace("preview_width = 64", &format!("preview_width = 64\n{edit}"));
+        let t = if edit.contains("fps") {
+            t.replace("duration = 0.5\n", "duration = 0.25\n")
+        } else {
+            t.replace("duration = 0.5\n", "duration = 0.5\nfps = 8.0\n")
+        };
+        let sc = write_scene(dir.path(), &t);
+        let o = run(&["check", &sc]);
+        assert_eq!(o.status.code(), Some(2), "{edit}: {}", text(&o));
+        assert!(text(&o).contains(says), "{edit}: {}", text(&o));
     }
     let lapse = SCENE.replace("preview_width = 64", "preview_width = 64\ntimelapse = true");
     let scene = write_scene(dir.path(), &lapse);

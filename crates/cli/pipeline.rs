@@ -47,10 +47,10 @@ impl StageSet {
                 )));
             }
             if !scene.configures(stage) {
-                let table = if stage == Stage::Melt {
-                    "melt"
-                } else {
-                    "snowfall"
+                let table = match stage {
+                    Stage::Melt => "melt",
+                    Stage::Snowfall => "snowfall.animation",
+                    _ => "snowfall",
                 };
                 return Err(CliError::Usage(format!(
                     "--stages: the scene '{}' has no [{table}] table, so {stage} has nothing to do",
@@ -215,6 +215,19 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         backdrop: None,
     };
     run.warn(scene.warnings())?;
+    // The snowfall's flags, before any stage runs.
+    let anim = scene.snowfall.as_ref().and_then(|s| s.animation.as_ref());
+    match anim.filter(|_| opts.stages.contains(Stage::Snowfall)) {
+        Some(a) => {
+            crate::snowfall::frame_range(a, opts.frames)?;
+        }
+        None if opts.frames.is_some() || opts.video => {
+            return Err(CliError::Usage(
+                "--frames and --video belong to the snowfall stage, which this run does not perform (the scene needs [snowfall.animation], and --stages must name snowfall)".into(),
+            ));
+        }
+        None => {}
+    }
     check_memory(scene, &opts.stages, opts.budget)?;
     std::fs::create_dir_all(&opts.out).map_err(CliError::write(&opts.out))?;
 
@@ -227,7 +240,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         .then(|| scene.snowfall.as_ref()?.animation.as_ref())
         .flatten()
         .filter(|a| a.timelapse)
-        .map(|a| a.checkpoints.min(a.frame_count()).max(1) as usize);
+        .map(|a| a.checkpoints.min(a.frame_count()).max(2) as usize);
     let mut covers = None;
     let snow = match &opts.snow_file {
         Some(_) if lapse.is_some() => {
@@ -551,8 +564,8 @@ impl Run<'_> {
                 .and_then(|s| s.animation.as_ref())
                 .is_some_and(|a| !a.timelapse && a.camera.is_empty());
         let rendered = if keep {
-            let (r, shadow) = snowscape_render::render_backdrop(&input, &bar)
-                .map_err(CliError::stage(stage))?;
+            let (r, shadow) =
+                snowscape_render::render_backdrop(&input, &bar).map_err(CliError::stage(stage))?;
             self.backdrop = Some((
                 snowscape_render::flakes::Backdrop {
                     image: r.image.clone(),

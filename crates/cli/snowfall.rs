@@ -178,12 +178,13 @@ fn outside_depth(scene: &Scene, solid: &SolidGrid, snow: &Grid3<f32>) -> f32 {
 
 /// The flakes' region for the scene's camera (or camera path) up to `far`.
 fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_snowfall::FlakeRegion {
+    // Along a path, the camera at every frame's time (a pan's middle views are not any key's).
     let cameras: Vec<Camera> = if anim.camera.is_empty() {
         vec![scene.camera]
     } else {
-        anim.camera
-            .iter()
-            .map(|k| camera_at(scene, anim, k.time))
+        (0..anim.frame_count())
+            .map(|f| camera_at(scene, anim, f as f32 / anim.fps))
+            .chain(anim.camera.iter().map(|k| camera_at(scene, anim, k.time)))
             .collect()
     };
     let b = scene.domain.bounds();
@@ -205,6 +206,27 @@ fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_snowfall::FlakeReg
     snowscape_snowfall::flake_region(&cameras, anim.far, floor - 0.05, b.max.y)
 }
 
+/// The frames to draw: `--frames` (checked against the animation's frame count), else all.
+pub fn frame_range(
+    anim: &AnimationParams,
+    frames: Option<FrameRange>,
+) -> Result<FrameRange, CliError> {
+    let n_frames = anim.frame_count();
+    let range = frames.unwrap_or(FrameRange {
+        first: 0,
+        last: n_frames - 1,
+    });
+    if range.last >= n_frames {
+        return Err(CliError::Usage(format!(
+            "--frames {}..{}: the animation has {n_frames} frames, 0..{}",
+            range.first,
+            range.last,
+            n_frames - 1
+        )));
+    }
+    Ok(range)
+}
+
 /// Peak memory of the stage: the flakes and wind frames, a backdrop render, the frame's
 /// buffers and, in a time-lapse, the covers of every checkpoint.
 pub fn estimate_memory(scene: &Scene, params: &SnowfallParams) -> snowscape_core::MemoryEstimate {
@@ -221,6 +243,10 @@ pub fn estimate_memory(scene: &Scene, params: &SnowfallParams) -> snowscape_core
     let pixels = scene.camera.width as u64 * scene.camera.height as u64;
     // Backdrop (12 B colour, 4 B depth), the composite and its 8-bit copy, the preview.
     let frame = pixels * (16 + 12 + 3) + (1 << 20);
+    // The preview's frames are held until the end (at most the image's width).
+    let pw = (anim.preview_width.min(scene.camera.width)) as u64;
+    let ph = pw * scene.camera.height as u64 / scene.camera.width.max(1) as u64;
+    let preview = anim.frame_count() as u64 * pw * ph * 3;
     let covers = if anim.timelapse {
         let k = anim.checkpoints.min(anim.frame_count()) as u64;
         k * 4 * scene.domain.dims.len() as u64
@@ -229,7 +255,7 @@ pub fn estimate_memory(scene: &Scene, params: &SnowfallParams) -> snowscape_core
     };
     snowscape_core::MemoryEstimate::new(
         "snowfall animation",
-        sim.bytes + render.bytes + frame + covers,
+        sim.bytes + render.bytes + frame + covers + preview,
         "a lower snowfall.animation.rate or count, a shorter far, fewer checkpoints or a coarser domain.voxel",
     )
 }
@@ -243,18 +269,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         .as_ref()
         .ok_or_else(|| CliError::Usage("the scene has no [snowfall.animation] table".into()))?;
     let n_frames = anim.frame_count();
-    let range = ctx.frames.unwrap_or(FrameRange {
-        first: 0,
-        last: n_frames - 1,
-    });
-    if range.last >= n_frames {
-        return Err(CliError::Usage(format!(
-            "--frames {}..{}: the animation has {n_frames} frames, 0..{}",
-            range.first,
-            range.last,
-            n_frames - 1
-        )));
-    }
+    let range = frame_range(anim, ctx.frames)?;
     let fps = anim.fps;
     let time_of = |f: u32| f as f32 / fps;
 
@@ -297,7 +312,8 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
     let compact = anim.orientation == OrientationData::Compact;
     let set = FlakeSet::new(&sim.form(), ctx.seed, compact);
     let light = FlakeLight::new(&scene.render, ctx.sun.direction);
-    let view = (scene.camera.look_at - scene.camera.position).normalize();
+    let first_camera = camera_at(scene, anim, time_of(range.first));
+    let view = (first_camera.look_at - first_camera.position).normalize();
     let haze = snowfall_haze(
         &set,
         &light,
@@ -321,11 +337,8 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
     let fixed_view = !moving && matches!(ctx.covers, Covers::Fixed(_));
     let reused = fixed_view && ctx.rendered.is_some();
     let mut key: Option<(usize, Option<u32>)> = reused.then_some((0, None));
-    let mut current: Option<(Backdrop, SunShadow)> = if reused {
-        ctx.rendered.clone()
-    } else {
-        None
-    };
+    let mut current: Option<(Backdrop, SunShadow)> =
+        if reused { ctx.rendered.clone() } else { None };
     if let (true, Some((bd, _))) = (reused, &current) {
         write_backdrop(ctx.out, bd)?;
     }
@@ -411,7 +424,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
             0,
             PREVIEW_TOLERANCE,
         )
-        .map_err(|e| CliError::input(e.to_string()))?;
+        .map_err(CliError::stage(Stage::Snowfall))?;
         Some(path.display().to_string())
     } else {
         None
@@ -511,6 +524,9 @@ fn make_video(out: &Path, frames_dir: &Path, n_frames: u32, fps: f32) -> Result<
         .arg("-i")
         .arg(&pattern)
         .args([
+            // yuv420p needs even sizes: pad an odd width or height by a pixel.
+            "-vf",
+            "pad=ceil(iw/2)*2:ceil(ih/2)*2",
             "-c:v",
             "libx264",
             "-pix_fmt",

@@ -71,8 +71,9 @@ pub struct AnimationParams {
     /// true: the cover grows from bare ground to the scene's depth over the frames (a
     /// time-lapse of the accumulation with the flakes falling over each stage). Default false.
     pub timelapse: bool,
-    /// In a time-lapse, how many stages of the cover are rendered (1..1000); the frames
-    /// between two show the earlier. Default 24 (at most one per frame).
+    /// In a time-lapse, how many stages of the cover are rendered (2..1000: bare ground, …,
+    /// the whole cover); the frames between two show the earlier. Default 24 (at most one per
+    /// frame).
     pub checkpoints: u32,
     /// Width in pixels of the animated preview `snowfall_preview.png` (APNG), 0 for none
     /// (0 or 64..1920). Default 480.
@@ -133,7 +134,16 @@ impl AnimationParams {
             c.range("focus", f as f64, 0.05, 10_000.0);
         }
         c.range("size_spread", self.size_spread as f64, 0.0, 1.0);
-        c.range("checkpoints", self.checkpoints as f64, 1.0, 1000.0);
+        c.range("checkpoints", self.checkpoints as f64, 2.0, 1000.0);
+        if self.timelapse && self.frame_count() < 2 {
+            c.fail(
+                "timelapse",
+                format!(
+                    "a time-lapse of at least 2 frames (bare ground, then the cover), found {} (duration × fps)",
+                    self.frame_count()
+                ),
+            );
+        }
         if self.preview_width != 0 {
             c.range("preview_width", self.preview_width as f64, 64.0, 1920.0);
         }

@@ -11,7 +11,9 @@ use snowscape_render::flake_texture::FlakeSet;
 use snowscape_render::flakes::{Backdrop, FlakeFrame, FlakeLight, Lens, tumble};
 
 fn main() {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "flakes.png".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "flakes.png".into());
     let full = std::env::args().any(|a| a == "--full");
     let rows = [
         ("single plate", CrystalForm::Plate, 0.0, 0.004),

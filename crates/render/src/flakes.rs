@@ -811,9 +811,12 @@ mod tests {
         eprintln!("plate facing the sun {facing:.3}, turned 45° {tilted:.3}, edge-on {edge_on:.4}");
         // Facing: the diffuse face and the mirror flash; turned 45° away: less face toward
         // the eye and the sun, no flash; edge-on: only the rim and the ridges.
-        assert!(facing > 3.0 * tilted, "facing {facing} vs 45° {tilted}");
-        assert!(tilted > 5.0 * edge_on, "45° {tilted} vs edge-on {edge_on}");
-        assert!(edge_on >= 0.0);
+        // Measured: facing 4.7 times the 45° plate, which is about 2000 times the edge-on one.
+        assert!(facing > 4.0 * tilted, "facing {facing} vs 45° {tilted}");
+        assert!(
+            tilted > 500.0 * edge_on,
+            "45° {tilted} vs edge-on {edge_on}"
+        );
     }
 
     #[test]
@@ -934,7 +937,10 @@ mod tests {
         assert!(mean_codes < 3.5, "mean {mean_codes} codes");
         assert!(codes[codes.len() * 99 / 100] <= 20, "99th percentile");
         assert!(mean_err < 0.10, "mean error {mean_err}");
-        let _ = p99;
+        assert!(
+            p99 < 0.6,
+            "99th percentile {p99} of the flakes' mean in linear light"
+        );
     }
 
     #[test]

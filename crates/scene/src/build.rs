@@ -288,6 +288,39 @@ fn check_animation(doc: &SceneDoc, camera: &Camera, p: &mut Problems) {
             );
         }
     }
+    // Between keys: the camera at every frame's time must form an image too (two keys
+    // looking opposite ways from one place pass through a view that looks at the eye).
+    if a.camera.len() < 2 || !a.duration.is_finite() || !(a.fps > 0.0) {
+        return;
+    }
+    for f in 0..a.frame_count().min(1_000_000) {
+        let t = f as f32 / a.fps;
+        let Some((position, look_at)) = a.camera_at(t) else {
+            return;
+        };
+        let cam = Camera {
+            position,
+            look_at,
+            ..*camera
+        };
+        if cam.is_degenerate() {
+            // The key that ends the segment the frame lies in.
+            let n = a
+                .camera
+                .iter()
+                .position(|k| k.time >= t)
+                .unwrap_or(a.camera.len() - 1);
+            let key = format!("snowfall.animation.camera.{n}");
+            p.add_help(
+                format!("{key}.look_at"),
+                format!(
+                    "{key}: on the way to this key, at frame {f} ({t:.3} s), the camera looks at its own position or along camera.up and cannot form an image"
+                ),
+                "move this key's look_at so the view turns less between the two keys, or add a key between them",
+            );
+            return;
+        }
+    }
 }
 
 /// Refuses a ground that lies entirely below the domain, more than a voxel under its floor:

@@ -8,11 +8,12 @@
 //!   covers one period of 4.8 s and wraps, which flakes on screen would show as a repeating
 //!   gust. Here the same options get as many frames as cover the animation and [`LEAD`]
 //!   seconds before it: wind time is animation time + [`LEAD`], so from 1 s before frame 0 to
-//!   the end the field is continuous and never repeats. The pre-roll before that (tens of
-//!   seconds, while the region fills with flakes) wraps around the same frames: there the
-//!   flakes only need a statistically steady wind, and no flake on screen at frame 0 has
-//!   felt the wrap in its last second (ten or more drag times τ = v_T / g). Memory therefore
-//!   grows with the duration, not the pre-roll: cells × (3 B × frames + 12 B for the mean).
+//!   the end the field is continuous and never repeats. Anything earlier (a run of
+//!   `--frames A..B` starts up to the flakes' maximum age before A, which may reach before
+//!   the 1 s spin-up) wraps around the same frames: there the flakes only need a statistically
+//!   steady wind, and no flake on screen at frame 0 has felt the wrap in its last second (ten
+//!   or more drag times τ = v_T / g). Memory therefore grows with the duration only:
+//!   cells × (3 B × frames + 12 B for the mean).
 //!   The same seed gives the accumulation's field, frame for frame, over its first period.
 //! - **Inside the domain**: [`WindGrid::sample`], trilinear in space and linear between
 //!   frames, so the flakes see a smooth wind that flows around the obstacles.
