@@ -290,7 +290,7 @@ fn check_animation(doc: &SceneDoc, camera: &Camera, p: &mut Problems) {
     }
     // Between keys: the camera at every frame's time must form an image too (two keys
     // looking opposite ways from one place pass through a view that looks at the eye).
-    if a.camera.len() < 2 || !a.duration.is_finite() || !(a.fps > 0.0) {
+    if a.camera.len() < 2 || !a.duration.is_finite() || !a.fps.is_finite() || a.fps <= 0.0 {
         return;
     }
     for f in 0..a.frame_count().min(1_000_000) {
