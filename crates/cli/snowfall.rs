@@ -327,21 +327,11 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
     std::fs::create_dir_all(&frames_dir).map_err(CliError::write(&frames_dir))?;
     let bar = StageBar::new(Stage::Snowfall);
     let whole = range.first == 0 && range.last == n_frames - 1;
-    let preview_w = if whole { anim.preview_width } else { 0 };
-    let mut preview: Vec<Vec<u8>> = Vec::new();
-    let (mut preview_size, mut backdrops) = ((0u32, 0u32), 0u32);
-
-    let (mut t_backdrop, mut t_sim, mut t_draw, mut t_write) = (0.0, 0.0, 0.0, 0.0);
+    let mut preview = Preview::new(if whole { anim.preview_width } else { 0 });
+    let (mut t_sim, mut t_draw, mut t_write) = (0.0, 0.0, 0.0);
     let (mut drawn, mut marched) = (0u64, 0u64);
     let moving = !anim.camera.is_empty();
-    let fixed_view = !moving && matches!(ctx.covers, Covers::Fixed(_));
-    let reused = fixed_view && ctx.rendered.is_some();
-    let mut key: Option<(usize, Option<u32>)> = reused.then_some((0, None));
-    let mut current: Option<(Backdrop, SunShadow)> =
-        if reused { ctx.rendered.clone() } else { None };
-    if let (true, Some((bd, _))) = (reused, &current) {
-        write_backdrop(ctx.out, bd)?;
-    }
+    let mut backdrops = Backdrops::new(ctx, moving)?;
 
     let t0 = Instant::now();
     let mut run = sim.run(range.first, &mask);
@@ -354,23 +344,7 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         }
         let t = time_of(f);
         let camera = camera_at(scene, anim, t);
-        let c = cover_of(f);
-        let want = (c, moving.then_some(f));
-        if key != Some(want) {
-            let t0 = Instant::now();
-            let snow = match &ctx.covers {
-                Covers::Fixed(s) => *s,
-                Covers::Growing(v) => &v[c],
-            };
-            current = Some(backdrop(ctx, snow, camera)?);
-            key = Some(want);
-            backdrops += 1;
-            t_backdrop += t0.elapsed().as_secs_f64();
-            if backdrops == 1 && fixed_view {
-                write_backdrop(ctx.out, current.as_ref().map(|b| &b.0).unwrap())?;
-            }
-        }
-        let (bd, shadow) = current.as_ref().unwrap();
+        let (bd, shadow) = backdrops.at(ctx, f, cover_of(f), camera)?;
         let t0 = Instant::now();
         let frame = FlakeFrame {
             camera,
@@ -399,36 +373,14 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         let path = frames_dir.join(frame_name(f, n_frames));
         snowscape_io::image::write_png_rgb8(&path, img.width, img.height, &rgb8)
             .map_err(CliError::write(&path))?;
-        if preview_w > 0 {
-            let pw = preview_w.min(img.width);
-            let ph = ((img.height as u64 * pw as u64) / img.width as u64).max(1) as u32;
-            preview_size = (pw, ph);
-            preview.push(snowscape_io::image::resize_rgb8(
-                &rgb8, img.width, img.height, pw, ph,
-            ));
-        }
+        preview.push(&rgb8, img.width, img.height);
         t_write += t0.elapsed().as_secs_f64();
         bar.set((f - range.first + 1) as f32 / (range.last - range.first + 1) as f32);
     }
     bar.finish();
     let simulation = run.report();
 
-    let preview_name = if preview_w > 0 && !preview.is_empty() {
-        let path = ctx.out.join("snowfall_preview.png");
-        snowscape_io::apng::write_apng(
-            &path,
-            preview_size.0,
-            preview_size.1,
-            &preview,
-            fps,
-            0,
-            PREVIEW_TOLERANCE,
-        )
-        .map_err(CliError::stage(Stage::Snowfall))?;
-        Some(path.display().to_string())
-    } else {
-        None
-    };
+    let preview_name = preview.write(&ctx.out.join("snowfall_preview.png"), fps)?;
     let video = ctx
         .video
         .then(|| make_video(ctx.out, &frames_dir, n_frames, fps));
@@ -438,9 +390,9 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         first_frame: range.first,
         last_frame: range.last,
         frame_count: n_frames,
-        backdrops,
-        backdrop_reused: reused,
-        backdrop_seconds: t_backdrop,
+        backdrops: backdrops.rendered,
+        backdrop_reused: backdrops.reused,
+        backdrop_seconds: backdrops.seconds,
         start_seconds: t_start,
         simulate_seconds: t_sim,
         draw_seconds: t_draw,
@@ -455,6 +407,116 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
         preview: preview_name,
         video: video.transpose()?,
     })
+}
+
+/// The backdrops of the frames: the cover (of its checkpoint) rendered from the frame's
+/// camera, once for as long as neither changes; the render stage's picture when it is the
+/// same view. The first of a fixed cover and camera is written as the cached backdrop.
+struct Backdrops {
+    /// The checkpoint and (along a camera path) the frame of `current`.
+    key: Option<(usize, Option<u32>)>,
+    current: Option<(Backdrop, SunShadow)>,
+    moving: bool,
+    fixed_view: bool,
+    /// Backdrops rendered here, seconds spent, whether the render stage's served.
+    rendered: u32,
+    seconds: f64,
+    reused: bool,
+}
+
+impl Backdrops {
+    fn new(ctx: &Context, moving: bool) -> Result<Self, CliError> {
+        let fixed_view = !moving && matches!(ctx.covers, Covers::Fixed(_));
+        let reused = fixed_view && ctx.rendered.is_some();
+        let current = if reused { ctx.rendered.clone() } else { None };
+        if let Some((bd, _)) = &current {
+            write_backdrop(ctx.out, bd)?;
+        }
+        Ok(Backdrops {
+            key: reused.then_some((0, None)),
+            current,
+            moving,
+            fixed_view,
+            rendered: 0,
+            seconds: 0.0,
+            reused,
+        })
+    }
+
+    /// The backdrop of frame `f`, showing checkpoint `c` from `camera`.
+    fn at(
+        &mut self,
+        ctx: &Context,
+        f: u32,
+        c: usize,
+        camera: Camera,
+    ) -> Result<&(Backdrop, SunShadow), CliError> {
+        let want = (c, self.moving.then_some(f));
+        if self.key != Some(want) || self.current.is_none() {
+            let t0 = Instant::now();
+            let snow = match &ctx.covers {
+                Covers::Fixed(s) => *s,
+                Covers::Growing(v) => &v[c],
+            };
+            let b = backdrop(ctx, snow, camera)?;
+            self.rendered += 1;
+            if self.rendered == 1 && self.fixed_view {
+                write_backdrop(ctx.out, &b.0)?;
+            }
+            self.current = Some(b);
+            self.key = Some(want);
+            self.seconds += t0.elapsed().as_secs_f64();
+        }
+        Ok(self.current.as_ref().expect("set above"))
+    }
+}
+
+/// The animated preview: each frame scaled to `width` (at most the frame's own) as it is
+/// drawn, written as an APNG at the end; width 0 makes none.
+struct Preview {
+    width: u32,
+    size: (u32, u32),
+    frames: Vec<Vec<u8>>,
+}
+
+impl Preview {
+    fn new(width: u32) -> Self {
+        Preview {
+            width,
+            size: (0, 0),
+            frames: Vec::new(),
+        }
+    }
+
+    /// Adds a frame (8-bit sRGB, `w × h`).
+    fn push(&mut self, rgb8: &[u8], w: u32, h: u32) {
+        if self.width == 0 {
+            return;
+        }
+        let pw = self.width.min(w);
+        let ph = ((h as u64 * pw as u64) / w as u64).max(1) as u32;
+        self.size = (pw, ph);
+        self.frames
+            .push(snowscape_io::image::resize_rgb8(rgb8, w, h, pw, ph));
+    }
+
+    /// Writes the preview to `path` at `fps`; its name, or `None` when there is none.
+    fn write(&self, path: &Path, fps: f32) -> Result<Option<String>, CliError> {
+        if self.frames.is_empty() {
+            return Ok(None);
+        }
+        snowscape_io::apng::write_apng(
+            path,
+            self.size.0,
+            self.size.1,
+            &self.frames,
+            fps,
+            0,
+            PREVIEW_TOLERANCE,
+        )
+        .map_err(CliError::stage(Stage::Snowfall))?;
+        Ok(Some(path.display().to_string()))
+    }
 }
 
 /// The cover `snow` rendered as a backdrop from `camera`: picture, depth and sun shadows.
