@@ -1,6 +1,7 @@
-//! A gallery of single flakes, large, as the animation draws them: a row per cloud (single
-//! plates at −2 °C…, here by form and aggregation), each flake at four moments of its tumble,
-//! over a dark backdrop, lit by a low sun from behind the viewer's left.
+//! A gallery of single flakes, large, as the animation draws them: a row per kind (single
+//! plates, single dendrites, aggregates of dendrites, of columns, and ぼたん雪 of sixteen
+//! plates), each flake at four moments of its tumble, over a dark backdrop, lit by a low sun
+//! from behind the viewer's left. `--full` draws them with the full orientation data.
 //! `cargo run --release -p snowscape-render --features bench --example flake_gallery -- OUT.png`
 
 use glam::Vec3;

@@ -162,7 +162,10 @@ fn accumulate_from_with(
 
 /// Refuses parameters out of range and a grid that does not match its labels or is too
 /// large to index (column tops are `u16`, voxel indices `u32`).
-fn check_inputs(solid: &SolidGrid, params: &SnowfallParams) -> Result<(), SnowfallError> {
+pub(crate) fn check_inputs(
+    solid: &SolidGrid,
+    params: &SnowfallParams,
+) -> Result<(), SnowfallError> {
     let mut c = Checker::new();
     params.check(&mut c);
     if !c.is_ok() {

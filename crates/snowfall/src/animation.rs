@@ -494,17 +494,22 @@ impl Snowfall {
             let (u, v, w) = (fr.random::<f32>(), fr.random::<f32>(), fr.random::<f32>());
             let mut x = region.sample_top(u, v);
             x.y -= w * ft.terminal_speed * self.plan.dt as f32;
-            // Flutter from its stationary distribution, N(0, σ²) per component.
-            let a0 = ft.flutter_sigma * normals3(fr.random(), fr.random());
-            let f = Flake::at_rest_in(x, self.wind.velocity(x, t), &ft, a0);
-            out.push(Live {
-                f,
-                ft,
-                rng: fr,
-                id,
-                born: s,
-                fate: Fate::Alive,
-            });
+            out.push(self.newborn(id, s, fr, ft, x, t));
+        }
+    }
+
+    /// Flake `id` born at step `born` (animation time `t`) at `x`, of type `ft`, moving with
+    /// the air at its terminal speed, its flutter drawn from the Ornstein–Uhlenbeck process's
+    /// stationary distribution, N(0, σ²) per component, from its own stream `fr`.
+    fn newborn(&self, id: u64, born: u64, mut fr: Rng, ft: FlakeType, x: Vec3, t: f32) -> Live {
+        let a0 = ft.flutter_sigma * normals3(fr.random(), fr.random());
+        Live {
+            f: Flake::at_rest_in(x, self.wind.velocity(x, t), &ft, a0),
+            ft,
+            rng: fr,
+            id,
+            born,
+            fate: Fate::Alive,
         }
     }
 
@@ -529,16 +534,7 @@ impl Snowfall {
             };
             let (u, v, w) = (fr.random::<f32>(), fr.random::<f32>(), fr.random::<f32>());
             let x = region.sample_volume(u, v, w);
-            let a0 = ft.flutter_sigma * normals3(fr.random(), fr.random());
-            let f = Flake::at_rest_in(x, self.wind.velocity(x, t), &ft, a0);
-            out.push(Live {
-                f,
-                ft,
-                rng: fr,
-                id,
-                born: 0,
-                fate: Fate::Alive,
-            });
+            out.push(self.newborn(id, 0, fr, ft, x, t));
         }
     }
 
@@ -747,27 +743,20 @@ fn rate_of(params: &SnowfallParams, anim: &AnimationParams) -> f64 {
         .unwrap_or_else(|| AnimationParams::default_rate(params.preset)) as f64
 }
 
-/// Refuses out-of-range parameters (paths relative to `[snowfall]`), a grid that does not
-/// match its labels and a region that is empty or not finite.
+/// Refuses what accumulate refuses (out-of-range parameters, paths relative to
+/// `[snowfall]`; a grid that does not match its labels or is too large to index), an
+/// out-of-range animation table and a region that is empty or not finite.
 fn check(
     solid: &SolidGrid,
     params: &SnowfallParams,
     anim: &AnimationParams,
     region: &FlakeRegion,
 ) -> Result<(), SnowfallError> {
+    crate::accumulate::check_inputs(solid, params)?;
     let mut c = Checker::new();
-    params.check(&mut c);
     c.within("animation", |c| anim.check(c));
     if !c.is_ok() {
         return Err(SnowfallError::Params(c.found));
-    }
-    let d = solid.spec.dims;
-    if d.is_empty() || solid.labels.dims() != d {
-        return Err(SnowfallError::Grid(format!(
-            "labels {:?} do not match the spec {:?}",
-            solid.labels.dims(),
-            d
-        )));
     }
     if !region.is_valid() {
         return Err(SnowfallError::Region(format!(

@@ -244,9 +244,11 @@ impl WindGrid {
         }
     }
 
-    /// Trilinear velocity at `p` in frame `f` (positions outside clamp to the edge cells).
-    #[inline]
-    pub fn sample_frame(&self, p: Vec3, f: usize) -> Vec3 {
+    /// The lower corner of the eight cells around `p` and its trilinear weights (positions
+    /// outside clamp to the edge cells): the one lookup of [`WindGrid::sample_frame`],
+    /// [`WindGrid::mean_at`] and [`WindGrid::vortex_at`].
+    #[inline(always)]
+    fn cell(&self, p: Vec3) -> ((usize, usize, usize), Vec3) {
         let d = self.spec.dims;
         let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
         let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
@@ -254,7 +256,14 @@ impl WindGrid {
         let i0 = (q.x as usize).min(d.nx - 2);
         let j0 = (q.y as usize).min(d.ny - 2);
         let k0 = (q.z as usize).min(d.nz - 2);
-        let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        ((i0, j0, k0), q - Vec3::new(i0 as f32, j0 as f32, k0 as f32))
+    }
+
+    /// Trilinear velocity at `p` in frame `f` (positions outside clamp to the edge cells).
+    #[inline]
+    pub fn sample_frame(&self, p: Vec3, f: usize) -> Vec3 {
+        let d = self.spec.dims;
+        let ((i0, j0, k0), t) = self.cell(p);
         let u = &self.frames[f];
         // The lerps four-wide (SIMD lanes), the corners' bytes converted one by one.
         let at = |i: usize, j: usize, k: usize| {
@@ -288,13 +297,7 @@ impl WindGrid {
     /// the edge cells, as [`WindGrid::sample_frame`] does, with the same weights).
     pub fn mean_at(&self, p: Vec3) -> Vec3 {
         let d = self.spec.dims;
-        let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
-        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
-        let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
-        let i0 = (q.x as usize).min(d.nx - 2);
-        let j0 = (q.y as usize).min(d.ny - 2);
-        let k0 = (q.z as usize).min(d.nz - 2);
-        let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        let ((i0, j0, k0), t) = self.cell(p);
         let at = |i: usize, j: usize, k: usize| self.mean[(i * d.ny + j) * d.nz + k];
         let x00 = at(i0, j0, k0).lerp(at(i0 + 1, j0, k0), t.x);
         let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
@@ -308,13 +311,7 @@ impl WindGrid {
     /// worked out once for the two frames and the mean.
     pub fn vortex_at(&self, p: Vec3, t: f32) -> Vec3 {
         let d = self.spec.dims;
-        let q = (p - self.spec.origin) * self.inv_cell - Vec3::splat(0.5);
-        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
-        let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
-        let i0 = (q.x as usize).min(d.nx - 2);
-        let j0 = (q.y as usize).min(d.ny - 2);
-        let k0 = (q.z as usize).min(d.nz - 2);
-        let w = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        let ((i0, j0, k0), w) = self.cell(p);
         let (sx, sy) = (d.ny * d.nz, d.nz);
         let base = i0 * sx + j0 * sy + k0;
         let corners = [0, sx, sy, sx + sy].map(|o| base + o);
