@@ -144,6 +144,8 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("render.samples", "1"),
         ("render.exposure", "1.5"),
         ("render.exr", "true"),
+        ("render.filter", "false"),
+        ("render.visibility", "200.0"),
         // The preset fills the roughness the base leaves out.
         ("materials.*.preset", "\"metal\""),
         ("materials.*.albedo", "[0.6, 0.2, 0.1]"),

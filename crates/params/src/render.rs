@@ -118,6 +118,16 @@ pub struct RenderParams {
     /// photographer exposes snow +1.5 to +2 stops over a grey card, so a grey stone beside it
     /// keeps its true ratio (mid-grey) and shadows stay in the mid-tones.
     pub exposure: f32,
+    /// Filter the volume's noise by pixel footprint (default true): where a pixel covers more
+    /// than one texel of the noise, the march reads a pre-filtered pyramid of its density and
+    /// shading instead of point samples, so distant snow averages out as in a photograph
+    /// rather than turning to static noise. False: the seed's point sampling at every distance.
+    pub filter: bool,
+    /// Meteorological visibility of the air, metres (default 30 km, a clear winter day; WMO:
+    /// the distance at which a black object keeps 2 % contrast against the sky): what lies far
+    /// away fades toward the sky's colour at the horizon (aerial perspective, Koschmieder),
+    /// so the snow plane meets the sky without a band. 100 m .. 10⁷ m.
+    pub visibility: f32,
     /// Also write the linear picture as OpenEXR (`image.exr`, 32-bit float), as the `--exr`
     /// flag does (either one is enough).
     pub exr: bool,
@@ -144,6 +154,8 @@ impl Default for RenderParams {
             scatter_n: 20.0,
             samples: 4,
             exposure: 1.15,
+            filter: true,
+            visibility: 30_000.0,
             exr: false,
         }
     }
@@ -195,6 +207,7 @@ impl RenderParams {
         }
         c.range("scatter_n", self.scatter_n as f64, 1.0, 1e4);
         c.range("samples", self.samples as f64, 1.0, 64.0);
+        c.range("visibility", self.visibility as f64, 100.0, 1e7);
         c.range("exposure", self.exposure as f64, 1e-4, 1e4);
     }
 

@@ -134,6 +134,79 @@ pub fn snow_part(mesh: TriMesh, keep: Option<&[bool]>) -> TriMesh {
     }
 }
 
+/// `mesh` cut exactly at the vertical sides of the plan `lo..hi` (xz): triangles inside are
+/// kept as they are, those outside dropped, and those across a side clipped to it
+/// (Sutherland–Hodgman on the four half-planes, the piece fanned into triangles, positions
+/// and normals interpolated along the cut edges), so the snow's surface ends on the domain's
+/// edge, where the surround begins. Vertices no triangle uses any more are dropped.
+pub fn clip_to_plan(mesh: TriMesh, lo: glam::Vec2, hi: glam::Vec2) -> TriMesh {
+    let has_normals = mesh.normals.len() == mesh.positions.len();
+    // Signed distances inside each of the four half-planes (≥ 0 inside).
+    let planes = |p: Vec3| [p.x - lo.x, hi.x - p.x, p.z - lo.y, hi.y - p.z];
+    let inside = |p: Vec3| planes(p).iter().all(|&d| d >= 0.0);
+    let mut out = TriMesh {
+        positions: mesh.positions.clone(),
+        normals: mesh.normals.clone(),
+        triangles: Vec::with_capacity(mesh.triangles.len()),
+    };
+    for t in &mesh.triangles {
+        let c = t.map(|v| mesh.positions[v as usize]);
+        if c.iter().all(|&p| inside(p)) {
+            out.triangles.push(*t);
+            continue;
+        }
+        // Wholly outside one half-plane: nothing left.
+        if (0..4).any(|a| c.iter().all(|&p| planes(p)[a] <= 0.0)) {
+            continue;
+        }
+        // The polygon as (position, normal), clipped plane by plane.
+        let mut poly: Vec<(Vec3, Vec3)> = t
+            .iter()
+            .map(|&v| {
+                let n = if has_normals {
+                    mesh.normals[v as usize]
+                } else {
+                    Vec3::ZERO
+                };
+                (mesh.positions[v as usize], n)
+            })
+            .collect();
+        for a in 0..4 {
+            let mut next = Vec::with_capacity(poly.len() + 1);
+            for i in 0..poly.len() {
+                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+                let (dp, dq) = (planes(p.0)[a], planes(q.0)[a]);
+                if dp >= 0.0 {
+                    next.push(p);
+                }
+                if (dp >= 0.0) != (dq >= 0.0) {
+                    let s = dp / (dp - dq);
+                    next.push((p.0.lerp(q.0, s), p.1.lerp(q.1, s).normalize_or_zero()));
+                }
+            }
+            poly = next;
+            if poly.len() < 3 {
+                break;
+            }
+        }
+        if poly.len() < 3 {
+            continue;
+        }
+        let base = out.positions.len() as u32;
+        for &(p, n) in &poly {
+            out.positions.push(p);
+            if has_normals {
+                out.normals.push(n);
+            }
+        }
+        for i in 1..poly.len() as u32 - 1 {
+            out.triangles.push([base, base + i, base + i + 1]);
+        }
+    }
+    let all = vec![true; out.triangles.len()];
+    keep_triangles(&out, &all)
+}
+
 /// The cover of `snow` (fill fractions on `spec`) resting on `solid` (same grid, if given).
 pub fn snow_cover(
     snow: &Grid3<f32>,
@@ -407,6 +480,44 @@ mod tests {
             );
         }
         assert_eq!(raw.kept_bounds(), raw.finish().mesh.bounds());
+    }
+
+    #[test]
+    fn clipping_to_the_plan_keeps_the_area_inside_exactly() {
+        // A 1 × 1 square (two triangles) over [-0.5, 0.5]², clipped to x ≤ 0.2, z ≥ -0.3.
+        let mesh = TriMesh {
+            positions: vec![
+                Vec3::new(-0.5, 0.0, -0.5),
+                Vec3::new(-0.5, 0.0, 0.5),
+                Vec3::new(0.5, 0.0, 0.5),
+                Vec3::new(0.5, 0.0, -0.5),
+                Vec3::new(3.0, 0.0, 3.0),
+            ],
+            normals: vec![Vec3::Y; 5],
+            triangles: vec![[0, 1, 2], [0, 2, 3], [2, 4, 3]],
+        };
+        let c = clip_to_plan(mesh, glam::Vec2::new(-1.0, -0.3), glam::Vec2::new(0.2, 1.0));
+        let area: f32 = (0..c.len())
+            .map(|t| {
+                let [a, b, d] = c.corners(t);
+                0.5 * (b - a).cross(d - a).length()
+            })
+            .sum();
+        assert!((area - 0.7 * 0.8).abs() < 1e-5, "area {area}");
+        assert!(
+            c.positions
+                .iter()
+                .all(|p| p.x <= 0.2 + 1e-6 && p.z >= -0.3 - 1e-6)
+        );
+        assert_eq!(c.normals.len(), c.positions.len());
+        assert!(
+            !c.positions.contains(&Vec3::new(3.0, 0.0, 3.0)),
+            "unused vertex dropped"
+        );
+        for t in 0..c.len() {
+            let [a, b, d] = c.corners(t);
+            assert!((b - a).cross(d - a).y < 0.0, "winding kept (these face -y)");
+        }
     }
 
     /// Without a solid, the domain's edge is not rounded off: a full layer reaches the

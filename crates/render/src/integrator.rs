@@ -38,8 +38,11 @@
 use glam::Vec3;
 use snowscape_core::Ray;
 
+use crate::aerial::Haze;
+use crate::prefilter::ShadedPyramid;
 use crate::scatter::FacetShading;
 use crate::sky::Sky;
+use crate::surround::FarPlane;
 use crate::transmittance::TransmittanceGrid;
 use crate::volume::{self, NoiseVolume};
 use crate::world::{Surface, SurfaceHit, World};
@@ -79,12 +82,15 @@ pub struct Terms {
     pub scatter: FacetShading,
     /// Offset of secondary ray origins off surfaces, m.
     pub eps: f32,
-    /// Angle one pixel subtends, radians (the glints' footprint).
+    /// Angle one pixel subtends, radians (the glints' and the volume's footprint).
     pub pixel_angle: f32,
     /// Whether to march the volume at all.
     pub volume: bool,
     /// Iso-level of the surface in the blurred field.
     pub threshold: f32,
+    /// Aerial perspective: the clear air between the eye and what it sees, toward the sky's
+    /// colour at the horizon (its `airlight` is unused: see [`Integrator::shade`]).
+    pub haze: Haze,
 }
 
 /// Everything a ray needs.
@@ -95,6 +101,9 @@ pub struct Integrator<'a> {
     pub sky: Sky,
     /// Noise density and gradient (full mode).
     pub noise: Option<&'a NoiseVolume>,
+    /// The noise's shading filtered by footprint (full mode; none: the noise at every
+    /// distance, as the seed has it).
+    pub filtered: Option<&'a ShadedPyramid>,
     /// Sun transmittance (full mode).
     pub trans: Option<&'a TransmittanceGrid>,
     /// The blurred snow field and its placement (full mode): where the snow ends inside.
@@ -105,6 +114,8 @@ pub struct Integrator<'a> {
     pub aged: Option<&'a crate::aged::Aged<'a>>,
     /// Sky visibility (ambient occlusion); none: the whole sky everywhere.
     pub sky_vis: Option<&'a crate::skyvis::SkyVisibility>,
+    /// The snow plane beyond the surround, to the horizon (none without ground).
+    pub far: Option<FarPlane>,
     /// Equation constants.
     pub terms: Terms,
 }
@@ -137,15 +148,42 @@ impl Integrator<'_> {
         self.shade(ray, self.world.intersect_primary(ray, hits, i))
     }
 
-    /// The radiance of what a camera ray hit (or of the sky).
+    /// The radiance of what a camera ray hit (or of the far snow plane, or of the sky), seen
+    /// through the air: `L T(d) + L_air (1 − T(d))` ([`crate::aerial`]), with `L_air` the
+    /// sky's radiance at the horizon below the ray's azimuth, so far snow meets the sky in its
+    /// colour. The sky itself already is the air seen to infinity.
     fn shade(&self, ray: &Ray, hit: Option<SurfaceHit>) -> Sample {
+        let hit = hit.or_else(|| self.far_hit(ray));
         let depth = hit
             .as_ref()
             .map_or(f32::INFINITY, |h| h.t * ray.dir.length());
-        Sample {
-            depth,
-            ..self.shade_hit(ray, hit)
+        let s = self.shade_hit(ray, hit);
+        if !depth.is_finite() || self.terms.haze.sigma <= 0.0 {
+            return Sample { depth, ..s };
         }
+        let t_air = self.terms.haze.transmittance(depth);
+        let flat = Vec3::new(ray.dir.x, 0.0, ray.dir.z).normalize_or(Vec3::X);
+        let air = self.terms.i_a * self.sky.radiance(flat) / self.sky.mean_luminance;
+        Sample {
+            full: s.full * t_air + air * (1.0 - t_air),
+            polygon: s.polygon * t_air + air * (1.0 - t_air),
+            depth,
+            ..s
+        }
+    }
+
+    /// The far snow plane's hit, shaded as the surround.
+    fn far_hit(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let far = self.far?;
+        let t = far.hit(ray.origin, ray.dir)?;
+        Some(SurfaceHit {
+            t,
+            p: ray.at(t),
+            n: far.n,
+            n_g: far.n,
+            front: true,
+            what: Surface::Surround,
+        })
     }
 
     /// [`Integrator::shade`] less the depth.
@@ -300,6 +338,13 @@ impl Integrator<'_> {
             return Vec3::ZERO;
         }
         let half = (l + v).normalize_or_zero();
+        // The footprint's level in the filtered noise (crate::prefilter): the pixel's width
+        // at the hit, widened toward grazing views as the glints' is.
+        let lod = self.filtered.map_or(-1.0, |f| {
+            let width =
+                hit.t * ray.dir.length() * t.pixel_angle / v.dot(hit.n).abs().max(0.1).sqrt();
+            f.lod(width)
+        });
         let rho_mean = noise.mean();
         let spec_norm_k_s = t.scatter.k_s * t.scatter.spec_norm();
         let k_d_pi = t.scatter.k_d / std::f32::consts::PI;
@@ -323,8 +368,31 @@ impl Integrator<'_> {
             if surround.is_none() && i > 0 && field_at(x, &mut field_c) < self.threshold_level() {
                 break;
             }
+            // Density ρ⁺ and the scattering term S = π f(n_ρ, l, v) |n_ρ·l| (below): of the
+            // noise itself where the footprint is finer than a texel, else ⟨ρ⁺ S⟩ / ⟨ρ⁺⟩ of
+            // the filtered levels around `lod`, blended.
             let (rho, grad) = noise.sample_cached(x, &mut noise_c);
-            let alpha = 1.0 - (-t.gamma * rho.max(0.0) * ds).exp();
+            let filtered = match self.filtered {
+                Some(f) if lod > 0.0 => {
+                    let l0 = lod.floor() as usize;
+                    let w = lod - l0 as f32;
+                    let lo = (l0 > 0).then(|| f.sample(l0, x));
+                    let hi = if l0 < f.depth() {
+                        f.sample(l0 + 1, x)
+                    } else {
+                        lo.unwrap_or_default()
+                    };
+                    Some((lo, hi, w))
+                }
+                _ => None,
+            };
+            let rho_exact = rho.max(0.0);
+            let rho = match filtered {
+                Some((Some(lo), hi, w)) => lo.0 + (hi.0 - lo.0) * w,
+                Some((None, hi, w)) => rho_exact + (hi.0 - rho_exact) * w,
+                None => rho_exact,
+            };
+            let alpha = 1.0 - (-t.gamma * rho * ds).exp();
             if alpha > 0.0 {
                 // Iso-density normal (either orientation serves the two-sided facet).
                 let n_rho = grad.normalize_or(hit.n);
@@ -344,9 +412,20 @@ impl Integrator<'_> {
                     }
                 };
                 // π f(n_ρ, l, v) |n_ρ·l| with the half vector fixed along the ray.
-                let cos_h = n_rho.dot(half).abs().min(1.0);
-                let f = k_d_pi + spec_norm_k_s * t.scatter.lobe(cos_h);
-                let lit = t.sun * (t_sun * std::f32::consts::PI * f * n_rho.dot(l).abs());
+                let f_exact = || {
+                    let cos_h = n_rho.dot(half).abs().min(1.0);
+                    k_d_pi + spec_norm_k_s * t.scatter.lobe(cos_h)
+                };
+                let lit = match filtered {
+                    None => t.sun * (t_sun * std::f32::consts::PI * f_exact() * n_rho.dot(l).abs()),
+                    Some((lo, hi, w)) => {
+                        let lo_s = lo.map_or_else(
+                            || rho_exact * std::f32::consts::PI * f_exact() * n_rho.dot(l).abs(),
+                            |lo| lo.1,
+                        );
+                        t.sun * (t_sun * (lo_s + (hi.1 - lo_s) * w) / rho)
+                    }
+                };
                 sum += t_view * alpha * (lit + ambient * t_view);
                 t_view *= 1.0 - alpha;
                 if t_view < 0.02 {

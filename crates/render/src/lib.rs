@@ -20,6 +20,7 @@ pub mod flakes;
 pub mod grain;
 pub mod integrator;
 pub mod lattice;
+pub mod prefilter;
 pub mod primary;
 pub mod render;
 pub mod scatter;

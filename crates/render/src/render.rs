@@ -23,6 +23,7 @@ use crate::film::{Film, render_film};
 use crate::grain::Grains;
 use crate::integrator::{Integrator, Terms};
 use crate::lattice::LatticeGrid;
+use crate::prefilter::ShadedPyramid;
 use crate::scatter::FacetShading;
 use crate::sky::Sky;
 use crate::transmittance::TransmittanceGrid;
@@ -119,9 +120,9 @@ pub struct RenderOutput {
 /// What the second branch of the first stage builds (see [`render`]): everything that does
 /// not depend on the snow's surface.
 struct Side<'a> {
-    surround_triangles: usize,
-    surround_depth: f32,
+    plan: Option<SurroundPlan<'a>>,
     surround_seconds: f64,
+    /// The obstacles with their BVH; the surround is added once the snow's surface is known.
     obstacles: Obstacles<'a>,
     obstacle_seconds: f64,
     sky_vis: crate::skyvis::SkyVisibility,
@@ -133,15 +134,14 @@ struct Side<'a> {
 }
 
 impl<'a> Side<'a> {
-    /// The surround, the obstacles' and surround's BVHs, the sky-visibility cells, the ice
+    /// The surround's depths, the obstacles' BVH, the sky-visibility cells, the ice
     /// grains, the 1/f noise (unless in polygon mode) and where snow is near, each timed.
     fn build(input: &RenderInput<'a>) -> Self {
         let t0 = Instant::now();
-        let (surround, surround_depth) = surround(input);
-        let surround_triangles = surround.len();
+        let plan = SurroundPlan::new(input);
         let surround_seconds = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
-        let obstacles = obstacles(input, surround);
+        let obstacles = Obstacles::new(input.objects, TriMesh::default(), None);
         let obstacle_seconds = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
         let sky_vis = sky_visibility(input);
@@ -151,8 +151,7 @@ impl<'a> Side<'a> {
         let noise = (input.params.mode != RenderMode::Polygon).then(|| noise_volume(input));
         let snow_near = SnowNear::new(input.snow);
         Side {
-            surround_triangles,
-            surround_depth,
+            plan,
             surround_seconds,
             obstacles,
             obstacle_seconds,
@@ -178,9 +177,21 @@ struct SnowSurface {
 impl SnowSurface {
     /// Cuts the snow's triangles (`keep`) out of the whole iso-surface `mesh` of the field on
     /// `f_spec`, and buckets them in the lattice grid of the field's voxel centres.
-    fn build(mesh: TriMesh, keep: Option<&[bool]>, f_spec: &GridSpec) -> Self {
+    /// With `clip` (an xz rectangle: the domain, where a surround meets the snow), the surface
+    /// is cut exactly at its sides ([`crate::cover::clip_to_plan`]): the field's margin
+    /// beyond the domain (border columns repeated, for the blur) is the surround's place.
+    fn build(
+        mesh: TriMesh,
+        keep: Option<&[bool]>,
+        f_spec: &GridSpec,
+        clip: Option<(Vec2, Vec2)>,
+    ) -> Self {
         let t0 = Instant::now();
         let mesh = crate::cover::snow_part(mesh, keep);
+        let mesh = match clip {
+            Some((lo, hi)) => crate::cover::clip_to_plan(mesh, lo, hi),
+            None => mesh,
+        };
         let cut_seconds = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
         let grid = LatticeGrid::build(
@@ -370,13 +381,36 @@ fn render_with<T>(
     let noise = side.noise.transpose()?;
     let want_volume = noise.is_some() && has_mesh;
     let noise = noise.filter(|_| want_volume);
+    let filtered = noise
+        .as_ref()
+        .filter(|_| p.filter)
+        .map(|n| filtered_noise(n, input, sun_dir));
 
     // Two more at once: (a) the snow's part cut out of the surface, and the snow mesh in its
     // lattice grid; (b) the transmittance toward the sun (unless in polygon mode).
     let f_spec = cover.spec;
     let blurred = &cover.field;
-    let (snow, trans) = rayon::join(
-        || SnowSurface::build(cover.mesh, cover.keep.as_deref(), &f_spec),
+    let mut obstacles = side.obstacles;
+    let plan = side.plan.as_ref();
+    let ((snow, (surround_tris, far, surround_secs)), trans) = rayon::join(
+        || {
+            let b = input.spec.bounds();
+            let clip = plan.map(|_| (Vec2::new(b.min.x, b.min.z), Vec2::new(b.max.x, b.max.z)));
+            let snow = SnowSurface::build(cover.mesh, cover.keep.as_deref(), &f_spec, clip);
+            let t0 = Instant::now();
+            let (n, far) = match plan {
+                Some(plan) => {
+                    let mesh = plan.mesh(input, blurred, &f_spec, &snow.mesh);
+                    let far =
+                        crate::surround::FarPlane::new(plan.ground, &input.spec, &mesh, plan.d);
+                    let n = mesh.len();
+                    obstacles.set_surround(mesh, Some(plan.hole(&input.spec)));
+                    (n, far)
+                }
+                None => (0, None),
+            };
+            (snow, (n, far, t0.elapsed().as_secs_f64()))
+        },
         || {
             let noise = noise.as_ref()?;
             Some(sun_transmittance(
@@ -391,7 +425,7 @@ fn render_with<T>(
         },
     );
     let (trans, trans_seconds) = trans.unzip();
-    let world = World::from_parts(&snow.mesh, snow.grid, side.obstacles);
+    let world = World::from_parts(&snow.mesh, snow.grid, obstacles);
 
     // Trace. The sky visibility (ambient occlusion) and the obstacles' shadows in the
     // transmittance grid are computed as the trace reads their cells.
@@ -402,11 +436,13 @@ fn render_with<T>(
         world: &world,
         sky,
         noise: noise.as_ref(),
+        filtered: filtered.as_ref(),
         trans: trans.as_ref(),
         field: want_volume.then_some((blurred, f_spec)),
         grains: &grains,
         aged: aged.as_ref(),
         sky_vis: Some(&side.sky_vis),
+        far,
         terms,
     };
     let mut film = render_film(
@@ -425,10 +461,10 @@ fn render_with<T>(
         width: input.camera.width,
         height: input.camera.height,
         triangles: snow.mesh.len(),
-        surround_triangles: side.surround_triangles,
-        surround_depth: side.surround_depth,
+        surround_triangles: surround_tris,
+        surround_depth: side.plan.as_ref().map_or(0.0, |p| p.d),
         mode: p.mode,
-        surface_seconds: cover_seconds + snow.cut_seconds + side.surround_seconds,
+        surface_seconds: cover_seconds + snow.cut_seconds + side.surround_seconds + surround_secs,
         bvh_seconds: snow.lattice_seconds + side.obstacle_seconds,
         sky_visibility_seconds: side.cells_seconds,
         volume_setup_seconds: trans_seconds.map_or(0.0, |secs| side.texture_seconds + secs),
@@ -494,33 +530,97 @@ fn raw_cover(input: &RenderInput) -> (Result<RawCover, RenderError>, f64) {
     (c, t0.elapsed().as_secs_f64())
 }
 
-/// The surround (the snow on the ground outside the domain, [`crate::surround`]) and its
-/// depth; none without a ground.
-fn surround(input: &RenderInput) -> (TriMesh, f32) {
-    let spec = input.spec;
-    match input.ground {
-        Some(g) => {
-            let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
-            let offsets = crate::surround::column_ground_offsets(input.solid, g, &spec);
-            let d = crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
-            let reach = 50.0 * spec.size().max_element();
-            (
-                crate::surround::surround_mesh(g, &spec, &depths, &offsets, d, reach),
-                d,
-            )
-        }
-        None => (TriMesh::default(), 0.0),
-    }
+/// What the surround (the snow on the ground outside the domain, [`crate::surround`]) is made
+/// from: the ground, the depth of snow per border column and the ground's offsets there, and
+/// their median `d`, the level depth far out. None without a ground or without snow.
+struct SurroundPlan<'a> {
+    ground: &'a snowscape_geometry::Ground,
+    depths: Vec<f32>,
+    offsets: Vec<f32>,
+    d: f32,
 }
 
-/// The obstacles and the surround with their BVHs; rays that keep away from the domain's
-/// settled edge skip the surround's.
-fn obstacles<'a>(input: &RenderInput<'a>, surround: TriMesh) -> Obstacles<'a> {
-    let spec = input.spec;
-    let b = spec.bounds();
-    let hole = (Vec2::new(b.min.x, b.min.z), Vec2::new(b.max.x, b.max.z));
-    let settled = crate::surround::blend_length(&spec) + 4.0 * spec.voxel;
-    Obstacles::new(input.objects, surround, Some((hole, settled)))
+impl<'a> SurroundPlan<'a> {
+    fn new(input: &RenderInput<'a>) -> Option<Self> {
+        let spec = input.spec;
+        let ground = input.ground?;
+        if matches!(ground, snowscape_geometry::Ground::None) || spec.dims.is_empty() {
+            return None;
+        }
+        let depths = crate::surround::column_depths(input.snow, input.solid, &spec);
+        let offsets = crate::surround::column_ground_offsets(input.solid, ground, &spec);
+        let d = crate::surround::median_border_depth(&depths, spec.dims.nx, spec.dims.nz);
+        if d <= 0.0 && depths.iter().all(|&v| v <= 0.0) {
+            return None;
+        }
+        Some(Self {
+            ground,
+            depths,
+            offsets,
+            d,
+        })
+    }
+
+    /// The surround's mesh: at the domain's edge it starts where the snow mesh, cut there,
+    /// ends (its vertices on the sides; elsewhere the surface of the blurred field), with a
+    /// skirt tucked under the snow's edge against cracks between the two tessellations.
+    fn mesh(
+        &self,
+        input: &RenderInput,
+        field: &Grid3<f32>,
+        f_spec: &GridSpec,
+        snow_mesh: &TriMesh,
+    ) -> TriMesh {
+        let spec = input.spec;
+        let d = spec.dims;
+        let column = |x: f32, z: f32| {
+            let c = spec.voxel_of(Vec3::new(x, spec.origin.y, z));
+            let (i, k) = (
+                c.x.clamp(0, d.nx as i32 - 1) as usize,
+                c.z.clamp(0, d.nz as i32 - 1) as usize,
+            );
+            i * d.nz + k
+        };
+        let reach = 50.0 * spec.size().max_element();
+        let b = spec.bounds();
+        let edges = crate::surround::EdgeHeights::new(
+            snow_mesh,
+            Vec2::new(b.min.x, b.min.z),
+            Vec2::new(b.max.x, b.max.z),
+        );
+        let top = |x: f32, z: f32| {
+            let at = column(x, z);
+            let ground_top = self.ground.height_at(x, z) + self.offsets[at];
+            let cap = ground_top + self.depths[at] + 3.0 * spec.voxel;
+            let y_lo = ground_top - spec.voxel;
+            if let Some(y) = edges.at(x, z, (y_lo, cap), 2.0 * spec.voxel) {
+                return y;
+            }
+            crate::surround::snow_top(
+                field,
+                f_spec,
+                input.params.threshold,
+                (x, z),
+                (ground_top - spec.voxel, cap),
+                ground_top + self.depths[at],
+            )
+        };
+        crate::surround::surround_mesh_with(self.ground, &spec, self.d, reach, true, false, top)
+    }
+
+    /// The domain's plan less the skirt, and the distance beyond which the surround has
+    /// settled: rays that keep away from the domain's edge skip the surround's BVH.
+    fn hole(&self, spec: &GridSpec) -> ((Vec2, Vec2), f32) {
+        let b = spec.bounds();
+        // The skirt reaches one cell (at most 2.5 voxels) into the domain.
+        let s = 2.5 * spec.voxel;
+        let hole = (
+            Vec2::new(b.min.x + s, b.min.z + s),
+            Vec2::new(b.max.x - s, b.max.z - s),
+        );
+        let settled = crate::surround::blend_length(spec) + 4.0 * spec.voxel + s;
+        (hole, settled)
+    }
 }
 
 /// The sky-visibility grid (ambient occlusion), with the cells near a surface (matter: snow
@@ -562,6 +662,23 @@ fn noise_volume(input: &RenderInput) -> Result<NoiseVolume, RenderError> {
     )?;
     let tiled = snowscape_texture::TiledNoise::new(tex, p.tile_size)?;
     Ok(NoiseVolume::from_tiled(&tiled))
+}
+
+/// The noise's shading filtered by footprint ([`crate::prefilter`]) for the sun `sun_dir`,
+/// its specular lobe about the half vector of the camera's axis.
+fn filtered_noise(noise: &NoiseVolume, input: &RenderInput, sun_dir: Vec3) -> ShadedPyramid {
+    let p = input.params;
+    let scatter = FacetShading {
+        k_d: p.k_d,
+        k_s: p.scatter_k_s,
+        n_s: p.scatter_n,
+    };
+    let c = &input.camera;
+    let v0 = (c.position - c.look_at).normalize_or(Vec3::Y);
+    let h0 = (sun_dir + v0).normalize_or_zero();
+    ShadedPyramid::build(noise, |n| {
+        std::f32::consts::PI * scatter.shade_with_half(n, sun_dir, h0)
+    })
 }
 
 /// The transmittance toward the sun through the snow (the `blurred` field on `f_spec` times
@@ -614,6 +731,15 @@ fn terms(input: &RenderInput, sky: &Sky, volume: bool) -> Terms {
         pixel_angle: input.camera.fov.to_radians() / input.camera.height.max(1) as f32,
         volume,
         threshold: p.threshold,
+        haze: crate::aerial::Haze {
+            sigma: if p.visibility.is_finite() {
+                50f32.ln() / p.visibility
+            } else {
+                0.0
+            },
+            start: 0.0,
+            airlight: Vec3::ZERO,
+        },
     }
 }
 

@@ -109,6 +109,112 @@ pub fn column_ground_offsets(
     out
 }
 
+/// Height of the surface of the snow resting on the ground at `(x, z)` in the blurred field
+/// `field` (on `f_spec`, iso-level `threshold`): from `y_cap` (above that snow, below any
+/// obstacle over it) down, the first height where the field reaches the level, found in
+/// half-voxel steps and refined linearly; `fallback` where it does not down to `y_from` (the
+/// ground's top there). This is the surface the snow mesh has there, so the surround meets it
+/// without a step.
+pub fn snow_top(
+    field: &Grid3<f32>,
+    f_spec: &GridSpec,
+    threshold: f32,
+    (x, z): (f32, f32),
+    (y_from, y_cap): (f32, f32),
+    fallback: f32,
+) -> f32 {
+    let at = |y: f32| crate::volume::trilinear(field, f_spec, Vec3::new(x, y, z));
+    let dy = 0.5 * f_spec.voxel;
+    let (mut y, mut v) = (y_cap, at(y_cap));
+    if v >= threshold {
+        return y_cap;
+    }
+    while y > y_from {
+        let (y1, v1) = (y - dy, at(y - dy));
+        if v1 >= threshold {
+            return y1 + dy * (v1 - threshold) / (v1 - v).max(1e-6);
+        }
+        (y, v) = (y1, v1);
+    }
+    fallback
+}
+
+/// The heights at which the snow's surface, cut exactly at the domain's sides
+/// ([`crate::cover::clip_to_plan`]), meets each side: the cut mesh's vertices on the four
+/// side planes, sorted along each side. The surround's edge takes its heights from here, so
+/// the two surfaces share their edge without a crack or a step.
+pub struct EdgeHeights {
+    lo: glam::Vec2,
+    hi: glam::Vec2,
+    eps: f32,
+    /// Per side (x = lo, x = hi, z = lo, z = hi): (position along the side, height).
+    sides: [Vec<(f32, f32)>; 4],
+}
+
+impl EdgeHeights {
+    /// The vertices of `mesh` that lie on the sides of the plan `lo..hi` (xz).
+    pub fn new(mesh: &TriMesh, lo: glam::Vec2, hi: glam::Vec2) -> Self {
+        let eps = 1e-5 * (1.0 + (hi - lo).max_element() + lo.abs().max_element());
+        let mut sides: [Vec<(f32, f32)>; 4] = Default::default();
+        for p in &mesh.positions {
+            for (side, (d, along)) in [
+                (p.x - lo.x, p.z),
+                (hi.x - p.x, p.z),
+                (p.z - lo.y, p.x),
+                (hi.y - p.z, p.x),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if d.abs() <= eps {
+                    sides[side].push((along, p.y));
+                }
+            }
+        }
+        for v in &mut sides {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        }
+        Self { lo, hi, eps, sides }
+    }
+
+    /// The surface's height at a point `(x, z)` on a side, among heights in `y_lo..=y_hi`
+    /// (the snow resting on the ground there, not snow on an obstacle above it): linear
+    /// between the nearest cut vertices on either side within `window` along it. None off
+    /// the sides or where no vertex is near.
+    pub fn at(&self, x: f32, z: f32, (y_lo, y_hi): (f32, f32), window: f32) -> Option<f32> {
+        let side = [
+            ((x - self.lo.x).abs(), z),
+            ((self.hi.x - x).abs(), z),
+            ((z - self.lo.y).abs(), x),
+            ((self.hi.y - z).abs(), x),
+        ]
+        .into_iter()
+        .position(|(d, _)| d <= self.eps)?;
+        let s = if side < 2 { z } else { x };
+        let v = &self.sides[side];
+        let start = v.partition_point(|e| e.0 < s - window);
+        let (mut below, mut above): (Option<(f32, f32)>, Option<(f32, f32)>) = (None, None);
+        for &(a, y) in v[start..].iter().take_while(|e| e.0 <= s + window) {
+            if !(y_lo..=y_hi).contains(&y) {
+                continue;
+            }
+            // The nearest on each side; at equal distance the higher (the top surface).
+            if a <= s && below.is_none_or(|b| a > b.0 || (a == b.0 && y > b.1)) {
+                below = Some((a, y));
+            }
+            if a >= s && above.is_none_or(|b| a < b.0 || (a == b.0 && y > b.1)) {
+                above = Some((a, y));
+            }
+        }
+        match (below, above) {
+            (Some(b), Some(a)) if a.0 > b.0 => Some(b.1 + (a.1 - b.1) * (s - b.0) / (a.0 - b.0)),
+            (Some(b), _) => Some(b.1),
+            (_, Some(a)) => Some(a.1),
+            _ => None,
+        }
+    }
+}
+
 /// Median depth of the border columns of a `nx × nz` depth map.
 pub fn median_border_depth(depths: &[f32], nx: usize, nz: usize) -> f32 {
     if nx == 0 || nz == 0 {
@@ -148,7 +254,8 @@ fn lines(lo: f32, hi: f32, step: f32, reach: f32) -> (Vec<f32>, usize, usize) {
     (v, first, last)
 }
 
-/// The surround mesh (see the module documentation), or an empty one.
+/// The surround mesh (see the module documentation), or an empty one, its edge heights from
+/// the border columns' depths and ground offsets, each smoothed over its 3×3 neighbourhood.
 pub fn surround_mesh(
     ground: &Ground,
     spec: &GridSpec,
@@ -157,23 +264,11 @@ pub fn surround_mesh(
     d_median: f32,
     reach: f32,
 ) -> TriMesh {
-    let mut mesh = TriMesh::default();
     let d = spec.dims;
-    if matches!(ground, Ground::None)
-        || d.nx == 0
-        || d.nz == 0
-        || depths.len() != d.nx * d.nz
-        || ground_offsets.len() != d.nx * d.nz
-        || !(reach.is_finite() && reach > 0.0)
-        || (d_median <= 0.0 && depths.iter().all(|&v| v <= 0.0))
-    {
-        return mesh;
+    if depths.len() != d.nx * d.nz || ground_offsets.len() != d.nx * d.nz {
+        return TriMesh::default();
     }
     let b = spec.bounds();
-    let step = 2.0 * spec.voxel;
-    let (xs, x0, x1) = lines(b.min.x, b.max.x, step, reach);
-    let (zs, z0, z1) = lines(b.min.z, b.max.z, step, reach);
-    let blend = blend_length(spec);
     // A border value at the nearest domain column, smoothed over its 3×3 neighbourhood.
     let edge = |values: &[f32], x: f32, z: f32| -> f32 {
         let c = spec.voxel_of(Vec3::new(x, b.min.y, z));
@@ -190,23 +285,108 @@ pub fn surround_mesh(
         }
         sum / n as f32
     };
+    let any_snow = d_median > 0.0 || depths.iter().any(|&v| v > 0.0);
+    let top =
+        |x: f32, z: f32| ground.height_at(x, z) + edge(ground_offsets, x, z) + edge(depths, x, z);
+    surround_mesh_with(ground, spec, d_median, reach, any_snow, false, top)
+}
+
+/// The surround mesh (see the module documentation), or an empty one: at the domain's edge
+/// it starts at `top(x, z)`, the height of the simulated snow's surface at that edge point,
+/// with the slope of the tiled snow across the edge, and eases to the ground plus `d_median` over
+/// [`blend_length`] (height and slope continuous across the edge). With `skirt`, its first ring of cells inside the domain is kept too, 1.5
+/// voxels below `top` (tucked under the snow's surface, which is cut at the edge: it fills the
+/// gaps of the cut's ragged edge with snow).
+/// Empty without ground, without snow (`any_snow` false) or for a bad `reach`.
+pub fn surround_mesh_with(
+    ground: &Ground,
+    spec: &GridSpec,
+    d_median: f32,
+    reach: f32,
+    any_snow: bool,
+    skirt: bool,
+    top: impl Fn(f32, f32) -> f32,
+) -> TriMesh {
+    let mut mesh = TriMesh::default();
+    let d = spec.dims;
+    if matches!(ground, Ground::None)
+        || d.nx == 0
+        || d.nz == 0
+        || !(reach.is_finite() && reach > 0.0)
+        || !any_snow
+    {
+        return mesh;
+    }
+    let b = spec.bounds();
+    let step = 2.0 * spec.voxel;
+    let (xs, x0, x1) = lines(b.min.x, b.max.x, step, reach);
+    let (zs, z0, z1) = lines(b.min.z, b.max.z, step, reach);
+    let blend = blend_length(spec);
     let nzl = zs.len();
+    // The depth above the ground at a point of the domain; at an edge point, its slope
+    // outward (along `u`) is that of the tiled snow: the domain repeats across its sides in
+    // the accumulation, so the snow just outside is the snow just inside the opposite side.
+    let size = b.max - b.min;
+    let wrap = |v: f32, lo: f32, len: f32| lo + (v - lo).rem_euclid(len);
+    let depth_at = |x: f32, z: f32| {
+        let (x, z) = (
+            wrap(x, b.min.x, size.x).clamp(b.min.x, b.max.x),
+            wrap(z, b.min.z, size.z).clamp(b.min.z, b.max.z),
+        );
+        top(x, z) - ground.height_at(x, z)
+    };
+    let edge_depth = |cx: f32, cz: f32| top(cx, cz) - ground.height_at(cx, cz);
+    let delta = 2.0 * spec.voxel;
+    // Outward slope at edge point (cx, cz) along u, the mean over the point and its two
+    // neighbours along the edge (a steadier slope: no streaks across the surround).
+    let outward_slope = |cx: f32, cz: f32, u: glam::Vec2| {
+        let along = glam::Vec2::new(-u.y, u.x);
+        let mut sum = 0.0;
+        for o in [-delta, 0.0, delta] {
+            let (ex, ez) = (cx + o * along.x, cz + o * along.y);
+            let (ex, ez) = (ex.clamp(b.min.x, b.max.x), ez.clamp(b.min.z, b.max.z));
+            let out = depth_at(ex + delta * u.x, ez + delta * u.y);
+            sum += (out - edge_depth(ex, ez)) / delta;
+        }
+        (sum / 3.0).clamp(-1.0, 1.0)
+    };
     for &x in &xs {
         for &z in &zs {
             let (cx, cz) = (x.clamp(b.min.x, b.max.x), z.clamp(b.min.z, b.max.z));
             let dist = ((x - cx).powi(2) + (z - cz).powi(2)).sqrt();
-            let w = (dist / blend).clamp(0.0, 1.0);
-            let w = w * w * (3.0 - 2.0 * w);
-            let depth = edge(depths, cx, cz) * (1.0 - w) + d_median * w;
-            let offset = edge(ground_offsets, cx, cz) * (1.0 - w);
-            mesh.positions
-                .push(Vec3::new(x, ground.height_at(x, z) + offset + depth, z));
+            let inside = x > b.min.x && x < b.max.x && z > b.min.z && z < b.max.z;
+            let h0 = edge_depth(cx, cz);
+            let y = if dist <= 0.0 {
+                // On the edge, or the skirt inside: on the snow's surface, the skirt tucked
+                // a quarter voxel under it.
+                let tuck = if inside { 0.25 * spec.voxel } else { 0.0 };
+                ground.height_at(x, z) + h0 - tuck
+            } else {
+                // Outside: a smoothstep from the edge's depth to the level depth at `blend`,
+                // plus the tiled snow's outward slope carried a few voxels, `slope · s
+                // e^{−s/ℓ}` (ℓ two voxels): height and slope go on across the edge without
+                // a crease, and the slope's term dies out before it can build a ridge.
+                let u = glam::Vec2::new(x - cx, z - cz) / dist;
+                let slope = outward_slope(cx, cz, u);
+                let t = (dist / blend).min(1.0);
+                let w = t * t * (3.0 - 2.0 * t);
+                let ell = 2.0 * spec.voxel;
+                let depth = h0 * (1.0 - w) + d_median * w + slope * dist * (-dist / ell).exp();
+                ground.height_at(x, z) + depth.max(0.0)
+            };
+            mesh.positions.push(Vec3::new(x, y, z));
         }
     }
     let id = |ix: usize, iz: usize| (ix * nzl + iz) as u32;
+    // With a skirt, the cells of the first ring inside the domain are kept.
+    let (xi0, xi1, zi0, zi1) = if skirt && x1 > x0 + 2 && z1 > z0 + 2 {
+        (x0 + 1, x1 - 1, z0 + 1, z1 - 1)
+    } else {
+        (x0, x1, z0, z1)
+    };
     for ix in 0..xs.len() - 1 {
         for iz in 0..nzl - 1 {
-            let inside = ix >= x0 && ix < x1 && iz >= z0 && iz < z1;
+            let inside = ix >= xi0 && ix < xi1 && iz >= zi0 && iz < zi1;
             if inside {
                 continue;
             }
@@ -219,6 +399,78 @@ pub fn surround_mesh(
     }
     mesh.compute_normals();
     mesh
+}
+
+/// The snow plane beyond the surround, out to the horizon: the points `p` with `n·p = c`,
+/// `n` its unit upward normal; only hits outside the domain's plan count (inside it the
+/// ground and the snow are meshes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FarPlane {
+    /// Unit upward normal.
+    pub n: Vec3,
+    /// Offset: `n·p = c` on the plane.
+    pub c: f32,
+    /// The domain's plan, `(min x, min z)` and `(max x, max z)`.
+    pub hole: (glam::Vec2, glam::Vec2),
+}
+
+impl FarPlane {
+    /// The plane the surround settles to: a plane ground raised by `d_median` (slope and all),
+    /// or, over a height field, the level plane through the mean height of the surround's
+    /// outermost vertices. None without ground or surround.
+    pub fn new(
+        ground: &Ground,
+        spec: &GridSpec,
+        surround: &TriMesh,
+        d_median: f32,
+    ) -> Option<Self> {
+        let b = spec.bounds();
+        let hole = (
+            glam::Vec2::new(b.min.x, b.min.z),
+            glam::Vec2::new(b.max.x, b.max.z),
+        );
+        let (n, c) = match ground {
+            Ground::None => return None,
+            _ if surround.is_empty() => return None,
+            Ground::Plane { height, slope } => {
+                // y − s_x x − s_z z = height + D, normalised.
+                let m = Vec3::new(-slope.x, 1.0, -slope.y);
+                let len = m.length();
+                (m / len, (height + d_median) / len)
+            }
+            Ground::HeightField(_) => {
+                let far = surround
+                    .positions
+                    .iter()
+                    .map(|p| p.x.abs().max(p.z.abs()))
+                    .fold(0.0f32, f32::max);
+                let ring: Vec<f32> = surround
+                    .positions
+                    .iter()
+                    .filter(|p| p.x.abs().max(p.z.abs()) >= 0.999 * far)
+                    .map(|p| p.y)
+                    .collect();
+                (Vec3::Y, ring.iter().sum::<f32>() / ring.len().max(1) as f32)
+            }
+        };
+        Some(Self { n, c, hole })
+    }
+
+    /// Ray parameter of the plane's hit from the front (above) beyond the domain's plan.
+    #[inline]
+    pub fn hit(&self, o: Vec3, d: Vec3) -> Option<f32> {
+        let denom = self.n.dot(d);
+        if denom >= 0.0 {
+            return None;
+        }
+        let t = (self.c - self.n.dot(o)) / denom;
+        let p = o + t * d;
+        let inside = p.x > self.hole.0.x
+            && p.x < self.hole.1.x
+            && p.z > self.hole.0.y
+            && p.z < self.hole.1.y;
+        (t > 0.0 && t.is_finite() && !inside).then_some(t)
+    }
 }
 
 #[cfg(test)]

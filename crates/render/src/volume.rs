@@ -107,6 +107,21 @@ impl NoiseVolume {
         self.texels.len() * 16
     }
 
+    /// Texels per axis.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Tile edge, m.
+    pub fn tile_m(&self) -> f32 {
+        self.tile_m
+    }
+
+    /// Texel `idx` (C order) as `(ρ, ∂ρ/∂x, ∂ρ/∂y, ∂ρ/∂z)`, gradient in 1/m.
+    pub fn texel(&self, idx: usize) -> Vec4 {
+        self.texels[idx]
+    }
+
     /// Packs the texture crate's tiled noise and its Sobel gradient table.
     pub fn from_tiled(noise: &snowscape_texture::TiledNoise) -> Self {
         let tex = &noise.texture;

@@ -90,6 +90,13 @@ impl<'a> Obstacles<'a> {
         }
     }
 
+    /// Replaces the surround (and its BVH and bands, as in [`Obstacles::new`]).
+    pub fn set_surround(&mut self, surround: TriMesh, hole: Option<((Vec2, Vec2), f32)>) {
+        self.surround_bvh = Bvh::build(&surround);
+        self.surround_bands = hole.and_then(|(h, reach)| SurroundBands::new(&surround, h, reach));
+        self.surround = surround;
+    }
+
     /// False when the ray cannot meet the surround in `(t_min, t_max)`.
     #[inline]
     fn may_hit_surround(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {

@@ -2,5 +2,6 @@
 //! is one file of this folder.
 
 mod common;
+mod footprint;
 mod memory;
 mod render;

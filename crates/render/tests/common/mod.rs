@@ -7,6 +7,9 @@ use snowscape_core::{Camera, Dims, Grid3, GridSpec, Material, SolidGrid, Sun, Tr
 use snowscape_geometry::Ground;
 use snowscape_render::RenderObject;
 
+#[path = "contrast.rs"]
+pub mod contrast;
+
 /// An axis-aligned box as a closed mesh, counter-clockwise seen from outside.
 pub fn box_mesh(min: Vec3, max: Vec3) -> TriMesh {
     let c = |i: usize| {
