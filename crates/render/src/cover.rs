@@ -516,7 +516,7 @@ mod tests {
         );
         for t in 0..c.len() {
             let [a, b, d] = c.corners(t);
-            assert!((b - a).cross(d - a).y < 0.0, "winding kept (these face -y)");
+            assert!((b - a).cross(d - a).y > 0.0, "winding kept (these face +y)");
         }
     }
 

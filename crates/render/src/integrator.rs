@@ -106,6 +106,9 @@ pub struct Integrator<'a> {
     pub filtered: Option<&'a ShadedPyramid>,
     /// Sun transmittance (full mode).
     pub trans: Option<&'a TransmittanceGrid>,
+    /// Sun transmittance below the surround's level snow (full mode; none: a uniform layer
+    /// of the noise's mean density).
+    pub layer: Option<&'a crate::transmittance::LayerTransmittance>,
     /// The blurred snow field and its placement (full mode): where the snow ends inside.
     pub field: Option<(&'a snowscape_core::Grid3<f32>, snowscape_core::GridSpec)>,
     /// Ice grains (filtered glints).
@@ -408,7 +411,10 @@ impl Integrator<'_> {
                     ),
                     Some(vis) => {
                         let d = (i as f32 + 0.5) * ds * v.dot(hit.n).abs();
-                        vis * (-t.gamma * rho_mean * d / hit.n.dot(l).max(0.05)).exp()
+                        match self.layer {
+                            Some(layer) => vis * layer.sample(x, d),
+                            None => vis * (-t.gamma * rho_mean * d / hit.n.dot(l).max(0.05)).exp(),
+                        }
                     }
                 };
                 // π f(n_ρ, l, v) |n_ρ·l| with the half vector fixed along the ray.

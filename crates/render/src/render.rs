@@ -413,7 +413,7 @@ fn render_with<T>(
         },
         || {
             let noise = noise.as_ref()?;
-            Some(sun_transmittance(
+            let (grid, secs) = sun_transmittance(
                 input,
                 sun_dir,
                 blurred,
@@ -421,10 +421,16 @@ fn render_with<T>(
                 noise,
                 mesh_bounds,
                 &side.snow_near,
-            ))
+            );
+            let t0 = Instant::now();
+            let layer =
+                plan.map(|plan| layer_transmittance(input, plan, sun_dir, noise, grid.spec.voxel));
+            Some(((grid, layer), secs + t0.elapsed().as_secs_f64()))
         },
     );
     let (trans, trans_seconds) = trans.unzip();
+    let (trans, layer) = trans.unzip();
+    let layer = layer.flatten();
     let world = World::from_parts(&snow.mesh, snow.grid, obstacles);
 
     // Trace. The sky visibility (ambient occlusion) and the obstacles' shadows in the
@@ -438,6 +444,7 @@ fn render_with<T>(
         noise: noise.as_ref(),
         filtered: filtered.as_ref(),
         trans: trans.as_ref(),
+        layer: layer.as_ref(),
         field: want_volume.then_some((blurred, f_spec)),
         grains: &grains,
         aged: aged.as_ref(),
@@ -605,7 +612,7 @@ impl<'a> SurroundPlan<'a> {
                 ground_top + self.depths[at],
             )
         };
-        crate::surround::surround_mesh_with(self.ground, &spec, self.d, reach, true, false, top)
+        crate::surround::surround_mesh_with(self.ground, &spec, self.d, reach, true, true, top)
     }
 
     /// The domain's plan less the skirt, and the distance beyond which the surround has
@@ -709,6 +716,23 @@ fn sun_transmittance(
     let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
     trans.defer_visibility(|t, x| t > 1e-3 && snow_near.at(&input.spec, x));
     (trans, t0.elapsed().as_secs_f64())
+}
+
+/// The sun's transmittance below the surround's level snow
+/// ([`crate::transmittance::LayerTransmittance`]), on cells of `h` like the domain's grid.
+fn layer_transmittance(
+    input: &RenderInput,
+    plan: &SurroundPlan,
+    sun_dir: Vec3,
+    noise: &NoiseVolume,
+    h: f32,
+) -> crate::transmittance::LayerTransmittance {
+    let p = input.params;
+    let c = input.spec.bounds().center();
+    let y0 = plan.ground.height_at(c.x, c.z) + plan.d;
+    crate::transmittance::LayerTransmittance::new(y0, p.max_depth, h, p.tile_size, sun_dir, |x| {
+        p.gamma * noise.sample(x).0.max(0.0)
+    })
 }
 
 /// The constants of equation (26) from the `[render]` table, the sky and the camera.

@@ -358,8 +358,8 @@ pub fn surround_mesh_with(
             let h0 = edge_depth(cx, cz);
             let y = if dist <= 0.0 {
                 // On the edge, or the skirt inside: on the snow's surface, the skirt tucked
-                // a quarter voxel under it.
-                let tuck = if inside { 0.25 * spec.voxel } else { 0.0 };
+                // a voxel under it.
+                let tuck = if inside { spec.voxel } else { 0.0 };
                 ground.height_at(x, z) + h0 - tuck
             } else {
                 // Outside: a smoothstep from the edge's depth to the level depth at `blend`,
@@ -384,20 +384,48 @@ pub fn surround_mesh_with(
     } else {
         (x0, x1, z0, z1)
     };
+    // The surround proper (outside the domain), its normals from its own faces.
+    let cell = |ix: usize, iz: usize| {
+        [
+            [id(ix, iz), id(ix, iz + 1), id(ix + 1, iz)],
+            [id(ix + 1, iz), id(ix, iz + 1), id(ix + 1, iz + 1)],
+        ]
+    };
+    let mut skirt_cells = Vec::new();
     for ix in 0..xs.len() - 1 {
         for iz in 0..nzl - 1 {
-            let inside = ix >= xi0 && ix < xi1 && iz >= zi0 && iz < zi1;
-            if inside {
-                continue;
-            }
             // (x, z), (x, z+1), (x+1, z) winds counter-clockwise seen from +y.
-            mesh.triangles
-                .push([id(ix, iz), id(ix, iz + 1), id(ix + 1, iz)]);
-            mesh.triangles
-                .push([id(ix + 1, iz), id(ix, iz + 1), id(ix + 1, iz + 1)]);
+            if !(ix >= x0 && ix < x1 && iz >= z0 && iz < z1) {
+                mesh.triangles.extend(cell(ix, iz));
+            } else if !(ix >= xi0 && ix < xi1 && iz >= zi0 && iz < zi1) {
+                skirt_cells.push((ix, iz));
+            }
         }
     }
     mesh.compute_normals();
+    // The skirt, on vertices of its own so it does not tilt the surround's normals at the
+    // edge: each takes the normal of the surround's vertex there (edge vertices) or +y.
+    let mut own = std::collections::HashMap::new();
+    for (ix, iz) in skirt_cells {
+        for t in cell(ix, iz) {
+            let t = t.map(|v| {
+                *own.entry(v).or_insert_with(|| {
+                    let p = mesh.positions[v as usize];
+                    let on_edge =
+                        !(p.x > b.min.x && p.x < b.max.x && p.z > b.min.z && p.z < b.max.z);
+                    let n = if on_edge {
+                        mesh.normals[v as usize]
+                    } else {
+                        Vec3::Y
+                    };
+                    mesh.positions.push(p);
+                    mesh.normals.push(n);
+                    (mesh.positions.len() - 1) as u32
+                })
+            });
+            mesh.triangles.push(t);
+        }
+    }
     mesh
 }
 

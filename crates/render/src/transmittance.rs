@@ -313,6 +313,71 @@ impl TransmittanceGrid {
     }
 }
 
+/// The transmittance toward the sun below a level snow surface that goes on without end
+/// (the surround's, [`crate::surround`]): the same sweep as the domain's grid, with cells of
+/// the same size, over a slab of snow whose surface lies at `y0`, one tile of the periodic
+/// noise wide plus, on every side, the lateral run of a sun ray across the slab (so the
+/// light that enters the box's sides unattenuated never reaches the central tile). Lookups
+/// wrap a point into the central tile and place it at its depth below the surface. So the
+/// snow beyond the domain gets its sunlight by the domain's own rule, and the two meet
+/// without a step in brightness.
+#[derive(Debug)]
+pub struct LayerTransmittance {
+    grid: TransmittanceGrid,
+    /// The central tile's min corner (x, z), m.
+    lo: glam::Vec2,
+    /// Tile edge, m.
+    tile: f32,
+    /// Surface height of the slab, m.
+    y0: f32,
+}
+
+impl LayerTransmittance {
+    /// Sweeps a slab `depth` deep below `y0` (cells of edge `h`, extinction
+    /// `sigma_t(x)` inside the snow) toward the unit direction `to_sun`; `tile` is the
+    /// period of the noise, m.
+    pub fn new(
+        y0: f32,
+        depth: f32,
+        h: f32,
+        tile: f32,
+        to_sun: Vec3,
+        sigma_t: impl Fn(Vec3) -> f32 + Sync,
+    ) -> Self {
+        let l = to_sun.normalize_or(Vec3::Y);
+        let thick = depth + 2.0 * h;
+        // How far a sun ray runs sideways while it crosses the slab (at least a cell).
+        let run = (thick * (1.0 - l.y * l.y).max(0.0).sqrt() / l.y.max(0.05)).clamp(h, 2.0);
+        let cells = |len: f32| ((len / h).ceil() as usize).max(1);
+        let (n_lat, n_y) = (cells(tile + 2.0 * run), cells(thick + h));
+        let origin = Vec3::new(-run, y0 - thick, -run);
+        let spec = GridSpec {
+            origin,
+            voxel: h,
+            dims: snowscape_core::Dims::new(n_lat, n_y, n_lat),
+        };
+        // A soft surface over one cell, as the domain's blurred field gives.
+        let grid = TransmittanceGrid::sweep(spec, l, |x| {
+            let snow = ((y0 - x.y) / h + 0.5).clamp(0.0, 1.0);
+            if snow > 0.0 { snow * sigma_t(x) } else { 0.0 }
+        });
+        Self {
+            grid,
+            lo: glam::Vec2::ZERO,
+            tile,
+            y0,
+        }
+    }
+
+    /// `T` at the point `p` of a level snow surface's interior, `d` below that surface.
+    #[inline]
+    pub fn sample(&self, p: Vec3, d: f32) -> f32 {
+        let wrap = |v: f32, lo: f32| lo + (v - lo).rem_euclid(self.tile);
+        let q = Vec3::new(wrap(p.x, self.lo.x), self.y0 - d, wrap(p.z, self.lo.y));
+        self.grid.sample(q)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
