@@ -161,6 +161,8 @@ const RENDER_KEYS: &[&str] = &[
     "scatter_n",
     "samples",
     "exposure",
+    "filter",
+    "visibility",
     "exr",
 ];
 
