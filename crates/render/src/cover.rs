@@ -144,63 +144,79 @@ pub fn clip_to_plan(mesh: TriMesh, lo: glam::Vec2, hi: glam::Vec2) -> TriMesh {
     // Signed distances inside each of the four half-planes (≥ 0 inside).
     let planes = |p: Vec3| [p.x - lo.x, hi.x - p.x, p.z - lo.y, hi.y - p.z];
     let inside = |p: Vec3| planes(p).iter().all(|&d| d >= 0.0);
+    // Per run of triangles (in parallel): the kept ones, and the pieces of those across a side
+    // as polygons of (position, normal). Runs are joined in order, so the result does not
+    // depend on the thread count.
+    type Piece = Vec<(Vec3, Vec3)>;
+    let runs: Vec<(Vec<[u32; 3]>, Vec<Piece>)> = mesh
+        .triangles
+        .par_chunks(1 << 14)
+        .map(|ts| {
+            let (mut kept, mut pieces) = (Vec::with_capacity(ts.len()), Vec::new());
+            for t in ts {
+                let c = t.map(|v| mesh.positions[v as usize]);
+                if c.iter().all(|&p| inside(p)) {
+                    kept.push(*t);
+                    continue;
+                }
+                // Wholly outside one half-plane: nothing left.
+                if (0..4).any(|a| c.iter().all(|&p| planes(p)[a] <= 0.0)) {
+                    continue;
+                }
+                let mut poly: Piece = t
+                    .iter()
+                    .map(|&v| {
+                        let n = if has_normals {
+                            mesh.normals[v as usize]
+                        } else {
+                            Vec3::ZERO
+                        };
+                        (mesh.positions[v as usize], n)
+                    })
+                    .collect();
+                for a in 0..4 {
+                    let mut next = Vec::with_capacity(poly.len() + 1);
+                    for i in 0..poly.len() {
+                        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+                        let (dp, dq) = (planes(p.0)[a], planes(q.0)[a]);
+                        if dp >= 0.0 {
+                            next.push(p);
+                        }
+                        if (dp >= 0.0) != (dq >= 0.0) {
+                            let s = dp / (dp - dq);
+                            next.push((p.0.lerp(q.0, s), p.1.lerp(q.1, s).normalize_or_zero()));
+                        }
+                    }
+                    poly = next;
+                    if poly.len() < 3 {
+                        break;
+                    }
+                }
+                if poly.len() >= 3 {
+                    pieces.push(poly);
+                }
+            }
+            (kept, pieces)
+        })
+        .collect();
     let mut out = TriMesh {
-        positions: mesh.positions.clone(),
-        normals: mesh.normals.clone(),
+        positions: mesh.positions,
+        normals: mesh.normals,
         triangles: Vec::with_capacity(mesh.triangles.len()),
     };
-    for t in &mesh.triangles {
-        let c = t.map(|v| mesh.positions[v as usize]);
-        if c.iter().all(|&p| inside(p)) {
-            out.triangles.push(*t);
-            continue;
-        }
-        // Wholly outside one half-plane: nothing left.
-        if (0..4).any(|a| c.iter().all(|&p| planes(p)[a] <= 0.0)) {
-            continue;
-        }
-        // The polygon as (position, normal), clipped plane by plane.
-        let mut poly: Vec<(Vec3, Vec3)> = t
-            .iter()
-            .map(|&v| {
-                let n = if has_normals {
-                    mesh.normals[v as usize]
-                } else {
-                    Vec3::ZERO
-                };
-                (mesh.positions[v as usize], n)
-            })
-            .collect();
-        for a in 0..4 {
-            let mut next = Vec::with_capacity(poly.len() + 1);
-            for i in 0..poly.len() {
-                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-                let (dp, dq) = (planes(p.0)[a], planes(q.0)[a]);
-                if dp >= 0.0 {
-                    next.push(p);
-                }
-                if (dp >= 0.0) != (dq >= 0.0) {
-                    let s = dp / (dp - dq);
-                    next.push((p.0.lerp(q.0, s), p.1.lerp(q.1, s).normalize_or_zero()));
+    for (kept, pieces) in runs {
+        out.triangles.extend(kept);
+        for poly in pieces {
+            let base = out.positions.len() as u32;
+            for &(p, n) in &poly {
+                out.positions.push(p);
+                if has_normals {
+                    out.normals.push(n);
                 }
             }
-            poly = next;
-            if poly.len() < 3 {
-                break;
+            for i in 1..poly.len() as u32 - 1 {
+                out.triangles.push([base, base + i, base + i + 1]);
             }
-        }
-        if poly.len() < 3 {
-            continue;
-        }
-        let base = out.positions.len() as u32;
-        for &(p, n) in &poly {
-            out.positions.push(p);
-            if has_normals {
-                out.normals.push(n);
-            }
-        }
-        for i in 1..poly.len() as u32 - 1 {
-            out.triangles.push([base, base + i, base + i + 1]);
         }
     }
     let all = vec![true; out.triangles.len()];

@@ -116,8 +116,15 @@ impl ShadedPyramid {
         let scale = (1usize << level) as f32;
         let f = (p * (self.n0 as f32 / self.tile_m) + Vec3::splat(0.5)) / scale - Vec3::splat(0.5);
         let (i0, w) = floor_frac(f);
-        // n is a power of two (the texture's contract); rem_euclid keeps any other n right.
-        let wrap = |x: i32| (x as i64).rem_euclid(n as i64) as usize;
+        // n is a power of two (the texture's contract), so wrapping is a mask; rem_euclid
+        // keeps any other n right.
+        let wrap = |x: i32| {
+            if n.is_power_of_two() {
+                (x as usize) & (n - 1)
+            } else {
+                (x as i64).rem_euclid(n as i64) as usize
+            }
+        };
         let (x0, y0, z0) = (wrap(i0[0]), wrap(i0[1]), wrap(i0[2]));
         let (x1, y1, z1) = (wrap(i0[0] + 1), wrap(i0[1] + 1), wrap(i0[2] + 1));
         let t = |x: usize, y: usize, z: usize| lv.texels[(x * n + y) * n + z];
