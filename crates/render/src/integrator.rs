@@ -32,6 +32,10 @@
 //!   is, drops below the threshold) or meets an obstacle, at most `max_depth` below `t_in`, or where `T_view` < 2 %: snow is optically thick, so light
 //!   from deeper cannot show. Light behind `t_out` is not added (the snow is treated as opaque).
 //!
+//! Far away the noise is read filtered by the pixel's footprint ([`crate::prefilter`]), rays
+//! that miss everything below the horizon meet the far snow plane ([`crate::surround`]),
+//! and every hit is seen through clear air (aerial perspective, [`crate::aerial`]).
+//!
 //! Colours: `c_sun` warm by the sun's elevation, `c_sky` the bluish mean of the clear sky
 //! ([`crate::sky`]), linear RGB. Every lookup is deterministic; nothing is sampled at random.
 
@@ -321,8 +325,11 @@ impl Integrator<'_> {
 
     /// The volume term from `t_in` (the snow hit) to `t_out`. On the surround
     /// (`surround = Some(V_sun)`), which is level snow deeper than the march, the snow does not
-    /// end inside and `T_sun` is that of a uniform layer of the noise's mean density,
-    /// `V_sun exp(−γ ρ̄ d / max(n·l, 0.05))` at depth `d` below the surface.
+    /// end inside and `T_sun` is `V_sun` times the periodic slab's sweep at depth `d` below
+    /// the surface ([`crate::transmittance::LayerTransmittance`]; without it, a uniform layer
+    /// of the noise's mean density, `exp(−γ ρ̄ d / max(n·l, 0.05))`). Where the pixel's
+    /// footprint exceeds a texel of the noise, ρ and the scattering term come from the
+    /// filtered pyramid ([`crate::prefilter`]).
     fn march(&self, ray: &Ray, hit: &SurfaceHit, ambient: Vec3, surround: Option<f32>) -> Vec3 {
         let (Some(noise), Some(trans), Some((field, spec))) = (self.noise, self.trans, self.field)
         else {
