@@ -180,12 +180,14 @@ impl SnowSurface {
     /// With `clip` (an xz rectangle: the domain, where a surround meets the snow), the surface
     /// is cut exactly at its sides ([`crate::cover::clip_to_plan`]): the field's margin
     /// beyond the domain (border columns repeated, for the blur) is the surround's place.
-    fn build(
+    /// `beside(mesh)` runs on the cut mesh while the lattice grid is built.
+    fn build<R: Send>(
         mesh: TriMesh,
         keep: Option<&[bool]>,
         f_spec: &GridSpec,
         clip: Option<(Vec2, Vec2)>,
-    ) -> Self {
+        beside: impl FnOnce(&TriMesh) -> R + Send,
+    ) -> (Self, R) {
         let t0 = Instant::now();
         let mesh = crate::cover::snow_part(mesh, keep);
         let mesh = match clip {
@@ -193,18 +195,27 @@ impl SnowSurface {
             None => mesh,
         };
         let cut_seconds = t0.elapsed().as_secs_f64();
-        let t0 = Instant::now();
-        let grid = LatticeGrid::build(
-            &mesh,
-            f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
-            f_spec.voxel,
+        let ((grid, lattice_seconds), r) = rayon::join(
+            || {
+                let t0 = Instant::now();
+                let grid = LatticeGrid::build(
+                    &mesh,
+                    f_spec.origin + Vec3::splat(0.5 * f_spec.voxel),
+                    f_spec.voxel,
+                );
+                (grid, t0.elapsed().as_secs_f64())
+            },
+            || beside(&mesh),
         );
-        SnowSurface {
-            mesh,
-            grid,
-            cut_seconds,
-            lattice_seconds: t0.elapsed().as_secs_f64(),
-        }
+        (
+            SnowSurface {
+                mesh,
+                grid,
+                cut_seconds,
+                lattice_seconds,
+            },
+            r,
+        )
     }
 }
 
@@ -396,20 +407,34 @@ fn render_with<T>(
         || {
             let b = input.spec.bounds();
             let clip = plan.map(|_| (Vec2::new(b.min.x, b.min.z), Vec2::new(b.max.x, b.max.z)));
-            let snow = SnowSurface::build(cover.mesh, cover.keep.as_deref(), &f_spec, clip);
-            let t0 = Instant::now();
-            let (n, far) = match plan {
-                Some(plan) => {
-                    let mesh = plan.mesh(input, blurred, &f_spec, &snow.mesh);
-                    let far =
-                        crate::surround::FarPlane::new(plan.ground, &input.spec, &mesh, plan.d);
-                    let n = mesh.len();
-                    obstacles.set_surround(mesh, Some(plan.hole(&input.spec)));
-                    (n, far)
-                }
-                None => (0, None),
-            };
-            (snow, (n, far, t0.elapsed().as_secs_f64()))
+            // The surround (on the cut's edge heights) beside the snow's lattice grid.
+            let obstacles = &mut obstacles;
+            let (snow, (n, far, secs)) = SnowSurface::build(
+                cover.mesh,
+                cover.keep.as_deref(),
+                &f_spec,
+                clip,
+                |snow_mesh| {
+                    let t0 = Instant::now();
+                    let (n, far) = match plan {
+                        Some(plan) => {
+                            let mesh = plan.mesh(input, blurred, &f_spec, snow_mesh);
+                            let far = crate::surround::FarPlane::new(
+                                plan.ground,
+                                &input.spec,
+                                &mesh,
+                                plan.d,
+                            );
+                            let n = mesh.len();
+                            obstacles.set_surround(mesh, Some(plan.hole(&input.spec)));
+                            (n, far)
+                        }
+                        None => (0, None),
+                    };
+                    (n, far, t0.elapsed().as_secs_f64())
+                },
+            );
+            (snow, (n, far, secs))
         },
         || {
             let noise = noise.as_ref()?;
