@@ -4,15 +4,15 @@
 //! Depth: per column of the domain, the snow resting on the ground (the fill fractions from
 //! the ground's top up to the first obstacle voxel, times the voxel edge; the whole column
 //! without a solid grid). `D` is the median of the border columns. Outside the domain's xz
-//! rectangle the surround surface stands at `ground(x, z) + depth(x, z)`, where `depth` starts
-//! at the (3×3-smoothed) depth of the nearest border column and eases to `D` over
-//! [`blend_length`], so it meets the simulated snow at the edge without a step and settles to a
-//! level field. The ground under it likewise starts at the grid's ground top at the border
-//! (the voxelized ground lies up to half a voxel off the true surface, and a full voxel above
-//! it where the domain's floor stands for the ground) and eases to the true ground over the
-//! same length, so the simulated snow and the surround meet without a seam. The mesh covers the plane out to `reach` from the domain on a grid whose lines
-//! follow the domain's edges exactly (no piece of the surround lies inside the domain) and
-//! grow geometrically outward. It is shaded as snow (see [`crate::integrator`]).
+//! rectangle the surround surface starts, at the domain's edge, on the simulated snow's own
+//! surface there (in a render: the heights where the snow mesh, cut exactly at the edge,
+//! meets it, [`EdgeHeights`]; else the 3×3-smoothed border column's depth over the grid's
+//! ground top), carries the tiled snow's slope across the edge a few voxels, and eases to the
+//! ground plus `D` over [`blend_length`], so the two meet without a step or a crease and the
+//! surround settles to a level field. The mesh covers the plane out to `reach` from the
+//! domain on a grid whose lines follow the domain's edges exactly and grow geometrically
+//! outward; beyond it [`FarPlane`] goes on to the horizon. It is shaded as snow (see
+//! [`crate::integrator`]).
 //! Promises: no surround (empty mesh) without ground or when `D` and every border depth is 0.
 
 use glam::Vec3;
@@ -293,10 +293,11 @@ pub fn surround_mesh(
 
 /// The surround mesh (see the module documentation), or an empty one: at the domain's edge
 /// it starts at `top(x, z)`, the height of the simulated snow's surface at that edge point,
-/// with the slope of the tiled snow across the edge, and eases to the ground plus `d_median` over
-/// [`blend_length`] (height and slope continuous across the edge). With `skirt`, its first ring of cells inside the domain is kept too, 1.5
-/// voxels below `top` (tucked under the snow's surface, which is cut at the edge: it fills the
-/// gaps of the cut's ragged edge with snow).
+/// with the slope of the tiled snow across the edge, and eases to the ground plus `d_median`
+/// over [`blend_length`] (height and slope continuous across the edge). With `skirt`, the
+/// first ring of cells inside the domain is added on vertices of its own, a voxel below
+/// `top`: tucked under the snow's surface (cut at the edge), it closes cracks between the two
+/// tessellations without tilting the surround's normals at the edge.
 /// Empty without ground, without snow (`any_snow` false) or for a bad `reach`.
 pub fn surround_mesh_with(
     ground: &Ground,
