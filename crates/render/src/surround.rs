@@ -193,7 +193,7 @@ impl EdgeHeights {
         let s = if side < 2 { z } else { x };
         let v = &self.sides[side];
         let start = v.partition_point(|e| e.0 < s - window);
-        let (mut below, mut above): (Option<(f32, f32)>, Option<(f32, f32)>) = (None, None);
+        let (mut below, mut above) = (None::<(f32, f32)>, None::<(f32, f32)>);
         for &(a, y) in v[start..].iter().take_while(|e| e.0 <= s + window) {
             if !(y_lo..=y_hi).contains(&y) {
                 continue;
