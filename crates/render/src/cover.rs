@@ -140,6 +140,17 @@ pub fn snow_part(mesh: TriMesh, keep: Option<&[bool]>) -> TriMesh {
 /// and normals interpolated along the cut edges), so the snow's surface ends on the domain's
 /// edge, where the surround begins. Vertices no triangle uses any more are dropped.
 pub fn clip_to_plan(mesh: TriMesh, lo: glam::Vec2, hi: glam::Vec2) -> TriMesh {
+    clip_kept_to_plan(mesh, None, lo, hi)
+}
+
+/// [`clip_to_plan`] of the triangles marked in `keep` only (all without it), in one pass: the
+/// snow's part of a surface cut at the plan's sides with a single compaction.
+pub fn clip_kept_to_plan(
+    mesh: TriMesh,
+    keep: Option<&[bool]>,
+    lo: glam::Vec2,
+    hi: glam::Vec2,
+) -> TriMesh {
     let has_normals = mesh.normals.len() == mesh.positions.len();
     // Signed distances inside each of the four half-planes (≥ 0 inside).
     let planes = |p: Vec3| [p.x - lo.x, hi.x - p.x, p.z - lo.y, hi.y - p.z];
@@ -148,12 +159,17 @@ pub fn clip_to_plan(mesh: TriMesh, lo: glam::Vec2, hi: glam::Vec2) -> TriMesh {
     // as polygons of (position, normal). Runs are joined in order, so the result does not
     // depend on the thread count.
     type Piece = Vec<(Vec3, Vec3)>;
+    const RUN: usize = 1 << 14;
     let runs: Vec<(Vec<[u32; 3]>, Vec<Piece>)> = mesh
         .triangles
-        .par_chunks(1 << 14)
-        .map(|ts| {
+        .par_chunks(RUN)
+        .enumerate()
+        .map(|(r, ts)| {
             let (mut kept, mut pieces) = (Vec::with_capacity(ts.len()), Vec::new());
-            for t in ts {
+            for (o, t) in ts.iter().enumerate() {
+                if keep.is_some_and(|k| !k.get(r * RUN + o).copied().unwrap_or(false)) {
+                    continue;
+                }
                 let c = t.map(|v| mesh.positions[v as usize]);
                 if c.iter().all(|&p| inside(p)) {
                     kept.push(*t);

@@ -189,10 +189,9 @@ impl SnowSurface {
         beside: impl FnOnce(&TriMesh) -> R + Send,
     ) -> (Self, R) {
         let t0 = Instant::now();
-        let mesh = crate::cover::snow_part(mesh, keep);
         let mesh = match clip {
-            Some((lo, hi)) => crate::cover::clip_to_plan(mesh, lo, hi),
-            None => mesh,
+            Some((lo, hi)) => crate::cover::clip_kept_to_plan(mesh, keep, lo, hi),
+            None => crate::cover::snow_part(mesh, keep),
         };
         let cut_seconds = t0.elapsed().as_secs_f64();
         let ((grid, lattice_seconds), r) = rayon::join(
