@@ -11,7 +11,6 @@
 #   mean of seeds 1..8 with that of seeds 9..16 (2048 spp each).
 # Or, from scripts/bench.sh, source this file and call `mitsuba_reference "$bin" "$venv"`
 # (regenerate) or `mitsuba_reference_compare "$bin" "$venv"` (compare only, seconds).
-set -euo pipefail
 
 mitsuba_reference() {
   local bin=$1 venv=$2 spp=${3:-256} renders=${4:-16}
@@ -57,6 +56,7 @@ mitsuba_reference_compare() {
 
 # Run when executed, not when sourced.
 if [ "${BASH_SOURCE[0]}" = "$0" ]; then
+  set -euo pipefail
   root=$(cd "$(dirname "$0")/../../.." && pwd)
   venv=/tmp/peer-venv
   [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
