@@ -5,8 +5,8 @@
 //! [`RenderStats`], in two branches at once, blur the snow ∪ solid field and extract its
 //! surface ([`crate::cover`], seed 6.2) beside what does not depend on that surface (the
 //! surround's depths, [`crate::surround`], the obstacles' BVH, the sky-visibility grid, the
-//! ice grains and, unless in polygon mode, the 1/f noise and its footprint pyramid,
-//! [`crate::prefilter`]); in two more, cut the snow's part out of the surface at the domain's
+//! ice grains and, unless in polygon mode, the 1/f noise); then the noise's footprint
+//! pyramid ([`crate::prefilter`]); in two more, cut the snow's part out of the surface at the domain's
 //! sides and bucket it in its lattice grid, the surround built on that cut's edge beside the
 //! lattice (with its BVH and the far snow plane), beside, unless in polygon mode, the
 //! sun-transmittance grid and the surround's slab sweep; trace the film; scale by the
