@@ -146,6 +146,7 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("render.exr", "true"),
         ("render.filter", "false"),
         ("render.visibility", "200.0"),
+        ("render.translucency", "0.8"),
         // The preset fills the roughness the base leaves out.
         ("materials.*.preset", "\"metal\""),
         ("materials.*.albedo", "[0.6, 0.2, 0.1]"),

@@ -123,6 +123,12 @@ pub struct RenderParams {
     /// shading instead of point samples, so distant snow averages out as in a photograph
     /// rather than turning to static noise. False: the seed's point sampling at every distance.
     pub filter: bool,
+    /// Share of the snow's Lambert term taken from the sun's light carried through the pack
+    /// rather than where it falls, 0..1 (default 0: the seed's equation (26), local). Above 0
+    /// the sun's light on the surface is spread through the snow by a diffusion solved on the
+    /// snow's grid: shadows on snow fill from their lit edges, faces turned from the sun are lit
+    /// through the snow; wherever the light is even, nothing changes.
+    pub translucency: f32,
     /// Meteorological visibility of the air, metres (default 30 km, a clear winter day; WMO:
     /// the distance at which a black object keeps 2 % contrast against the sky): what lies far
     /// away fades toward the sky's colour at the horizon (aerial perspective, Koschmieder),
@@ -155,6 +161,7 @@ impl Default for RenderParams {
             samples: 4,
             exposure: 1.15,
             filter: true,
+            translucency: 0.0,
             visibility: 30_000.0,
             exr: false,
         }
@@ -208,6 +215,7 @@ impl RenderParams {
         c.range("scatter_n", self.scatter_n as f64, 1.0, 1e4);
         c.range("samples", self.samples as f64, 1.0, 64.0);
         c.range("visibility", self.visibility as f64, 100.0, 1e7);
+        c.range("translucency", self.translucency as f64, 0.0, 1.0);
         c.range("exposure", self.exposure as f64, 1e-4, 1e4);
     }
 

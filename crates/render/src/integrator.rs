@@ -123,6 +123,9 @@ pub struct Integrator<'a> {
     pub sky_vis: Option<&'a crate::skyvis::SkyVisibility>,
     /// The snow plane beyond the surround, to the horizon (none without ground).
     pub far: Option<FarPlane>,
+    /// The sun's light carried through the pack and the share of the Lambert term it takes
+    /// (`render.translucency`; none: the seed's local term).
+    pub diffusion: Option<(&'a crate::diffusion::Diffusion, f32)>,
     /// Equation constants.
     pub terms: Terms,
 }
@@ -300,7 +303,17 @@ impl Integrator<'_> {
         } else {
             0.0
         };
-        let surface = t.sun * vis * (k_d * cos_t + glint) + ambient;
+        let surface = match self.diffusion {
+            // Part of the Lambert term's light carried through the pack (crate::diffusion);
+            // the surround and the far plane are level snow, where it equals the local term.
+            Some((d, m)) if !surround && d.covers(hit.p) => match d.irradiance(hit.p, n) {
+                Some(carried) => {
+                    t.sun * (k_d * ((1.0 - m) * vis * cos_t + m * carried) + vis * glint) + ambient
+                }
+                None => t.sun * vis * (k_d * cos_t + glint) + ambient,
+            },
+            _ => t.sun * vis * (k_d * cos_t + glint) + ambient,
+        };
         if !hit.front {
             // Seen from inside the snow (camera buried): no volume, just the surface.
             return Sample {

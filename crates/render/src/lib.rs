@@ -13,6 +13,7 @@
 pub mod aerial;
 pub mod aged;
 pub mod cover;
+pub mod diffusion;
 pub mod error;
 pub mod film;
 pub mod flake_texture;

@@ -459,6 +459,16 @@ fn render_with<T>(
     let (trans, layer) = trans.unzip();
     let layer = layer.flatten();
     let world = World::from_parts(&snow.mesh, snow.grid, obstacles);
+    // The sun's light carried through the pack (crate::diffusion), on the transmittance
+    // grid's cells, when asked.
+    let t0 = Instant::now();
+    let diffusion = match (&trans, &noise) {
+        (Some(tr), Some(nv)) if p.translucency > 0.0 => {
+            Some(carried_light(input, &world, tr, nv, sun_dir))
+        }
+        _ => None,
+    };
+    let diffusion_seconds = t0.elapsed().as_secs_f64();
 
     // Trace. The sky visibility (ambient occlusion) and the obstacles' shadows in the
     // transmittance grid are computed as the trace reads their cells.
@@ -477,6 +487,7 @@ fn render_with<T>(
         aged: aged.as_ref(),
         sky_vis: Some(&side.sky_vis),
         far,
+        diffusion: diffusion.as_ref().map(|d| (d, p.translucency)),
         terms,
     };
     let mut film = render_film(
@@ -501,7 +512,8 @@ fn render_with<T>(
         surface_seconds: cover_seconds + snow.cut_seconds + side.surround_seconds + surround_secs,
         bvh_seconds: snow.lattice_seconds + side.obstacle_seconds,
         sky_visibility_seconds: side.cells_seconds,
-        volume_setup_seconds: trans_seconds.map_or(0.0, |secs| side.texture_seconds + secs),
+        volume_setup_seconds: trans_seconds.map_or(0.0, |secs| side.texture_seconds + secs)
+            + diffusion_seconds,
         trace_seconds,
         camera_rays: film.rays,
         refined_pixels: film.refined,
@@ -743,6 +755,58 @@ fn sun_transmittance(
     let mut trans = TransmittanceGrid::sweep(t_spec, sun_dir, sigma_t);
     trans.defer_visibility(|t, x| t > 1e-3 && snow_near.at(&input.spec, x));
     (trans, t0.elapsed().as_secs_f64())
+}
+
+/// The sun's light carried through the snow ([`crate::diffusion`]) on the cells of the
+/// transmittance grid: snow where the snow grid's fill at a cell's centre exceeds 0.3, solid
+/// where the solid grid is; the light on each surface cell is a shadow ray's (snow and
+/// obstacles) times the cos to the cell-scale surface; σ_t is the render's γ times the
+/// noise's mean density.
+fn carried_light(
+    input: &RenderInput,
+    world: &World,
+    trans: &TransmittanceGrid,
+    noise: &NoiseVolume,
+    sun_dir: Vec3,
+) -> crate::diffusion::Diffusion {
+    use crate::diffusion::{Cell, Diffusion};
+    let spec = input.spec;
+    let t_spec = trans.spec;
+    let solid_at = |x: Vec3| {
+        input.solid.is_some_and(|s| {
+            let v = spec.voxel_of(x);
+            let d = spec.dims;
+            (0..d.nx as i32).contains(&v.x)
+                && (0..d.ny as i32).contains(&v.y)
+                && (0..d.nz as i32).contains(&v.z)
+                && *s.labels.get(v.x as usize, v.y as usize, v.z as usize)
+                    != snowscape_core::SolidGrid::AIR
+        })
+    };
+    let cell = |i: usize, j: usize, k: usize| {
+        let x = t_spec.center(i, j, k);
+        if solid_at(x) {
+            return Cell::Solid;
+        }
+        let s = trilinear(input.snow, &spec, x);
+        if s > 0.3 {
+            Cell::Snow(s.min(1.0))
+        } else {
+            Cell::Air
+        }
+    };
+    // The sun on the surface at a surface cell: a shadow ray from a cell above it (in the
+    // air), through snow and obstacles, times the cos to the cell-scale surface.
+    let light = |x: Vec3, n_s: Vec3| {
+        let cos = n_s.dot(sun_dir);
+        if cos <= 0.0 {
+            return 0.0;
+        }
+        let o = x + n_s * t_spec.voxel;
+        let lit = !world.occluded(&snowscape_core::Ray::new(o, sun_dir), 0.0, f32::INFINITY);
+        f32::from(u8::from(lit)) * cos
+    };
+    Diffusion::solve(t_spec, cell, light, input.params.gamma * noise.mean())
 }
 
 /// The sun's transmittance below the surround's level snow

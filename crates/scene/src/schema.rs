@@ -162,6 +162,7 @@ const RENDER_KEYS: &[&str] = &[
     "samples",
     "exposure",
     "filter",
+    "translucency",
     "visibility",
     "exr",
 ];
