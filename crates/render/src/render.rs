@@ -758,8 +758,9 @@ fn sun_transmittance(
 }
 
 /// The sun's light carried through the snow ([`crate::diffusion`]) on the cells of the
-/// transmittance grid: snow where the snow grid's fill at a cell's centre exceeds 0.3, solid
-/// where the solid grid is; the light on each surface cell is a shadow ray's (snow and
+/// transmittance grid: snow where the snow grid's fill at a cell's centre exceeds 0.3 (beyond
+/// the domain's sides, the border column's), solid where the solid grid is and below the
+/// ground; the light on each surface cell is a shadow ray's (snow and
 /// obstacles) times the cos to the cell-scale surface; σ_t is the render's γ times the
 /// noise's mean density.
 fn carried_light(
@@ -783,9 +784,20 @@ fn carried_light(
                     != snowscape_core::SolidGrid::AIR
         })
     };
+    // Beyond the domain's sides the snow goes on (the border columns, as the blur's margin
+    // and the surround have it), and below the ground is solid: only the snow's real surface
+    // is a surface.
+    let b = spec.bounds();
+    let inset = 0.5 * spec.voxel;
     let cell = |i: usize, j: usize, k: usize| {
-        let x = t_spec.center(i, j, k);
-        if solid_at(x) {
+        let c = t_spec.center(i, j, k);
+        let x = Vec3::new(
+            c.x.clamp(b.min.x + inset, b.max.x - inset),
+            c.y,
+            c.z.clamp(b.min.z + inset, b.max.z - inset),
+        );
+        let below_ground = input.ground.is_some_and(|g| c.y < g.height_at(c.x, c.z));
+        if below_ground || solid_at(x) {
             return Cell::Solid;
         }
         let s = trilinear(input.snow, &spec, x);

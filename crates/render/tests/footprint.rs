@@ -234,3 +234,52 @@ fn no_seam_where_the_domain_meets_the_surround() {
         );
     }
 }
+
+#[test]
+fn translucency_fills_a_shadow_from_its_edge_and_leaves_open_snow_alone() {
+    // Looking straight down on the fixture: the box's shadow falls to the north-west (the sun
+    // is south-east, 35° up); open sunlit slab lies to the south-east.
+    let f = fixture(0.01);
+    let (w, h) = (160u32, 160u32);
+    let cam = Camera {
+        position: Vec3::new(0.0, 1.0, 0.001),
+        look_at: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov: 36.0,
+        width: w,
+        height: h,
+    };
+    let luma = |m: f32| {
+        let params = RenderParams {
+            translucency: m,
+            ..Default::default()
+        };
+        let (g, _) = render_grey(&f, &params, cam, &format!("translucency_{m}"));
+        g
+    };
+    let patch = |g: &[f32], p: Vec3| {
+        let (x, y) = project(&cam, p).unwrap();
+        let (x, y) = (x as i64, y as i64);
+        let mut sum = 0.0;
+        for dy in -2..=2 {
+            for dx in -2..=2 {
+                sum += g[((y + dy) as usize) * w as usize + (x + dx) as usize];
+            }
+        }
+        sum / 25.0
+    };
+    let (local, carried) = (luma(0.0), luma(1.0));
+    // The shadow runs from the box to the north-west; its south-west edge leaves the box's
+    // corner (−0.08, 0.08) along (−1, −1). A point 2 cm inside that edge, and open sunlit snow
+    // to the south-east.
+    let near_edge = Vec3::new(-0.126, SLAB, 0.006);
+    let open = Vec3::new(0.2, SLAB, 0.2);
+    let (e0, e1) = (patch(&local, near_edge), patch(&carried, near_edge));
+    let (o0, o1) = (patch(&local, open), patch(&carried, open));
+    eprintln!("shadow 2 cm from its edge: {e0:.1} → {e1:.1}; open snow {o0:.1} → {o1:.1}");
+    assert!(e1 > e0 + 3.0, "light carried into the shadow: {e0} → {e1}");
+    assert!(
+        (o1 - o0).abs() < 0.01 * o0,
+        "open snow as it was: {o0} → {o1}"
+    );
+}
