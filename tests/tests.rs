@@ -3,6 +3,7 @@
 
 mod architecture;
 mod bad_scenes;
+mod blender;
 mod cli;
 mod floor;
 mod keys;

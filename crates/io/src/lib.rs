@@ -14,3 +14,5 @@ pub mod image;
 pub mod mesh_in;
 pub mod mesh_out;
 pub mod npy;
+pub mod scene_glb;
+pub mod vdb;

@@ -1,0 +1,1 @@
+//! glTF binary scenes out (being written: see issue 15).

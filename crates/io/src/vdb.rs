@@ -1,0 +1,1 @@
+//! OpenVDB out (being written: see issue 15).

@@ -1,0 +1,1 @@
+//! Blender imports `scene.glb` (being written: see issue 15).
