@@ -22,9 +22,16 @@
 //! approximation: a flight that ended on partly filled snow which filled meanwhile settles
 //! on top of it rather than being traced again.)
 //!
+//! **Resumable.** Every [`RESUMABLE_EVERY`] batches the pipeline drains: the batch before
+//! settles alone, and the next is traced against the grid it left. There the whole state is
+//! the live grid and its accounts, an [`AccumulateCheckpoint`] the caller may save; a run
+//! resumed from it goes on exactly as the uninterrupted one (every run drains at the same
+//! batches). The caller may also stop the accumulation there ([`Resumable::hook`]).
+//!
 //! **Mass.** Every parcel is either settled (counted in the grid) or escaped (fell out of the
 //! bottom where there is no ground, or never came down): launched = settled + escaped, exactly.
 
+use crate::checkpoint::{AccumulateCheckpoint, RESUMABLE_EVERY};
 use crate::density::SnowRules;
 use crate::error::SnowfallError;
 use crate::habit::FlakeType;
@@ -39,6 +46,7 @@ use rand::RngExt;
 use rayon::prelude::*;
 use snowscape_core::{Checker, Dims, Grid3, GridSpec, MemoryEstimate, Progress, SolidGrid, rng};
 use snowscape_params::SnowfallParams;
+use std::ops::ControlFlow;
 
 /// The result of accumulation: the snow grid and its figures.
 #[derive(Clone, Debug)]
@@ -97,7 +105,7 @@ pub fn accumulate_with_snapshots(
     progress: &dyn Progress,
     snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
 ) -> Result<Accumulation, SnowfallError> {
-    accumulate_from_with(
+    accumulate_inner(
         solid,
         params,
         seed,
@@ -105,6 +113,90 @@ pub fn accumulate_with_snapshots(
         progress,
         fractions,
         snapshot,
+        Resumable {
+            from: None,
+            hook: &mut |_| ControlFlow::Continue(()),
+        },
+    )
+}
+
+/// A resumable accumulation's start and its say at each resumable point.
+pub struct Resumable<'a> {
+    /// Go on from this checkpoint (of the same solid grid, weather and seed) rather than
+    /// from bare ground.
+    pub from: Option<AccumulateCheckpoint>,
+    /// Called at every resumable point after the start (every [`RESUMABLE_EVERY`] batches):
+    /// it may save [`ResumePoint::checkpoint`], and `ControlFlow::Break` stops the
+    /// accumulation there with [`SnowfallError::Stopped`].
+    pub hook: &'a mut dyn FnMut(&ResumePoint<'_>) -> ControlFlow<()>,
+}
+
+/// A point where the accumulation can be saved and stopped.
+pub struct ResumePoint<'a> {
+    settler: &'a Settler<'a>,
+    batch: u64,
+    n_parcels: u64,
+    m: u8,
+    next_snapshot: usize,
+}
+
+impl ResumePoint<'_> {
+    /// Parcels settled or escaped so far.
+    pub fn parcels_done(&self) -> u64 {
+        self.settler.settled + self.settler.escaped
+    }
+
+    /// Parcels of the whole accumulation.
+    pub fn parcels(&self) -> u64 {
+        self.n_parcels
+    }
+
+    /// The state here, to save and resume from.
+    pub fn checkpoint(&self) -> AccumulateCheckpoint {
+        let st = &self.settler;
+        let d = st.state.dims;
+        AccumulateCheckpoint {
+            batch: self.batch,
+            n_parcels: self.n_parcels,
+            dims: [d.nx as u64, d.ny as u64, d.nz as u64],
+            m: self.m,
+            next_snapshot: self.next_snapshot as u64,
+            count: st.state.count.clone(),
+            over: st.state.over.clone(),
+            col_top: st.state.col_top.clone(),
+            stamps: st.stamps.clone(),
+            forced: st.state.forced,
+            settled: st.settled,
+            escaped: st.escaped,
+            escaped_bottom: st.escaped_bottom,
+            escaped_top: st.escaped_top,
+            retraced: st.retraced,
+        }
+    }
+}
+
+/// [`accumulate_with_snapshots`], resumable: from `resume.from` if given, asking
+/// `resume.hook` at every resumable point whether to go on. The grid, report and snapshots
+/// are the same as an uninterrupted run's, bit for bit (snapshots before the checkpoint were
+/// handed out by the run that saved it).
+pub fn accumulate_resumable(
+    solid: &SolidGrid,
+    params: &SnowfallParams,
+    seed: u64,
+    fractions: &[f64],
+    progress: &dyn Progress,
+    snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
+    resume: Resumable<'_>,
+) -> Result<Accumulation, SnowfallError> {
+    accumulate_inner(
+        solid,
+        params,
+        seed,
+        Source::Sky,
+        progress,
+        fractions,
+        snapshot,
+        resume,
     )
 }
 
@@ -120,11 +212,25 @@ pub fn accumulate_from(
     source: Source,
     progress: &dyn Progress,
 ) -> Result<Accumulation, SnowfallError> {
-    accumulate_from_with(solid, params, seed, source, progress, &[], &mut |_, _| {})
+    accumulate_inner(
+        solid,
+        params,
+        seed,
+        source,
+        progress,
+        &[],
+        &mut |_, _| {},
+        Resumable {
+            from: None,
+            hook: &mut |_| ControlFlow::Continue(()),
+        },
+    )
 }
 
-/// [`accumulate_from`] with snapshots (see [`accumulate_with_snapshots`]).
-fn accumulate_from_with(
+/// [`accumulate_from`] with snapshots (see [`accumulate_with_snapshots`]), resumable (see
+/// [`accumulate_resumable`]).
+#[allow(clippy::too_many_arguments)]
+fn accumulate_inner(
     solid: &SolidGrid,
     params: &SnowfallParams,
     seed: u64,
@@ -132,6 +238,7 @@ fn accumulate_from_with(
     progress: &dyn Progress,
     fractions: &[f64],
     snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
+    resume: Resumable<'_>,
 ) -> Result<Accumulation, SnowfallError> {
     check_inputs(solid, params)?;
     let spec = solid.spec;
@@ -156,7 +263,19 @@ fn accumulate_from_with(
         tiling: &tiling,
     };
     let mut settler = Settler::new(solid, state);
-    fly_and_settle(&ctx, &mut settler, n_parcels, progress, fractions, snapshot);
+    let start = match &resume.from {
+        Some(cp) => {
+            settler.restore(cp, solid, n_parcels, m, fractions.len())?;
+            (cp.batch, cp.next_snapshot as usize)
+        }
+        None => (0, 0),
+    };
+    let run = Schedule {
+        n_parcels,
+        start,
+        fractions,
+    };
+    fly_and_settle(&ctx, &mut settler, &run, progress, snapshot, resume.hook)?;
     Ok(settler.finish(&ctx, solid, &p, &rules, n_parcels))
 }
 
@@ -288,20 +407,30 @@ impl Releases {
     }
 }
 
+/// Which parcels a run flies: all `n_parcels`, from batch `start.0` on with the time-lapse's
+/// snapshots from `start.1` on.
+struct Schedule<'a> {
+    n_parcels: u64,
+    start: (u64, usize),
+    fractions: &'a [f64],
+}
+
 /// Flies and settles parcels 0..n_parcels in batches, pipelined: the flights of batch n are
 /// traced in parallel while batch n − 1 settles (in index order) on one thread, so the
 /// serial settling hides behind tracing. Batch n is traced against the grid as it was after
 /// batch n − 2 (the view), and a flight that snow of batches n − 1 or n would change is
-/// traced again at its turn.
-fn fly_and_settle(
+/// traced again at its turn. Every [`RESUMABLE_EVERY`] batches the pipeline drains (batch
+/// n − 1 settles first, and batch n sees its snow): there `hook` is asked.
+fn fly_and_settle<'s>(
     ctx: &Flying<'_>,
-    settler: &mut Settler<'_>,
-    n_parcels: u64,
+    settler: &mut Settler<'s>,
+    run: &Schedule<'_>,
     progress: &dyn Progress,
-    fractions: &[f64],
     snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
-) {
-    let mut next_snapshot = 0;
+    hook: &mut dyn FnMut(&ResumePoint<'_>) -> ControlFlow<()>,
+) -> Result<(), SnowfallError> {
+    let (n_parcels, fractions) = (run.n_parcels, run.fractions);
+    let (first, mut next_snapshot) = run.start;
     let d = ctx.spec.dims;
     let mut view = View {
         occ: settler.occ.clone(),
@@ -309,9 +438,40 @@ fn fly_and_settle(
     };
     let n_batches = n_parcels.div_ceil(BATCH as u64);
     let range = |b: u64| (b * BATCH as u64, ((b + 1) * BATCH as u64).min(n_parcels));
+    // Settles a traced batch, then hands out the snapshots its parcels complete.
+    let mut settle = |settler: &mut Settler<'s>,
+                      (b, clear_b, flights): (u64, ClearMap, Vec<Flights>),
+                      next_snapshot: &mut usize| {
+        settler.settle_batch(ctx, b, &clear_b, flights);
+        let settled = range(b).1 as f64 / n_parcels.max(1) as f64;
+        while *next_snapshot < fractions.len() && fractions[*next_snapshot] <= settled {
+            snapshot(*next_snapshot, settler.state.fill());
+            *next_snapshot += 1;
+        }
+    };
     // (batch, its clearance map, its flights) waiting to settle.
     let mut pending: Option<(u64, ClearMap, Vec<Flights>)> = None;
-    for batch in 0..=n_batches {
+    for batch in first..=n_batches {
+        if batch > first && batch < n_batches && batch % RESUMABLE_EVERY == 0 {
+            // A resumable point: drain the pipeline.
+            if let Some(p) = pending.take() {
+                settle(settler, p, &mut next_snapshot);
+            }
+            view.catch_up(settler, d);
+            let point = ResumePoint {
+                settler,
+                batch,
+                n_parcels,
+                m: ctx.m,
+                next_snapshot,
+            };
+            if hook(&point).is_break() {
+                return Err(SnowfallError::Stopped {
+                    done: point.parcels_done(),
+                    total: n_parcels,
+                });
+            }
+        }
         let clear = ClearMap::build(d, &view.top);
         let (traced, ()) = rayon::join(
             || {
@@ -322,14 +482,8 @@ fn fly_and_settle(
                 })
             },
             || {
-                if let Some((b, clear_b, flights)) = pending.take() {
-                    settler.settle_batch(ctx, b, &clear_b, flights);
-                    // Snapshots of the cover once their share of the parcels has settled.
-                    let settled = range(b).1 as f64 / n_parcels.max(1) as f64;
-                    while next_snapshot < fractions.len() && fractions[next_snapshot] <= settled {
-                        snapshot(next_snapshot, settler.state.fill());
-                        next_snapshot += 1;
-                    }
+                if let Some(p) = pending.take() {
+                    settle(settler, p, &mut next_snapshot);
                 }
             },
         );
@@ -340,6 +494,7 @@ fn fly_and_settle(
         let done = range(batch.min(n_batches.saturating_sub(1))).1;
         progress.set((done as f32 / n_parcels.max(1) as f32).min(1.0));
     }
+    Ok(())
 }
 
 /// The grid as the flights of the next batch see it: the live grid as it was two batches
@@ -492,6 +647,55 @@ impl<'a> Settler<'a> {
             retraced: 0,
             changed: Vec::new(),
         }
+    }
+
+    /// Puts the live grid and its accounts as `cp` saved them (for `n_parcels` parcels of
+    /// `m` per voxel, with `snapshots` time-lapse fractions); refuses a checkpoint of another
+    /// accumulation.
+    fn restore(
+        &mut self,
+        cp: &AccumulateCheckpoint,
+        solid: &SolidGrid,
+        n_parcels: u64,
+        m: u8,
+        snapshots: usize,
+    ) -> Result<(), SnowfallError> {
+        let d = self.state.dims;
+        let dims = [d.nx as u64, d.ny as u64, d.nz as u64];
+        let bad = |why: String| Err(SnowfallError::Checkpoint(why));
+        if cp.dims != dims {
+            return bad(format!("grid {:?}, this accumulation's {dims:?}", cp.dims));
+        }
+        if cp.n_parcels != n_parcels || cp.m != m {
+            return bad(format!(
+                "{} parcels of 1/{} voxel, this accumulation has {n_parcels} of 1/{m}",
+                cp.n_parcels, cp.m
+            ));
+        }
+        let n_batches = n_parcels.div_ceil(BATCH as u64);
+        if cp.batch % RESUMABLE_EVERY != 0 || cp.batch > n_batches {
+            return bad(format!("batch {} is not a resumable point", cp.batch));
+        }
+        if cp.count.len() != d.len()
+            || cp.over.len() != d.len()
+            || cp.col_top.len() != d.nx * d.nz
+            || cp.stamps.len() != self.stamps.len()
+            || cp.next_snapshot as usize > snapshots
+        {
+            return bad("its arrays do not fit this grid".into());
+        }
+        self.state.count.copy_from_slice(&cp.count);
+        self.state.over.copy_from_slice(&cp.over);
+        self.state.col_top.copy_from_slice(&cp.col_top);
+        self.state.forced = cp.forced;
+        self.occ = Occupancy::new(solid.labels.as_slice(), &self.state.count);
+        self.stamps.copy_from_slice(&cp.stamps);
+        self.settled = cp.settled;
+        self.escaped = cp.escaped;
+        self.escaped_bottom = cp.escaped_bottom;
+        self.escaped_top = cp.escaped_top;
+        self.retraced = cp.retraced;
+        Ok(())
     }
 
     /// The snow grid (fill fractions) and the report, once every parcel of `launched` has

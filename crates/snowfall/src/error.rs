@@ -15,4 +15,15 @@ pub enum SnowfallError {
     /// The animation's region of flakes cannot be used (empty, or holding too many).
     #[error("unusable snowfall animation region: {0}")]
     Region(String),
+    /// A saved accumulation cannot be read or does not belong to this accumulation.
+    #[error("unusable accumulation checkpoint: {0}")]
+    Checkpoint(String),
+    /// The caller asked the accumulation to stop (e.g. on SIGINT) at a resumable point.
+    #[error("accumulation stopped after {done} of {total} parcels")]
+    Stopped {
+        /// Parcels settled or escaped by then.
+        done: u64,
+        /// Parcels of the whole accumulation.
+        total: u64,
+    },
 }

@@ -27,6 +27,7 @@
 pub mod accumulate;
 pub mod animation;
 pub mod animation_wind;
+pub mod checkpoint;
 pub mod cover_mask;
 pub mod density;
 pub mod error;
@@ -42,8 +43,10 @@ pub mod wind;
 pub mod wind_grid;
 
 pub use accumulate::{
-    Accumulation, Source, accumulate, accumulate_from, accumulate_with_snapshots, estimate_memory,
+    Accumulation, ResumePoint, Resumable, Source, accumulate, accumulate_from,
+    accumulate_resumable, accumulate_with_snapshots, estimate_memory,
 };
+pub use checkpoint::{AccumulateCheckpoint, RESUMABLE_EVERY};
 pub use animation::{
     AnimationReport, FrameRun, Snowfall, estimate_memory as estimate_animation_memory,
 };

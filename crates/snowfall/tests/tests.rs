@@ -6,6 +6,7 @@ mod animation;
 mod caps;
 mod determinism;
 mod repose;
+mod resume;
 mod scenes;
 mod slats;
 mod snapshots;
