@@ -17,6 +17,7 @@ mod build;
 pub mod builtin;
 mod describe;
 mod doc;
+mod fingerprint;
 pub mod error;
 mod load;
 pub mod schema;
@@ -24,6 +25,7 @@ pub mod spans;
 mod warnings;
 
 pub use builtin::{builtin, builtin_names, builtins};
+pub use fingerprint::fnv1a;
 pub use error::SceneError;
 pub use load::{load, parse, resolve};
 pub use snowscape_params::solar;

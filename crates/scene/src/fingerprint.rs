@@ -1,0 +1,114 @@
+//! What a run's results depend on in the scene, as a flat map that two runs can compare key
+//! by key: every value of the scene file under its key path (`snowfall.depth`,
+//! `object.1.material`), the quality it was scaled to, and the contents of every file the
+//! scene reads (meshes, height fields) by a hash of their bytes. `--resume` stores it with its
+//! checkpoints and names the keys that changed.
+//!
+//! Promise: the same text, quality and files give the same map; any change of a value, an
+//! added or removed key, or a changed referenced file changes the entry of that key.
+
+use crate::Scene;
+use std::collections::BTreeMap;
+
+impl Scene {
+    /// The scene's settings as `key path → value` (values as TOML writes them; referenced
+    /// files as `file <key path>` → `fnv1a64:<hash>` of their bytes, or `unreadable`).
+    pub fn settings(&self) -> BTreeMap<String, String> {
+        let mut out = BTreeMap::new();
+        match self.source.text.parse::<toml::Table>() {
+            Ok(table) => flatten("", &toml::Value::Table(table), &mut out),
+            // A scene that parsed once parses again; keep the text itself otherwise.
+            Err(_) => {
+                out.insert(
+                    "text".into(),
+                    format!("{:016x}", fnv1a(self.source.text.as_bytes())),
+                );
+            }
+        }
+        let files: Vec<(String, String)> = out
+            .iter()
+            .filter(|(k, _)| k == &"path" || k.ends_with(".path"))
+            .map(|(k, v)| (k.clone(), v.trim_matches('"').to_string()))
+            .collect();
+        for (key, rel) in files {
+            let hash = std::fs::read(self.source.base_dir.join(&rel))
+                .map(|b| format!("fnv1a64:{:016x}", fnv1a(&b)))
+                .unwrap_or_else(|_| "unreadable".into());
+            out.insert(format!("file {key}"), hash);
+        }
+        out.insert(
+            "quality".into(),
+            format!("{:?}", self.quality).to_lowercase(),
+        );
+        out
+    }
+}
+
+/// Puts every leaf of `v` under `prefix` (tables by key, arrays by index).
+fn flatten(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
+    let key = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match v {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                flatten(&key(k), v, out);
+            }
+        }
+        toml::Value::Array(a) if a.iter().any(|e| e.is_table()) => {
+            for (i, e) in a.iter().enumerate() {
+                flatten(&key(&i.to_string()), e, out);
+            }
+        }
+        leaf => {
+            out.insert(prefix.to_string(), leaf.to_string());
+        }
+    }
+}
+
+/// FNV-1a, 64 bits: a stable content hash (not for security).
+pub fn fnv1a(b: &[u8]) -> u64 {
+    b.iter().fold(0xcbf2_9ce4_8422_2325, |h, &x| {
+        (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Quality, resolve};
+
+    #[test]
+    fn settings_name_every_key_and_change_with_it() {
+        let a = resolve("lantern").unwrap();
+        let s = a.settings();
+        assert!(
+            s.contains_key("snowfall.depth"),
+            "{:?}",
+            s.keys().collect::<Vec<_>>()
+        );
+        assert_eq!(s.get("quality").map(String::as_str), Some("final"));
+        assert_eq!(resolve("lantern").unwrap().settings(), s);
+        let p = resolve("lantern")
+            .unwrap()
+            .with_quality(Quality::Preview)
+            .settings();
+        assert_eq!(p.get("quality").map(String::as_str), Some("preview"));
+        // One value changed: exactly its key differs.
+        let depth = &s["snowfall.depth"];
+        let old = format!("depth = {depth}");
+        assert!(a.source.text.contains(&old), "{old}");
+        let text = a.source.text.replacen(&old, "depth = 0.123", 1);
+        let b = crate::parse(&text, "x.toml", std::path::Path::new(".")).unwrap();
+        let t = b.settings();
+        let changed: Vec<&String> = s
+            .keys()
+            .chain(t.keys())
+            .filter(|k| s.get(*k) != t.get(*k))
+            .collect();
+        assert_eq!(changed, ["snowfall.depth", "snowfall.depth"]);
+    }
+}
