@@ -44,9 +44,86 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
 }
 
+/// The process id in a temporary name written by [`temp_path`] (`.NAME.tmp-PID`), if it is one.
+pub fn temp_owner(name: &str) -> Option<u32> {
+    let (stem, pid) = name.strip_prefix('.')?.rsplit_once(".tmp-")?;
+    if stem.is_empty() || pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+/// Whether process `pid` is running (on Linux, by `/proc`; elsewhere only this process is
+/// known to be).
+fn process_alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    let proc = Path::new("/proc");
+    proc.is_dir() && proc.join(pid.to_string()).exists()
+}
+
+/// Removes the temporaries that killed runs left in `dir` and its subfolders (at most
+/// `depth` levels down): files named as [`temp_path`] names them whose process is no longer
+/// running. Returns the files removed. Files of a run still writing are left alone.
+pub fn remove_stale_temps(dir: &Path, depth: u32) -> io::Result<Vec<PathBuf>> {
+    let mut removed = Vec::new();
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(removed),
+        Err(e) => return Err(e),
+    };
+    for entry in entries {
+        let entry = entry?;
+        let kind = entry.file_type()?;
+        let path = entry.path();
+        if kind.is_dir() {
+            if depth > 0 {
+                removed.extend(remove_stale_temps(&path, depth - 1)?);
+            }
+        } else if let Some(pid) = entry.file_name().to_str().and_then(temp_owner)
+            && kind.is_file()
+            && !process_alive(pid)
+        {
+            fs::remove_file(&path)?;
+            removed.push(path);
+        }
+    }
+    removed.sort();
+    Ok(removed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stale_temps_of_dead_runs_are_removed_and_others_kept() {
+        let dir = std::env::temp_dir().join(format!("snowscape-stale-{}", std::process::id()));
+        let sub = dir.join("frames");
+        fs::create_dir_all(&sub).unwrap();
+        // A pid far above any pid_max in use: no such process.
+        let dead = 4_000_000_000u32;
+        let stale = [
+            dir.join(format!(".snow.npy.tmp-{dead}")),
+            sub.join(format!(".snowfall_0003.png.tmp-{dead}")),
+        ];
+        let live = dir.join(format!(".image.png.tmp-{}", std::process::id()));
+        let other = [dir.join("snow.npy"), dir.join(".hidden"), dir.join(".x.tmp-12a")];
+        for p in stale.iter().chain([&live]).chain(&other) {
+            fs::write(p, b"x").unwrap();
+        }
+        let removed = remove_stale_temps(&dir, 2).unwrap();
+        let mut want = stale.to_vec();
+        want.sort();
+        assert_eq!(removed, want);
+        assert!(live.exists());
+        assert!(other.iter().all(|p| p.exists()));
+        assert_eq!(temp_owner(".a.tmp-17"), Some(17));
+        assert_eq!(temp_owner("a.tmp-17"), None);
+        assert_eq!(temp_owner(".tmp-17"), None);
+        fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn failed_write_leaves_old_file_and_no_temp() {
