@@ -150,6 +150,16 @@ pub struct RunFlags {
     /// object outside the domain or in the wrong units, a camera that misses the domain).
     #[arg(long)]
     pub strict: bool,
+    /// Go on from what an interrupted run of the same scene and settings left in the output
+    /// folder (resume.json and checkpoint/); refused, naming the change, if anything changed.
+    #[arg(long)]
+    pub resume: bool,
+    /// Seconds between the accumulation's checkpoints (0: at every resumable point).
+    #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
+    pub checkpoint_every: f64,
+    /// Run even when the estimated time or disk space is above the limits.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `--quality`.

@@ -46,6 +46,14 @@ pub enum CliError {
     /// `--strict` and warnings (already printed).
     #[error("--strict: {0} warning(s), printed above, stop the run")]
     Strict(usize),
+    /// SIGINT or SIGTERM stopped the run at a safe point (exit status 130 or 143).
+    #[error("stopped by {}: {what}", signal.name())]
+    Interrupted {
+        /// The signal.
+        signal: crate::interrupt::Signal,
+        /// What is complete and how to go on.
+        what: String,
+    },
     /// The noise texture could not be made (`snowscape noise`).
     #[error("the noise texture could not be made")]
     Texture(#[from] snowscape_texture::TextureError),
@@ -60,6 +68,7 @@ impl CliError {
             | CliError::Input { .. }
             | CliError::Strict(_) => 2,
             CliError::Write { .. } | CliError::Stage { .. } | CliError::Texture(_) => 1,
+            CliError::Interrupted { signal, .. } => signal.exit_code(),
         }
     }
 

@@ -4,9 +4,11 @@
 
 mod args;
 mod error;
+mod interrupt;
 mod pipeline;
 mod progress;
 mod report;
+mod resume;
 mod snowfall;
 
 use args::{Cli, Command, ModeArg, QualityArg, RunFlags};
@@ -216,6 +218,12 @@ fn run_options(
             .num_threads(n)
             .build_global();
     }
+    if !(run.checkpoint_every.is_finite() && run.checkpoint_every >= 0.0) {
+        return Err(CliError::Usage(format!(
+            "--checkpoint-every: expected seconds >= 0, found {}",
+            run.checkpoint_every
+        )));
+    }
     let mut stages = StageSet::configured(scene);
     if snow_file.is_some() {
         stages = StageSet::render_only();
@@ -230,6 +238,9 @@ fn run_options(
         strict: run.strict,
         frames: None,
         video: false,
+        resume: run.resume,
+        checkpoint_every: run.checkpoint_every,
+        force: run.force,
     })
 }
 

@@ -7,15 +7,18 @@
 use crate::error::CliError;
 use crate::progress::StageBar;
 use crate::report::Report;
+use crate::resume::{Manifest, StageRecord, WarningRecord};
 use serde_json::json;
 use snowscape_core::{
     Grid3, GridSpec, MemoryBudget, MemoryEstimate, SolidGrid, Stage, Vec3, Warning,
 };
 use snowscape_render::{RenderInput, RenderObject};
 use snowscape_scene::Scene;
+use std::collections::BTreeMap;
 use std::io::Write;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Which stages a run performs, in pipeline order (voxelize always: every other stage
 /// stands on it).
@@ -100,6 +103,12 @@ pub struct RunOptions {
     pub frames: Option<crate::snowfall::FrameRange>,
     /// Also make `snowfall.mp4` with ffmpeg (`--video`).
     pub video: bool,
+    /// Go on from the checkpoints in `out` (`--resume`).
+    pub resume: bool,
+    /// Seconds between the accumulation's checkpoints (`--checkpoint-every`).
+    pub checkpoint_every: f64,
+    /// Run past the time and disk limits (`--force`).
+    pub force: bool,
 }
 
 /// What a run prints when done.
@@ -110,9 +119,10 @@ pub struct Summary {
 }
 
 impl Summary {
-    fn stage(&mut self, stage: Stage, seconds: f64, what: String) {
-        self.lines
-            .push(format!("{:<11} {seconds:>7.2} s  {what}", stage.name()));
+    fn stage(&mut self, stage: Stage, seconds: f64, what: String) -> String {
+        let line = format!("{:<11} {seconds:>7.2} s  {what}", stage.name());
+        self.lines.push(line.clone());
+        line
     }
 }
 
@@ -188,6 +198,46 @@ struct Run<'a> {
         snowscape_render::flakes::Backdrop,
         snowscape_render::sun_shadow::SunShadow,
     )>,
+    /// This run's `resume.json`: the stages completed so far.
+    manifest: Manifest,
+    /// What the interrupted run had completed (`--resume`): a stage of it is taken from its
+    /// files while every stage before it was too.
+    previous: Option<Manifest>,
+    /// Whether this run goes on from an interrupted one (its in-stage checkpoints count).
+    resuming: bool,
+    /// Warnings the running stage raised.
+    stage_warnings: Vec<WarningRecord>,
+}
+
+/// Temporaries untouched this long, of no process running here, were left by a killed run.
+const STALE_TEMP_AGE: Duration = Duration::from_secs(30);
+
+/// What a run's results depend on: the scene's settings ([`Scene::settings`]) and the flags
+/// that change what is written.
+pub fn run_settings(scene: &Scene, opts: &RunOptions) -> BTreeMap<String, String> {
+    let mut s = scene.settings();
+    let names: Vec<&str> = Stage::ALL
+        .iter()
+        .filter(|&&st| opts.stages.contains(st))
+        .map(|st| st.name())
+        .collect();
+    s.insert("run --seed".into(), opts.seed.to_string());
+    s.insert("run --stages".into(), names.join(","));
+    s.insert("run --exr".into(), opts.exr.to_string());
+    s.insert("run --video".into(), opts.video.to_string());
+    s.insert(
+        "run --frames".into(),
+        opts.frames
+            .map_or("all".into(), |f| format!("{}..{}", f.first, f.last)),
+    );
+    if let Some(f) = &opts.snow_file {
+        let hash = std::fs::read(f)
+            .map(|b| format!("fnv1a64:{:016x}", snowscape_scene::fnv1a(&b)))
+            .unwrap_or_else(|_| "unreadable".into());
+        s.insert("run --snow".into(), format!("{} {hash}", f.display()));
+    }
+    s.insert("snowscape version".into(), env!("CARGO_PKG_VERSION").into());
+    s
 }
 
 /// Prints warnings on stderr; with `strict`, refuses to go on if there are any.
@@ -202,8 +252,10 @@ pub fn warn(warnings: &[Warning], strict: bool) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Runs the stages of `opts` on `scene`, writing every file into `opts.out`.
+/// Runs the stages of `opts` on `scene`, writing every file into `opts.out`; with
+/// `opts.resume`, goes on from what an interrupted run there completed.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
+    crate::interrupt::install();
     let mut run = Run {
         scene,
         opts,
@@ -213,6 +265,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         grain: None,
         notes: Vec::new(),
         backdrop: None,
+        manifest: Manifest::new(run_settings(scene, opts)),
+        previous: None,
+        resuming: false,
+        stage_warnings: Vec::new(),
     };
     run.warn(scene.warnings())?;
     // The snowfall's flags, before any stage runs.
@@ -230,8 +286,12 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
     }
     check_memory(scene, &opts.stages, opts.budget)?;
     std::fs::create_dir_all(&opts.out).map_err(CliError::write(&opts.out))?;
+    run.start()?;
 
-    let solid = run.voxelize()?;
+    let solid = match run.resumed(Stage::Voxelize, |r| r.load_solid()) {
+        Some(solid) => solid,
+        None => run.voxelize()?,
+    };
     run.warn(scene.voxel_warnings(&solid.object_voxels(scene.objects.len())))?;
     // A time-lapse of the snowfall keeps the cover at its checkpoints as it grows.
     let lapse = opts
@@ -253,7 +313,11 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
             Some(read_snow(file, &scene.domain, &solid)?)
         }
         None if opts.stages.contains(Stage::Accumulate) => {
-            let (snow, lapse_covers) = run.accumulate(&solid, lapse)?;
+            let (snow, lapse_covers) = match run.resumed(Stage::Accumulate, |r| r.load_snow(lapse))
+            {
+                Some(done) => done,
+                None => run.accumulate(&solid, lapse)?,
+            };
             covers = lapse_covers;
             Some(snow)
         }
@@ -265,7 +329,12 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         None => None,
     };
     let snow = match snow {
-        Some(snow) if opts.stages.contains(Stage::Melt) => Some(run.melt(&solid, &snow)?),
+        Some(snow) if opts.stages.contains(Stage::Melt) => {
+            match run.resumed(Stage::Melt, |r| r.load_melted()) {
+                Some(melted) => Some(melted),
+                None => Some(run.melt(&solid, &snow)?),
+            }
+        }
         Some(snow) => Some(snow),
         None if opts.stages.contains(Stage::Melt) => {
             return Err(CliError::Usage(
@@ -282,15 +351,18 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         }
         Grid3::new(scene.domain.dims)
     });
-    if opts.stages.contains(Stage::Render) {
+    if opts.stages.contains(Stage::Render)
+        && run.resumed(Stage::Render, |r| r.check_rendered()).is_none()
+    {
         run.render(&solid, &snow)?;
     }
-    if opts.stages.contains(Stage::Snowfall) {
+    if opts.stages.contains(Stage::Snowfall) && run.resumed(Stage::Snowfall, |_| Ok(())).is_none() {
         run.snowfall(&solid, &snow, covers)?;
     }
 
     let path = opts.out.join("report.json");
     run.report.write(&path).map_err(CliError::write(&path))?;
+    run.finish_checkpoints();
     run.summary.lines.append(&mut run.notes);
     Ok(run.summary)
 }
@@ -301,14 +373,238 @@ impl Run<'_> {
         let strict = self.opts.strict && warnings.iter().any(|w| w.before_run);
         warn(&warnings, strict)?;
         for w in warnings {
-            self.report.warning(w);
+            let json = self.report.warning(&w);
+            self.stage_warnings.push(WarningRecord {
+                json,
+                text: w.to_string(),
+            });
         }
         Ok(())
+    }
+
+    /// Before the first stage: removes the temporaries of killed runs; with `--resume`, reads
+    /// what the interrupted run completed (refusing other settings); otherwise clears it.
+    fn start(&mut self) -> Result<(), CliError> {
+        let out = &self.opts.out;
+        let removed = snowscape_io::atomic::remove_stale_temps(out, 2, STALE_TEMP_AGE)
+            .map_err(CliError::write(out))?;
+        if !removed.is_empty() {
+            self.notes.push(format!(
+                "removed {} temporary file(s) that a killed run left in {}",
+                removed.len(),
+                out.display()
+            ));
+        }
+        let ckpt = crate::resume::checkpoint_dir(out);
+        if self.opts.resume {
+            match Manifest::read(out)? {
+                Some(m) => {
+                    let changes = crate::resume::differences(&m.settings, &self.manifest.settings);
+                    if !changes.is_empty() {
+                        return Err(crate::resume::changed_error(out, &changes));
+                    }
+                    self.resuming = true;
+                    self.previous = Some(m);
+                }
+                None => self.notes.push(format!(
+                    "--resume: {} holds no interrupted run ({} is missing), so this run started from the beginning",
+                    out.display(),
+                    crate::resume::MANIFEST
+                )),
+            }
+        }
+        if !self.resuming {
+            // A fresh run: nothing of an earlier one may be taken for its own.
+            let _ = std::fs::remove_dir_all(&ckpt);
+        }
+        self.manifest.write(out)
+    }
+
+    /// With `--resume`, `stage`'s result as the interrupted run left it (`load` reads its
+    /// files), its figures, summary and warnings replayed; `None` when the stage has to run
+    /// (it had not completed, or its files cannot be used: then every later stage runs too).
+    fn resumed<T>(
+        &mut self,
+        stage: Stage,
+        load: impl FnOnce(&mut Self) -> Result<T, String>,
+    ) -> Option<T> {
+        let record = self.previous.as_ref()?.completed(stage)?.clone();
+        match load(self) {
+            Ok(t) => {
+                self.report
+                    .stage_recorded(&record.stage, record.figures.clone());
+                let mut err = std::io::stderr().lock();
+                for w in &record.warnings {
+                    let _ = writeln!(err, "{}", w.text);
+                    self.report.warning_recorded(w.json.clone());
+                }
+                drop(err);
+                self.summary
+                    .lines
+                    .push(format!("{}  (from the interrupted run)", record.summary));
+                self.manifest.complete(record);
+                match self.manifest.write(&self.opts.out) {
+                    Ok(()) => Some(t),
+                    Err(_) => {
+                        self.previous = None;
+                        None
+                    }
+                }
+            }
+            Err(why) => {
+                self.notes.push(format!(
+                    "--resume: the {stage} stage runs again ({why}), and every stage after it"
+                ));
+                self.previous = None;
+                None
+            }
+        }
+    }
+
+    /// Records `stage` as complete (its files are written): its figures in the report, its
+    /// line in the summary, and the manifest rewritten; then stops if a signal asked to.
+    fn complete(
+        &mut self,
+        stage: Stage,
+        seconds: f64,
+        figures: impl serde::Serialize,
+        what: String,
+    ) -> Result<(), CliError> {
+        let figures = self.report.stage(stage, seconds, figures);
+        let summary = self.summary.stage(stage, seconds, what);
+        self.manifest.complete(StageRecord {
+            stage: stage.name().to_string(),
+            figures,
+            summary,
+            warnings: std::mem::take(&mut self.stage_warnings),
+        });
+        self.manifest.write(&self.opts.out)?;
+        match crate::interrupt::requested() {
+            Some(signal) => Err(self.interrupted(signal, None)),
+            None => Ok(()),
+        }
+    }
+
+    /// The error of a run stopped by `signal`, saying what is complete and how to go on.
+    fn interrupted(&self, signal: crate::interrupt::Signal, detail: Option<String>) -> CliError {
+        let done: Vec<&str> = self
+            .manifest
+            .stages
+            .iter()
+            .map(|r| r.stage.as_str())
+            .collect();
+        let mut what = if done.is_empty() {
+            "no stage is complete".to_string()
+        } else {
+            format!(
+                "complete: {} (their files are in {})",
+                done.join(", "),
+                self.opts.out.display()
+            )
+        };
+        if let Some(d) = detail {
+            what.push_str("; ");
+            what.push_str(&d);
+        }
+        what.push_str(". Run the same command with --resume to go on from there.");
+        CliError::Interrupted { signal, what }
+    }
+
+    /// The solid grid from `labels.npy` (with `solid.npy` beside it).
+    fn load_solid(&mut self) -> Result<SolidGrid, String> {
+        let out = &self.opts.out;
+        if !out.join("solid.npy").is_file() {
+            return Err("solid.npy is missing".into());
+        }
+        let path = out.join("labels.npy");
+        let g = snowscape_io::npy::read_grid_f32(&path).map_err(|e| e.to_string())?;
+        let spec = self.scene.domain;
+        if g.dims() != spec.dims {
+            return Err(format!("{} does not match the grid", path.display()));
+        }
+        let mut labels = Grid3::<u16>::new(spec.dims);
+        for (l, &v) in labels.as_mut_slice().iter_mut().zip(g.as_slice()) {
+            if !(v >= 0.0 && v <= u16::MAX as f32 && v.fract() == 0.0) {
+                return Err(format!("{} holds a label {v}", path.display()));
+            }
+            *l = v as u16;
+        }
+        Ok(SolidGrid { spec, labels })
+    }
+
+    /// The snow grid from `snow.npy`, and a time-lapse's covers from `checkpoint/`.
+    fn load_snow(
+        &mut self,
+        lapse: Option<usize>,
+    ) -> Result<(Grid3<f32>, Option<LapseCovers>), String> {
+        let snow = self.load_grid(&self.opts.out.join("snow.npy"))?;
+        let covers = match lapse {
+            None => None,
+            Some(k) => {
+                let mut v = vec![Grid3::new(self.scene.domain.dims)];
+                for i in 0..k.saturating_sub(2) {
+                    v.push(self.load_grid(&lapse_cover_path(&self.opts.out, i))?);
+                }
+                if k > 1 {
+                    v.push(snow.clone());
+                }
+                Some(v)
+            }
+        };
+        Ok((snow, covers))
+    }
+
+    /// The melted grid and its grains; the sun the picture is lit by.
+    fn load_melted(&mut self) -> Result<Grid3<f32>, String> {
+        let out = &self.opts.out;
+        let fill = self.load_grid(&out.join("snow_melted.npy"))?;
+        for name in ["melt_density.npy", "melt_water.npy", "melt_temperature.npy"] {
+            if !out.join(name).is_file() {
+                return Err(format!("{name} is missing"));
+            }
+        }
+        self.grain = Some(self.load_grid(&out.join("melt_grain.npy"))?);
+        if let Some(params) = &self.scene.melt {
+            self.render_sun = melt_end_sun(self.scene, params).0;
+        }
+        Ok(fill)
+    }
+
+    /// Whether the render stage's files are all there.
+    fn check_rendered(&mut self) -> Result<(), String> {
+        let out = &self.opts.out;
+        let mut names = vec!["image.png", "snow_surface.ply"];
+        if self.scene.render.mode == snowscape_render::RenderMode::Both {
+            names.push("image_polygon.png");
+        }
+        if self.opts.exr || self.scene.render.exr {
+            names.push("image.exr");
+        }
+        match names.iter().find(|n| !out.join(n).is_file()) {
+            Some(n) => Err(format!("{n} is missing")),
+            None => Ok(()),
+        }
+    }
+
+    /// A grid of the scene's shape from `path`.
+    fn load_grid(&self, path: &Path) -> Result<Grid3<f32>, String> {
+        let g = snowscape_io::npy::read_grid_f32(path).map_err(|e| e.to_string())?;
+        if g.dims() != self.scene.domain.dims {
+            return Err(format!("{} does not match the grid", path.display()));
+        }
+        Ok(g)
+    }
+
+    /// After a complete run: the in-stage checkpoints are no longer needed.
+    fn finish_checkpoints(&mut self) {
+        let _ = std::fs::remove_dir_all(crate::resume::checkpoint_dir(&self.opts.out));
+        let _ = snowscape_io::atomic::remove_stale_temps(&self.opts.out, 2, STALE_TEMP_AGE);
     }
 
     /// Stage *voxelize*: the ground and obstacles into the solid grid (`solid.npy`).
     fn voxelize(&mut self) -> Result<SolidGrid, CliError> {
         let (scene, stage) = (self.scene, Stage::Voxelize);
+        self.stage_warnings.clear();
         let t0 = Instant::now();
         let bar = StageBar::new(stage);
         let solid = snowscape_voxel::voxelize(&scene.ground, &scene.objects, &scene.domain, &bar);
@@ -317,13 +613,12 @@ impl Run<'_> {
         self.write_labels("labels.npy", &solid.labels)?;
         let solid_voxels = solid.solid_count();
         let seconds = t0.elapsed().as_secs_f64();
-        self.report
-            .stage(stage, seconds, json!({ "solid_voxels": solid_voxels }));
-        self.summary.stage(
+        self.complete(
             stage,
             seconds,
+            json!({ "solid_voxels": solid_voxels }),
             format!("{} voxels, {solid_voxels} solid", scene.domain.dims.len()),
-        );
+        )?;
         Ok(solid)
     }
 
@@ -341,6 +636,7 @@ impl Run<'_> {
             .snowfall
             .as_ref()
             .ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
+        self.stage_warnings.clear();
         let t0 = Instant::now();
         let bar = StageBar::new(stage);
         // Checkpoint c of k is the cover after c / (k − 1) of the snow: bare ground first,
@@ -349,30 +645,103 @@ impl Run<'_> {
             Some(k) if k > 2 => (1..k - 1).map(|c| c as f64 / (k - 1) as f64).collect(),
             _ => Vec::new(),
         };
+        let out = self.opts.out.clone();
+        let ckpt_path = crate::resume::checkpoint_dir(&out).join("accumulate.ckpt");
+        // An interrupted run's checkpoint, and the time-lapse covers it had handed out.
+        let from = if self.resuming {
+            self.read_accumulate_checkpoint(&ckpt_path)
+        } else {
+            None
+        };
         let mut snapshots = Vec::new();
-        let acc = snowscape_snowfall::accumulate_with_snapshots(
+        if let Some(cp) = &from {
+            for i in 0..cp.next_snapshot as usize {
+                match self.load_grid(&lapse_cover_path(&out, i)) {
+                    Ok(g) => snapshots.push(g),
+                    Err(why) => return Err(CliError::input(format!("--resume: {why}"))),
+                }
+            }
+        }
+        let resumed_at = from.as_ref().map(|cp| (cp.parcels_done(), cp.n_parcels));
+        let mut failure: Option<CliError> = None;
+        let mut saved: Option<f64> = None;
+        let every = self.opts.checkpoint_every;
+        let mut last_save = Instant::now();
+        let mut hook = |pt: &snowscape_snowfall::ResumePoint<'_>| {
+            let stop = crate::interrupt::requested();
+            if stop.is_some() || last_save.elapsed().as_secs_f64() >= every {
+                let bytes = pt.checkpoint().to_bytes();
+                if let Err(e) = snowscape_io::atomic::write_bytes_atomic(&ckpt_path, &bytes) {
+                    failure = Some(CliError::write(&ckpt_path)(e));
+                    return ControlFlow::Break(());
+                }
+                last_save = Instant::now();
+                saved = Some(pt.parcels_done() as f64 / pt.parcels().max(1) as f64);
+            }
+            match stop {
+                Some(_) => ControlFlow::Break(()),
+                None => ControlFlow::Continue(()),
+            }
+        };
+        let mut snapshot_error = None;
+        let result = snowscape_snowfall::accumulate_resumable(
             solid,
             params,
             self.opts.seed,
             &fractions,
             &bar,
-            &mut |_, grid| snapshots.push(grid),
-        )
-        .map_err(CliError::stage(stage))?;
+            &mut |i, grid| {
+                // Kept for a resumed run; the cover itself goes on to the snowfall.
+                let path = lapse_cover_path(&out, i);
+                if let Err(e) = snowscape_io::npy::write_grid(&path, &grid) {
+                    snapshot_error.get_or_insert(CliError::write(&path)(e));
+                }
+                snapshots.push(grid);
+            },
+            snowscape_snowfall::Resumable {
+                from,
+                hook: &mut hook,
+            },
+        );
         bar.finish();
+        if let Some(e) = failure.or(snapshot_error) {
+            return Err(e);
+        }
+        let acc = match result {
+            Ok(acc) => acc,
+            Err(snowscape_snowfall::SnowfallError::Stopped { done, total }) => {
+                let signal = crate::interrupt::requested().unwrap_or(crate::interrupt::Signal::Int);
+                let pct = 100.0 * done as f64 / total.max(1) as f64;
+                let detail = match saved {
+                    Some(_) => format!(
+                        "accumulate stopped at {pct:.0} % of its {total} parcels, its checkpoint saved in {}",
+                        ckpt_path.display()
+                    ),
+                    None => format!("accumulate stopped at {pct:.0} % of its {total} parcels"),
+                };
+                return Err(self.interrupted(signal, Some(detail)));
+            }
+            Err(e) => return Err(CliError::stage(stage)(e)),
+        };
         self.write_grid("snow.npy", &acc.snow)?;
         let seconds = t0.elapsed().as_secs_f64();
-        self.summary.stage(
+        // Nothing before the melt removes snow, so all of `depth` should lie.
+        self.warn(acc.report.warnings(params.depth))?;
+        if let Some((done, total)) = resumed_at {
+            self.notes.push(format!(
+                "accumulate: went on from the checkpoint at {done} of {total} parcels"
+            ));
+        }
+        self.complete(
             stage,
             seconds,
+            &acc.report,
             format!(
                 "{} parcels, {:.3} m³ of snow",
                 acc.report.parcels_launched, acc.report.snow_volume_m3
             ),
-        );
-        self.report.stage(stage, seconds, &acc.report);
-        // Nothing before the melt removes snow, so all of `depth` should lie.
-        self.warn(acc.report.warnings(params.depth))?;
+        )?;
+        let _ = std::fs::remove_file(&ckpt_path);
         let covers = lapse.map(|k| {
             let mut v = Vec::with_capacity(k);
             v.push(Grid3::new(self.scene.domain.dims));
@@ -398,6 +767,7 @@ impl Run<'_> {
             .snowfall
             .as_ref()
             .ok_or_else(|| CliError::Usage("the scene has no [snowfall] table".into()))?;
+        self.stage_warnings.clear();
         let t0 = Instant::now();
         let objects = render_objects(scene);
         let grain = self.grain.as_ref().filter(|_| covers.is_none());
@@ -418,32 +788,33 @@ impl Run<'_> {
             video: self.opts.video,
             rendered: self.backdrop.take(),
         };
-        let fig = crate::snowfall::animate(&ctx)?;
+        let fig = match crate::snowfall::animate(&ctx) {
+            Ok(fig) => fig,
+            Err(CliError::Interrupted { signal, what }) => {
+                return Err(self.interrupted(signal, Some(what)));
+            }
+            Err(e) => return Err(e),
+        };
         let seconds = t0.elapsed().as_secs_f64();
         let per_frame =
             (fig.start_seconds + fig.simulate_seconds + fig.draw_seconds) / fig.frames_drawn as f64;
-        self.summary.stage(
-            stage,
-            seconds,
-            format!(
-                "frames {}..{} of {}, {:.0} flakes drawn a frame, {:.3} s a frame for flakes, {}",
-                fig.first_frame,
-                fig.last_frame,
-                fig.frame_count,
-                fig.drawn_mean,
-                per_frame,
-                match (fig.backdrop_reused, fig.backdrops) {
-                    (true, _) => "over the render's picture".to_string(),
-                    (false, 1) => "1 backdrop".to_string(),
-                    (false, n) => format!("{n} backdrops"),
-                }
-            ),
+        let what = format!(
+            "frames {}..{} of {}, {:.0} flakes drawn a frame, {:.3} s a frame for flakes, {}",
+            fig.first_frame,
+            fig.last_frame,
+            fig.frame_count,
+            fig.drawn_mean,
+            per_frame,
+            match (fig.backdrop_reused, fig.backdrops) {
+                (true, _) => "over the render's picture".to_string(),
+                (false, 1) => "1 backdrop".to_string(),
+                (false, n) => format!("{n} backdrops"),
+            }
         );
         if let Some(v) = &fig.video {
             self.notes.push(format!("snowfall: {v}"));
         }
-        self.report.stage(stage, seconds, &fig);
-        Ok(())
+        self.complete(stage, seconds, &fig, what)
     }
 
     /// Stage *melt*: sun, sky, warm objects and conduction melt the cover
@@ -455,6 +826,7 @@ impl Run<'_> {
             .melt
             .as_ref()
             .ok_or_else(|| CliError::Usage("the scene has no [melt] table".into()))?;
+        self.stage_warnings.clear();
         let t0 = Instant::now();
         let warm = params
             .heat
@@ -473,18 +845,8 @@ impl Run<'_> {
             .into_iter()
             .chain(scene.objects.iter().map(|o| o.material.emissivity))
             .collect();
-        let sun = match scene.sun_place {
-            Some(p) => snowscape_melt::SunPath::Clock {
-                latitude: p.latitude,
-                longitude: p.longitude,
-                start: p.time,
-            },
-            None => snowscape_melt::SunPath::Fixed(scene.sun.direction),
-        };
-        let (sun_end, elevation_end) = sun.at(params.hours as f64 * 3600.0);
-        if elevation_end > 0.0 {
-            self.render_sun.direction = sun_end;
-        }
+        let (render_sun, sun) = melt_end_sun(scene, params);
+        self.render_sun = render_sun;
         // The snow as the accumulation made it: Anderson's fresh density at the ground's
         // virtual temperature, and no warmer than 0 °C.
         let t_ground = scene
@@ -512,8 +874,20 @@ impl Run<'_> {
         let bar = StageBar::new(stage);
         let mut lapse = TimeLapse::new(self, solid, sun, params.frame_interval > 0.0)?;
         let melted =
-            snowscape_melt::melt_with_frames(&input, &bar, &mut |t, state| lapse.frame(t, &state))
-                .map_err(CliError::stage(stage))?;
+            snowscape_melt::melt_with_frames(&input, &bar, &mut |t, state| lapse.frame(t, &state));
+        let melted = match melted {
+            Ok(m) => m,
+            Err(snowscape_melt::MeltError::Stopped { done, steps }) => {
+                let signal = crate::interrupt::requested().unwrap_or(crate::interrupt::Signal::Int);
+                return Err(self.interrupted(
+                    signal,
+                    Some(format!(
+                        "the melt stopped after {done} of its {steps} steps (it starts again on --resume)"
+                    )),
+                ));
+            }
+            Err(e) => return Err(CliError::stage(stage)(e)),
+        };
         bar.finish();
         lapse.finish()?;
         let s = &melted.state;
@@ -524,15 +898,15 @@ impl Run<'_> {
         self.write_grid("melt_grain.npy", &s.grain)?;
         let seconds = t0.elapsed().as_secs_f64();
         let r = &melted.report;
-        self.summary.stage(
+        self.complete(
             stage,
             seconds,
+            r,
             format!(
                 "{} h, {:.2} kg of ice melted, snow {:.4} → {:.4} m³",
                 r.hours, r.meltwater_kg, r.snow_volume_before_m3, r.snow_volume_after_m3
             ),
-        );
-        self.report.stage(stage, seconds, r);
+        )?;
         self.grain = Some(melted.state.grain);
         Ok(melted.state.fill)
     }
@@ -541,6 +915,7 @@ impl Run<'_> {
     /// surface as `snow_surface.ply`, `image_polygon.png` in mode both, `image.exr` on request).
     fn render(&mut self, solid: &SolidGrid, snow: &Grid3<f32>) -> Result<(), CliError> {
         let (scene, stage) = (self.scene, Stage::Render);
+        self.stage_warnings.clear();
         let t0 = Instant::now();
         let objects = render_objects(scene);
         let grain = self.grain.clone();
@@ -595,16 +970,34 @@ impl Run<'_> {
         }
         let seconds = t0.elapsed().as_secs_f64();
         let st = &rendered.stats;
-        self.summary.stage(
+        self.complete(
             stage,
             seconds,
+            st,
             format!(
                 "{}×{}, {} triangles, mode {}",
                 st.width, st.height, st.triangles, st.mode
             ),
-        );
-        self.report.stage(stage, seconds, st);
-        Ok(())
+        )
+    }
+
+    /// The accumulation's checkpoint at `path` of the interrupted run, if there is a usable
+    /// one (a damaged one is noted and the accumulation starts from bare ground).
+    fn read_accumulate_checkpoint(
+        &mut self,
+        path: &Path,
+    ) -> Option<snowscape_snowfall::AccumulateCheckpoint> {
+        let bytes = std::fs::read(path).ok()?;
+        match snowscape_snowfall::AccumulateCheckpoint::from_bytes(&bytes) {
+            Ok(cp) => Some(cp),
+            Err(e) => {
+                self.notes.push(format!(
+                    "--resume: {} is not usable ({e}); the accumulation started from bare ground",
+                    path.display()
+                ));
+                None
+            }
+        }
     }
 
     /// Writes a grid of the run as `.npy` in the output folder.
@@ -633,6 +1026,33 @@ impl Run<'_> {
         })
         .map_err(CliError::write(&path))
     }
+}
+
+/// The time-lapse cover `i` (after the bare ground) as kept for a resumed run.
+fn lapse_cover_path(out: &Path, i: usize) -> PathBuf {
+    crate::resume::checkpoint_dir(out).join(format!("lapse_cover_{i:03}.npy"))
+}
+
+/// The sun the picture is lit by after the melt (where the moving sun stands at its end,
+/// if it is still up then), and the sun's path through the melt.
+fn melt_end_sun(
+    scene: &Scene,
+    params: &snowscape_params::MeltParams,
+) -> (snowscape_core::Sun, snowscape_melt::SunPath) {
+    let sun = match scene.sun_place {
+        Some(p) => snowscape_melt::SunPath::Clock {
+            latitude: p.latitude,
+            longitude: p.longitude,
+            start: p.time,
+        },
+        None => snowscape_melt::SunPath::Fixed(scene.sun.direction),
+    };
+    let mut render_sun = scene.sun;
+    let (sun_end, elevation_end) = sun.at(params.hours as f64 * 3600.0);
+    if elevation_end > 0.0 {
+        render_sun.direction = sun_end;
+    }
+    (render_sun, sun)
 }
 
 /// The melt's time-lapse: each frame of the melt state rendered as `frames/melt_NNNN.png`

@@ -36,4 +36,8 @@ impl Progress for StageBar {
         self.bar
             .set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
     }
+
+    fn stop_requested(&self) -> bool {
+        crate::interrupt::requested().is_some()
+    }
 }

@@ -15,7 +15,7 @@ pub struct Report {
     seed: u64,
     grid: Value,
     stages: Map<String, Value>,
-    warnings: Vec<Warning>,
+    warnings: Vec<Value>,
 }
 
 impl Report {
@@ -36,13 +36,25 @@ impl Report {
         }
     }
 
-    /// Records a warning.
-    pub fn warning(&mut self, w: Warning) {
-        self.warnings.push(w);
+    /// Records a warning; returns it as recorded.
+    pub fn warning(&mut self, w: &Warning) -> Value {
+        let v = serde_json::to_value(w).unwrap_or(Value::Null);
+        self.warnings.push(v.clone());
+        v
     }
 
-    /// Records a stage's figures; `seconds` is added to them.
-    pub fn stage(&mut self, stage: Stage, seconds: f64, figures: impl Serialize) {
+    /// Records a warning as an earlier run recorded it (`--resume`).
+    pub fn warning_recorded(&mut self, v: Value) {
+        self.warnings.push(v);
+    }
+
+    /// Records a stage's figures as an earlier run recorded them (`--resume`).
+    pub fn stage_recorded(&mut self, stage: &str, figures: Value) {
+        self.stages.insert(stage.to_string(), figures);
+    }
+
+    /// Records a stage's figures; `seconds` is added to them. Returns them as recorded.
+    pub fn stage(&mut self, stage: Stage, seconds: f64, figures: impl Serialize) -> Value {
         let mut v = serde_json::to_value(figures).unwrap_or(Value::Null);
         if !v.is_object() {
             v = json!({});
@@ -50,7 +62,8 @@ impl Report {
         if let Value::Object(m) = &mut v {
             m.insert("seconds".into(), json!((seconds * 1e4).round() / 1e4));
         }
-        self.stages.insert(stage.name().to_string(), v);
+        self.stages.insert(stage.name().to_string(), v.clone());
+        v
     }
 
     /// Writes the report atomically as pretty JSON.

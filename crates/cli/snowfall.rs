@@ -337,6 +337,16 @@ pub fn animate(ctx: &Context) -> Result<Figures, CliError> {
     let mut run = sim.run(range.first, &mask);
     let t_start = t0.elapsed().as_secs_f64();
     for f in range.first..=range.last {
+        if let Some(signal) = crate::interrupt::requested() {
+            let what = match f.checked_sub(1).filter(|&l| l >= range.first) {
+                Some(last) => format!(
+                    "the snowfall stopped after frame {last}: frames {}..{last} are complete (--resume draws the stage again; --frames {f}..{} draws the rest)",
+                    range.first, range.last
+                ),
+                None => "the snowfall stopped before its first frame".to_string(),
+            };
+            return Err(CliError::Interrupted { signal, what });
+        }
         if f > range.first {
             let t0 = Instant::now();
             run.advance();

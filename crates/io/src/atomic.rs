@@ -64,9 +64,15 @@ fn process_alive(pid: u32) -> bool {
 }
 
 /// Removes the temporaries that killed runs left in `dir` and its subfolders (at most
-/// `depth` levels down): files named as [`temp_path`] names them whose process is no longer
-/// running. Returns the files removed. Files of a run still writing are left alone.
-pub fn remove_stale_temps(dir: &Path, depth: u32) -> io::Result<Vec<PathBuf>> {
+/// `depth` levels down): files named as [`temp_path`] names them whose process is not
+/// running here and that nothing has written to for `min_age` (a run on another machine
+/// writing to a shared folder has a process this one cannot see, but its file is fresh).
+/// Returns the files removed.
+pub fn remove_stale_temps(
+    dir: &Path,
+    depth: u32,
+    min_age: std::time::Duration,
+) -> io::Result<Vec<PathBuf>> {
     let mut removed = Vec::new();
     let entries = match fs::read_dir(dir) {
         Ok(e) => e,
@@ -79,11 +85,17 @@ pub fn remove_stale_temps(dir: &Path, depth: u32) -> io::Result<Vec<PathBuf>> {
         let path = entry.path();
         if kind.is_dir() {
             if depth > 0 {
-                removed.extend(remove_stale_temps(&path, depth - 1)?);
+                removed.extend(remove_stale_temps(&path, depth - 1, min_age)?);
             }
         } else if let Some(pid) = entry.file_name().to_str().and_then(temp_owner)
             && kind.is_file()
             && !process_alive(pid)
+            && entry
+                .metadata()?
+                .modified()
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_none_or(|age| age >= min_age)
         {
             fs::remove_file(&path)?;
             removed.push(path);
@@ -109,15 +121,29 @@ mod tests {
             sub.join(format!(".snowfall_0003.png.tmp-{dead}")),
         ];
         let live = dir.join(format!(".image.png.tmp-{}", std::process::id()));
-        let other = [dir.join("snow.npy"), dir.join(".hidden"), dir.join(".x.tmp-12a")];
-        for p in stale.iter().chain([&live]).chain(&other) {
+        let other = [
+            dir.join("snow.npy"),
+            dir.join(".hidden"),
+            dir.join(".x.tmp-12a"),
+        ];
+        let fresh = dir.join(format!(".melt_grain.npy.tmp-{dead}"));
+        let old = std::time::SystemTime::now() - std::time::Duration::from_secs(120);
+        for p in stale.iter().chain([&live, &fresh]).chain(&other) {
             fs::write(p, b"x").unwrap();
+            if p != &fresh {
+                File::options()
+                    .write(true)
+                    .open(p)
+                    .unwrap()
+                    .set_modified(old)
+                    .unwrap();
+            }
         }
-        let removed = remove_stale_temps(&dir, 2).unwrap();
+        let removed = remove_stale_temps(&dir, 2, std::time::Duration::from_secs(30)).unwrap();
         let mut want = stale.to_vec();
         want.sort();
         assert_eq!(removed, want);
-        assert!(live.exists());
+        assert!(live.exists() && fresh.exists());
         assert!(other.iter().all(|p| p.exists()));
         assert_eq!(temp_owner(".a.tmp-17"), Some(17));
         assert_eq!(temp_owner("a.tmp-17"), None);

@@ -276,6 +276,14 @@ pub enum MeltError {
     /// An input value is out of range.
     #[error("{0}")]
     Input(String),
+    /// The caller asked the melt to stop ([`snowscape_core::Progress::stop_requested`]).
+    #[error("the melt stopped after {done} of {steps} steps")]
+    Stopped {
+        /// Steps done.
+        done: u64,
+        /// Steps of the whole melt.
+        steps: u64,
+    },
 }
 
 /// Memory the melt stage needs for a grid of `dims` with about `snow_voxels` voxels of snow:

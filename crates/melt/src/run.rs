@@ -44,6 +44,9 @@ pub fn melt_with_frames(
         frame(0.0, m.cells.to_state());
     }
     for s in 0..steps {
+        if progress.stop_requested() {
+            return Err(MeltError::Stopped { done: s, steps });
+        }
         let (t0, t1, t_mid) = (s as f64 * dt, (s + 1) as f64 * dt, (s as f64 + 0.5) * dt);
         m.see(t_mid);
         m.absorb(t_mid, dt);
