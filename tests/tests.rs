@@ -8,6 +8,7 @@ mod cli;
 mod floor;
 mod keys;
 mod melt;
+mod resume;
 mod snowfall;
 mod util;
 mod warnings;

@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 /// Which stages a run performs, in pipeline order (voxelize always: every other stage
 /// stands on it).
@@ -207,9 +207,12 @@ struct Run<'a> {
     resuming: bool,
     /// Warnings the running stage raised.
     stage_warnings: Vec<WarningRecord>,
+    /// When the run started.
+    started: SystemTime,
 }
 
-/// Temporaries untouched this long, of no process running here, were left by a killed run.
+/// Temporaries untouched this long, of no process running here, were left by a killed run
+/// (checked as a run starts; as it ends, those untouched since it started).
 const STALE_TEMP_AGE: Duration = Duration::from_secs(30);
 
 /// What a run's results depend on: the scene's settings ([`Scene::settings`]) and the flags
@@ -269,6 +272,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         previous: None,
         resuming: false,
         stage_warnings: Vec::new(),
+        started: SystemTime::now(),
     };
     run.warn(scene.warnings())?;
     // The snowfall's flags, before any stage runs.
@@ -386,7 +390,8 @@ impl Run<'_> {
     /// what the interrupted run completed (refusing other settings); otherwise clears it.
     fn start(&mut self) -> Result<(), CliError> {
         let out = &self.opts.out;
-        let removed = snowscape_io::atomic::remove_stale_temps(out, 2, STALE_TEMP_AGE)
+        let cutoff = SystemTime::now() - STALE_TEMP_AGE;
+        let removed = snowscape_io::atomic::remove_stale_temps(out, 2, cutoff)
             .map_err(CliError::write(out))?;
         if !removed.is_empty() {
             self.notes.push(format!(
@@ -538,6 +543,9 @@ impl Run<'_> {
         lapse: Option<usize>,
     ) -> Result<(Grid3<f32>, Option<LapseCovers>), String> {
         let snow = self.load_grid(&self.opts.out.join("snow.npy"))?;
+        if !self.opts.out.join("snow.vdb").is_file() {
+            return Err("snow.vdb is missing".into());
+        }
         let covers = match lapse {
             None => None,
             Some(k) => {
@@ -598,7 +606,7 @@ impl Run<'_> {
     /// After a complete run: the in-stage checkpoints are no longer needed.
     fn finish_checkpoints(&mut self) {
         let _ = std::fs::remove_dir_all(crate::resume::checkpoint_dir(&self.opts.out));
-        let _ = snowscape_io::atomic::remove_stale_temps(&self.opts.out, 2, STALE_TEMP_AGE);
+        let _ = snowscape_io::atomic::remove_stale_temps(&self.opts.out, 2, self.started);
     }
 
     /// Stage *voxelize*: the ground and obstacles into the solid grid (`solid.npy`).
@@ -724,6 +732,7 @@ impl Run<'_> {
             Err(e) => return Err(CliError::stage(stage)(e)),
         };
         self.write_grid("snow.npy", &acc.snow)?;
+        self.write_vdb(&[("density", &acc.snow)])?;
         let seconds = t0.elapsed().as_secs_f64();
         // Nothing before the melt removes snow, so all of `depth` should lie.
         self.warn(acc.report.warnings(params.depth))?;
@@ -896,6 +905,8 @@ impl Run<'_> {
         self.write_grid("melt_water.npy", &s.water)?;
         self.write_grid("melt_temperature.npy", &s.temperature)?;
         self.write_grid("melt_grain.npy", &s.grain)?;
+        // The volume for other tools: the snow as it fell, and as the melt left it.
+        self.write_vdb(&[("density", snow), ("melted", &s.fill)])?;
         let seconds = t0.elapsed().as_secs_f64();
         let r = &melted.report;
         self.complete(
@@ -998,6 +1009,17 @@ impl Run<'_> {
                 None
             }
         }
+    }
+
+    /// Writes `snow.vdb` (OpenVDB, float fog volumes in world units) with `grids`.
+    fn write_vdb(&self, grids: &[(&str, &Grid3<f32>)]) -> Result<(), CliError> {
+        let path = self.opts.out.join("snow.vdb");
+        let spec = self.scene.domain;
+        let grids: Vec<snowscape_io::vdb::VdbGrid<'_>> = grids
+            .iter()
+            .map(|(name, g)| snowscape_io::vdb::VdbGrid::fog(name, g, &spec))
+            .collect();
+        snowscape_io::vdb::write_vdb(&path, &grids).map_err(CliError::write(&path))
     }
 
     /// Writes a grid of the run as `.npy` in the output folder.

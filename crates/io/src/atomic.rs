@@ -65,13 +65,13 @@ fn process_alive(pid: u32) -> bool {
 
 /// Removes the temporaries that killed runs left in `dir` and its subfolders (at most
 /// `depth` levels down): files named as [`temp_path`] names them whose process is not
-/// running here and that nothing has written to for `min_age` (a run on another machine
+/// running here and that nothing has written to since `before` (a run on another machine
 /// writing to a shared folder has a process this one cannot see, but its file is fresh).
 /// Returns the files removed.
 pub fn remove_stale_temps(
     dir: &Path,
     depth: u32,
-    min_age: std::time::Duration,
+    before: std::time::SystemTime,
 ) -> io::Result<Vec<PathBuf>> {
     let mut removed = Vec::new();
     let entries = match fs::read_dir(dir) {
@@ -85,17 +85,12 @@ pub fn remove_stale_temps(
         let path = entry.path();
         if kind.is_dir() {
             if depth > 0 {
-                removed.extend(remove_stale_temps(&path, depth - 1, min_age)?);
+                removed.extend(remove_stale_temps(&path, depth - 1, before)?);
             }
         } else if let Some(pid) = entry.file_name().to_str().and_then(temp_owner)
             && kind.is_file()
             && !process_alive(pid)
-            && entry
-                .metadata()?
-                .modified()
-                .ok()
-                .and_then(|t| t.elapsed().ok())
-                .is_none_or(|age| age >= min_age)
+            && entry.metadata()?.modified().is_ok_and(|t| t < before)
         {
             fs::remove_file(&path)?;
             removed.push(path);
@@ -139,7 +134,8 @@ mod tests {
                     .unwrap();
             }
         }
-        let removed = remove_stale_temps(&dir, 2, std::time::Duration::from_secs(30)).unwrap();
+        let cutoff = std::time::SystemTime::now() - std::time::Duration::from_secs(30);
+        let removed = remove_stale_temps(&dir, 2, cutoff).unwrap();
         let mut want = stale.to_vec();
         want.sort();
         assert_eq!(removed, want);

@@ -1,3 +1,4 @@
 //! The io crate's integration tests, one module per file (one test binary per crate).
 
 mod apng;
+mod vdb;
