@@ -581,7 +581,7 @@ impl Run<'_> {
     /// Whether the render stage's files are all there.
     fn check_rendered(&mut self) -> Result<(), String> {
         let out = &self.opts.out;
-        let mut names = vec!["image.png", "snow_surface.ply"];
+        let mut names = vec!["image.png", "snow_surface.ply", "scene.glb"];
         if self.scene.render.mode == snowscape_render::RenderMode::Both {
             names.push("image_polygon.png");
         }
@@ -969,15 +969,30 @@ impl Run<'_> {
         let path = out.join("snow_surface.ply");
         snowscape_io::mesh_out::write_ply(&path, &rendered.snow_mesh)
             .map_err(CliError::write(&path))?;
+        write_scene_glb(&out.join("scene.glb"), scene, &rendered.snow_mesh, &objects)?;
         write_image(&out.join("image.png"), &rendered.image)?;
         if let Some(poly) = &rendered.polygon_image {
             write_image(&out.join("image_polygon.png"), poly)?;
         }
         if self.opts.exr || scene.render.exr {
             let path = out.join("image.exr");
+            // The beauty with the passes a compositor puts it over footage with.
             let img = &rendered.image;
-            snowscape_io::image::write_exr_rgb32f(&path, img.width, img.height, &img.rgb)
-                .map_err(CliError::write(&path))?;
+            let p = &rendered.passes;
+            snowscape_io::image::write_exr_layers(
+                &path,
+                img.width,
+                img.height,
+                &img.rgb,
+                &snowscape_io::image::ExrPasses {
+                    z: &p.z,
+                    coverage: &p.coverage,
+                    snow: &p.snow,
+                    normal: &p.normal,
+                    object_id: &p.object_id,
+                },
+            )
+            .map_err(CliError::write(&path))?;
         }
         let seconds = t0.elapsed().as_secs_f64();
         let st = &rendered.stats;
@@ -1182,6 +1197,45 @@ fn render_objects(scene: &Scene) -> Vec<RenderObject> {
         });
     }
     objects
+}
+
+/// `scene.glb`: the snow surface (`snow`), every obstacle under its name and the ground
+/// (`ground`) as separate meshes with their materials, metres, +y up.
+fn write_scene_glb(
+    path: &Path,
+    scene: &Scene,
+    snow: &snowscape_core::TriMesh,
+    objects: &[RenderObject],
+) -> Result<(), CliError> {
+    use snowscape_io::scene_glb::{GlbMaterial, GlbNode};
+    let material = |m: &snowscape_core::Material| GlbMaterial {
+        name: m.name.clone(),
+        base_color: m.albedo,
+        roughness: m.roughness,
+        metallic: if m.name == "metal" { 1.0 } else { 0.0 },
+    };
+    let snow_material = snowscape_core::Material::preset("snow").map(|m| GlbMaterial {
+        name: "snow".into(),
+        ..material(&m)
+    });
+    let mut nodes = Vec::with_capacity(objects.len() + 1);
+    if let Some(m) = snow_material {
+        nodes.push(GlbNode {
+            name: "snow",
+            mesh: snow,
+            material: m,
+        });
+    }
+    // render_objects lists the scene's objects in order, then the ground if it has any.
+    for (i, o) in objects.iter().enumerate() {
+        let name = scene.objects.get(i).map_or("ground", |ob| ob.name.as_str());
+        nodes.push(GlbNode {
+            name,
+            mesh: &o.mesh,
+            material: material(&o.material),
+        });
+    }
+    snowscape_io::scene_glb::write_scene_glb(path, &nodes).map_err(CliError::write(path))
 }
 
 fn write_image(path: &Path, img: &snowscape_render::LinearImage) -> Result<(), CliError> {

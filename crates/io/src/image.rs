@@ -1,4 +1,5 @@
-//! Image output: 8-bit sRGB PNG for pictures, linear float EXR on request.
+//! Image output: 8-bit sRGB PNG for pictures, linear float EXR on request (the picture alone,
+//! [`write_exr_rgb32f`], or with its compositing passes as layers, [`write_exr_layers`]).
 //! Both are written atomically (temporary name, then rename), and both are the same bytes
 //! for the same picture: the EXR's scan-line blocks are written in increasing order (the
 //! `exr` crate's default order, "unspecified", writes blocks as its threads finish them).
@@ -50,6 +51,101 @@ pub fn write_exr_rgb32f(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]]) 
             let [r, g, b] = rgb[p.y() * w + p.x()];
             (r, g, b)
         }),
+    );
+    write_atomic(path, |out| {
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(out)
+            .map_err(io::Error::other)
+    })
+}
+
+/// The passes written beside the picture by [`write_exr_layers`], per pixel, row-major from
+/// the top-left like the picture.
+#[derive(Clone, Copy, Debug)]
+pub struct ExrPasses<'a> {
+    /// Camera-space depth (along the view axis), metres; a large value (1e10) for the sky.
+    /// Channel `Z`.
+    pub z: &'a [f32],
+    /// Fraction of the pixel covered by a surface, 0..1 (sky 0). Channel `coverage.A`.
+    pub coverage: &'a [f32],
+    /// Fraction of the pixel covered by snow, 0..1. Channel `snow.A`.
+    pub snow: &'a [f32],
+    /// World-space unit normal (zero for the sky). Channels `N.X`, `N.Y`, `N.Z`.
+    pub normal: &'a [[f32; 3]],
+    /// Object id: 0 sky, 1 ground, `n + 2` scene object `n`. Channel `id.X`, as `float32`
+    /// (exact up to 2²⁴; compositors read float channels best).
+    pub object_id: &'a [u32],
+}
+
+/// The channels of [`write_exr_layers`], in the file's (alphabetical) order.
+pub const EXR_LAYER_CHANNELS: [&str; 10] = [
+    "B",
+    "G",
+    "N.X",
+    "N.Y",
+    "N.Z",
+    "R",
+    "Z",
+    "coverage.A",
+    "id.X",
+    "snow.A",
+];
+
+/// Writes a linear RGB float picture with its compositing passes as one scan-line OpenEXR
+/// (single part, all channels `float32`, ZIP over 16 lines, blocks in increasing order, so
+/// the same picture gives the same bytes), atomically: `R`, `G`, `B` the picture (not
+/// premultiplied: the sky is in it, so there is no `A`); `Z` the depth; `N.X`, `N.Y`, `N.Z`
+/// the normal; `coverage.A` and `snow.A` the mattes; `id.X` the object id (see
+/// [`ExrPasses`]). Dotted names are layers (Nuke, Blender, Natron read `N` as one
+/// three-channel layer; `snow.A` shows in Nuke as `snow.alpha`).
+pub fn write_exr_layers(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[[f32; 3]],
+    passes: &ExrPasses,
+) -> io::Result<()> {
+    let n = width as usize * height as usize;
+    let lens = [
+        ("picture", rgb.len()),
+        ("z", passes.z.len()),
+        ("coverage", passes.coverage.len()),
+        ("snow", passes.snow.len()),
+        ("normal", passes.normal.len()),
+        ("object_id", passes.object_id.len()),
+    ];
+    if let Some((what, len)) = lens.iter().find(|(_, len)| *len != n) {
+        return Err(io::Error::other(format!(
+            "{}: {what} buffer of {len} pixels does not match {width}×{height}",
+            path.display()
+        )));
+    }
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
+        WritableImage,
+    };
+    let channel = |name: &str, v: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(v));
+    let rgb_c = |c: usize| rgb.iter().map(|p| p[c]).collect();
+    let normal_c = |c: usize| passes.normal.iter().map(|p| p[c]).collect();
+    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::from_vec(vec![
+        channel("R", rgb_c(0)),
+        channel("G", rgb_c(1)),
+        channel("B", rgb_c(2)),
+        channel("Z", passes.z.to_vec()),
+        channel("N.X", normal_c(0)),
+        channel("N.Y", normal_c(1)),
+        channel("N.Z", normal_c(2)),
+        channel("coverage.A", passes.coverage.to_vec()),
+        channel("snow.A", passes.snow.to_vec()),
+        channel("id.X", passes.object_id.iter().map(|&i| i as f32).collect()),
+    ]);
+    // ZIP over 16 scan lines, blocks in increasing order: lossless, small, deterministic.
+    let layer = Layer::new(
+        (width as usize, height as usize),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
     );
     write_atomic(path, |out| {
         Image::from_layer(layer)

@@ -101,13 +101,13 @@ pub fn write_obj(path: &Path, mesh: &TriMesh) -> io::Result<()> {
 }
 
 /// glTF constants (glTF 2.0 specification, sections 3.6 and 4.4).
-const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
-const CHUNK_JSON: u32 = 0x4E4F_534A; // "JSON"
-const CHUNK_BIN: u32 = 0x004E_4942; // "BIN\0"
-const FLOAT: u32 = 5126;
-const UNSIGNED_INT: u32 = 5125;
-const ARRAY_BUFFER: u32 = 34962;
-const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+pub(crate) const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
+pub(crate) const CHUNK_JSON: u32 = 0x4E4F_534A; // "JSON"
+pub(crate) const CHUNK_BIN: u32 = 0x004E_4942; // "BIN\0"
+pub(crate) const FLOAT: u32 = 5126;
+pub(crate) const UNSIGNED_INT: u32 = 5125;
+pub(crate) const ARRAY_BUFFER: u32 = 34962;
+pub(crate) const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
 /// Writes a glTF 2.0 binary file (one scene, node, mesh and triangle primitive).
 pub fn write_glb(path: &Path, mesh: &TriMesh) -> io::Result<()> {
@@ -191,7 +191,7 @@ pub fn write_glb(path: &Path, mesh: &TriMesh) -> io::Result<()> {
 
 /// Hands a full staging buffer to the writer.
 #[inline]
-fn flush_if_full(w: &mut impl Write, buf: &mut Vec<u8>) -> io::Result<()> {
+pub(crate) fn flush_if_full(w: &mut impl Write, buf: &mut Vec<u8>) -> io::Result<()> {
     if buf.len() >= 1 << 16 {
         w.write_all(buf)?;
         buf.clear();
@@ -199,12 +199,12 @@ fn flush_if_full(w: &mut impl Write, buf: &mut Vec<u8>) -> io::Result<()> {
     Ok(())
 }
 
-fn invalid(msg: String) -> io::Error {
+pub(crate) fn invalid(msg: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, msg)
 }
 
 /// Every index must name a vertex.
-fn check_indices(mesh: &TriMesh) -> io::Result<()> {
+pub(crate) fn check_indices(mesh: &TriMesh) -> io::Result<()> {
     let n = mesh.positions.len();
     match mesh
         .triangles
@@ -219,7 +219,7 @@ fn check_indices(mesh: &TriMesh) -> io::Result<()> {
 }
 
 /// Unit normals, one per vertex: the mesh's own, or computed from the faces.
-fn normals_of(mesh: &TriMesh) -> Cow<'_, [Vec3]> {
+pub(crate) fn normals_of(mesh: &TriMesh) -> Cow<'_, [Vec3]> {
     if mesh.normals.len() == mesh.positions.len() && mesh.normals.iter().all(|n| n.is_finite()) {
         if mesh
             .normals

@@ -2,3 +2,4 @@
 
 mod apng;
 mod vdb;
+mod exr_layers;

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use snowscape_core::{Camera, Progress, rng};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use crate::aov::{Accum, Passes, Pixel, camera_z};
 use crate::integrator::{Integrator, Sample};
 use crate::tonemap::filmic;
 
@@ -28,6 +29,8 @@ pub struct Film {
     /// (infinite where every sample saw the sky): nothing behind it shows in any part of
     /// the pixel, so a flake composited behind this depth is hidden.
     pub depth: Vec<f32>,
+    /// The passes for compositing, from the same samples ([`crate::aov`]).
+    pub passes: Passes,
     /// Camera rays traced.
     pub rays: u64,
     /// Pixels that were supersampled.
@@ -41,8 +44,9 @@ fn display(c: Vec3, exposure: f32) -> f32 {
     crate::tonemap::srgb_oetf(filmic(crate::sky::luminance(c) * exposure))
 }
 
-/// One row of pass 2: full and polygon radiance, depth, and how many pixels were refined.
-type Row = (Vec<Vec3>, Vec<Vec3>, Vec<f32>, u64);
+/// One row of pass 2: full and polygon radiance, depth, the passes, and how many pixels were
+/// refined.
+type Row = (Vec<Vec3>, Vec<Vec3>, Vec<f32>, Passes, u64);
 
 /// Renders the film with up to `spp` samples in pixels that need them.
 pub fn render_film(
@@ -125,22 +129,28 @@ pub fn render_film(
         false
     };
     let k = (spp as f32).sqrt().ceil() as u32;
+    let forward = camera.frame().2;
     let rows: Vec<Row> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut full = Vec::with_capacity(w);
             let mut poly = Vec::with_capacity(w);
             let mut depth = Vec::with_capacity(w);
+            let mut passes = Passes::with_capacity(w);
+            let mut acc = Accum::default();
             let mut refined = 0u64;
             for x in 0..w {
                 let c = first[y * w + x];
+                let c_z = camera_z(&c, rays[y * w + x].dir, forward);
                 if spp <= 1 || !needs(x, y) {
                     full.push(c.full);
                     poly.push(c.polygon);
                     depth.push(c.depth);
+                    passes.push(Pixel::single(&c, c_z));
                     continue;
                 }
                 refined += 1;
+                acc.start(c_z);
                 let pix = (y * w + x) as u64;
                 let (mut f, mut p, mut d) = (Vec3::ZERO, Vec3::ZERO, c.depth);
                 for s in 0..spp {
@@ -153,33 +163,39 @@ pub fn render_film(
                     let rows_k = spp.div_ceil(k) as f32;
                     let px = x as f32 + (sx + jx) / k as f32;
                     let py = y as f32 + (sy + jy) / rows_k;
-                    let r = integ.trace(&camera.ray(px, py));
+                    let ray = camera.ray(px, py);
+                    let r = integ.trace(&ray);
                     f += r.full;
                     p += r.polygon;
                     d = d.min(r.depth);
+                    acc.add(&r, camera_z(&r, ray.dir, forward));
                 }
                 full.push(f / spp as f32);
                 poly.push(p / spp as f32);
                 depth.push(d);
+                passes.push(acc.finish());
             }
             tick();
-            (full, poly, depth, refined)
+            (full, poly, depth, passes, refined)
         })
         .collect();
 
-    let refined: u64 = rows.iter().map(|r| r.3).sum();
+    let refined: u64 = rows.iter().map(|r| r.4).sum();
     let mut full = Vec::with_capacity(w * h);
     let mut polygon = Vec::with_capacity(w * h);
     let mut depth = Vec::with_capacity(w * h);
-    for (f, p, d, _) in rows {
+    let mut passes = Passes::with_capacity(w * h);
+    for (f, p, d, a, _) in rows {
         full.extend(f);
         polygon.extend(p);
         depth.extend(d);
+        passes.append(a);
     }
     Film {
         full,
         polygon,
         depth,
+        passes,
         rays: (w * h) as u64 + refined * spp as u64,
         refined,
     }

@@ -63,6 +63,16 @@ pub struct Sample {
     /// Distance from the eye to what was hit, metres (infinite for the sky): the depth the
     /// falling flakes are composited against.
     pub depth: f32,
+    /// World-space unit shading normal of what was hit, turned toward the eye (zero for the
+    /// sky): the normal pass ([`crate::aov`]).
+    pub normal: Vec3,
+    /// True when what was hit is snow (the cover, the surround or the far snow plane): the
+    /// snow mask.
+    pub snow: bool,
+    /// The object id of what was hit ([`crate::aov`]): 0 sky, the obstacle's label
+    /// (`SolidGrid`'s: 1 ground, `n + 2` scene object `n`), and on snow the label of what
+    /// the snow lies on (straight below it; the ground for the surround and the far plane).
+    pub label: u32,
 }
 
 /// Constants of the equation, taken once from the parameters.
@@ -128,6 +138,9 @@ pub struct Integrator<'a> {
     pub diffusion: Option<(&'a crate::diffusion::Diffusion, f32)>,
     /// Equation constants.
     pub terms: Terms,
+    /// The object id ([`Sample::label`]) of each of the world's obstacles, by index, and
+    /// their plan boxes ([`crate::aov::ObjectIds`]).
+    pub ids: &'a crate::aov::ObjectIds,
 }
 
 impl Integrator<'_> {
@@ -167,7 +180,14 @@ impl Integrator<'_> {
         let depth = hit
             .as_ref()
             .map_or(f32::INFINITY, |h| h.t * ray.dir.length());
-        let s = self.shade_hit(ray, hit);
+        let s = Sample {
+            normal: hit.as_ref().map_or(Vec3::ZERO, |h| h.n),
+            snow: hit
+                .as_ref()
+                .is_some_and(|h| !matches!(h.what, Surface::Object(_))),
+            label: hit.as_ref().map_or(crate::aov::SKY_ID, |h| self.label(h)),
+            ..self.shade_hit(ray, hit)
+        };
         if !depth.is_finite() || self.terms.haze.sigma <= 0.0 {
             return Sample { depth, ..s };
         }
@@ -179,6 +199,23 @@ impl Integrator<'_> {
             polygon: s.polygon * t_air + air * (1.0 - t_air),
             depth,
             ..s
+        }
+    }
+
+    /// The object id of a hit ([`Sample::label`]): an obstacle's own; on the snow cover, that
+    /// of the first obstacle straight below the hit (the ground where there is none); on the
+    /// surround and the far plane, the ground's.
+    fn label(&self, hit: &SurfaceHit) -> u32 {
+        let ids = self.ids;
+        match hit.what {
+            Surface::Object(n) => ids.of(n),
+            Surface::Surround => crate::aov::GROUND_ID,
+            // Outside every obstacle's plan the ray down could meet only the ground.
+            Surface::Snow if !ids.may_lie_on_object(hit.p) => crate::aov::GROUND_ID,
+            Surface::Snow => self
+                .world
+                .first_object(&Ray::new(hit.p, -Vec3::Y), 0.0, f32::INFINITY)
+                .map_or(crate::aov::GROUND_ID, |(_, n)| ids.of(n)),
         }
     }
 
@@ -207,6 +244,7 @@ impl Integrator<'_> {
                 polygon: c,
                 id: 0,
                 depth: f32::INFINITY,
+                ..Sample::default()
             };
         };
         match hit.what {
@@ -219,6 +257,7 @@ impl Integrator<'_> {
                     polygon: c,
                     id: n + 2,
                     depth: 0.0,
+                    ..Sample::default()
                 }
             }
         }
@@ -321,6 +360,7 @@ impl Integrator<'_> {
                 polygon: surface,
                 id: 1,
                 depth: 0.0,
+                ..Sample::default()
             };
         }
         let volume = if t.volume {
@@ -333,6 +373,7 @@ impl Integrator<'_> {
             polygon: surface,
             id: 1,
             depth: 0.0,
+            ..Sample::default()
         }
     }
 

@@ -12,6 +12,7 @@
 
 pub mod aerial;
 pub mod aged;
+pub mod aov;
 pub mod cover;
 pub mod diffusion;
 pub mod error;
@@ -34,6 +35,7 @@ pub mod transmittance;
 pub mod volume;
 pub mod world;
 
+pub use aov::Passes;
 pub use error::RenderError;
 pub use render::{
     RenderInput, RenderObject, RenderOutput, RenderStats, estimate_memory, render, render_backdrop,

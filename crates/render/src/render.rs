@@ -114,6 +114,9 @@ pub struct RenderOutput {
     /// Per pixel (row-major from the top-left), the distance from the eye to the nearest
     /// surface any of its samples hit, metres; infinite for the sky ([`crate::film::Film`]).
     pub depth: Vec<f32>,
+    /// The passes for compositing (camera-space depth, coverage, snow mask, normals, object
+    /// id), per pixel like `depth`, from the same samples as `image` ([`crate::aov`]).
+    pub passes: crate::aov::Passes,
     /// The surface that was rendered (world coordinates).
     pub snow_mesh: TriMesh,
     /// Figures.
@@ -475,6 +478,7 @@ fn render_with<T>(
     let t0 = Instant::now();
     let sky = Sky::clear(sun_dir);
     let terms = terms(input, &sky, want_volume);
+    let ids = crate::aov::ObjectIds::new(input.objects, input.ground);
     let integ = Integrator {
         world: &world,
         sky,
@@ -489,6 +493,7 @@ fn render_with<T>(
         far,
         diffusion: diffusion.as_ref().map(|d| (d, p.translucency)),
         terms,
+        ids: &ids,
     };
     let mut film = render_film(
         &integ,
@@ -520,6 +525,7 @@ fn render_with<T>(
         transmittance_cells: trans.as_ref().map_or(0, |t| t.spec.dims.len()),
     };
     let depth = std::mem::take(&mut film.depth);
+    let passes = std::mem::take(&mut film.passes);
     let (image, polygon_image) = expose(film, input);
     progress.set(1.0);
     Ok((
@@ -527,6 +533,7 @@ fn render_with<T>(
             image,
             polygon_image,
             depth,
+            passes,
             snow_mesh: snow.mesh,
             stats,
         },
@@ -913,7 +920,10 @@ pub fn estimate_memory(snow_dims: Dims, params: &RenderParams, camera: &Camera) 
     let surround = 8 << 20;
     let sky = 4 * 64 * 64 * 64;
     let pixels = camera.width as u64 * camera.height as u64;
-    let film = pixels * (40 + 24 + 24);
+    // Per pixel: the first pass's samples and display values, both pictures and the depth
+    // by rows and gathered, and the passes by rows and gathered (crate::aov).
+    let sample = std::mem::size_of::<crate::integrator::Sample>() as u64;
+    let film = pixels * (sample + 8 + 24 + 24 + 2 * crate::aov::Passes::BYTES_PER_PIXEL);
     MemoryEstimate::new(
         "render",
         blur + mesh + volume + film + surround + sky,

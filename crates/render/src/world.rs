@@ -370,6 +370,15 @@ impl<'a> World<'a> {
             .map(|h| h.t)
     }
 
+    /// The nearest obstacle (not snow) hit in `(t_min, t_max)`: its ray parameter and the
+    /// obstacle's index in the input.
+    pub fn first_object(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, u32)> {
+        let ob = &self.obstacles;
+        ob.objects_bvh
+            .intersect(&ob.objects, ray, t_min, t_max)
+            .map(|h| (h.t, ob.object_of[h.triangle as usize]))
+    }
+
     /// True when an obstacle (not snow) lies on the ray in `(t_min, t_max)`.
     pub fn occluded_by_objects(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         self.obstacles.occluded(ray, t_min, t_max)

@@ -4,4 +4,5 @@
 mod common;
 mod footprint;
 mod memory;
+mod passes;
 mod render;
