@@ -7,6 +7,7 @@ mod blender;
 mod cli;
 mod floor;
 mod keys;
+mod limits;
 mod melt;
 mod resume;
 mod snowfall;

@@ -5,6 +5,7 @@
 mod args;
 mod error;
 mod interrupt;
+mod limits;
 mod pipeline;
 mod progress;
 mod report;
@@ -112,6 +113,13 @@ fn run(command: Command) -> Result<(), CliError> {
                 "memory: about {} at peak (budget {})",
                 snowscape_core::memory::human_bytes(pipeline::peak_memory(&scene, &stages)),
                 snowscape_core::memory::human_bytes(budget.max_bytes)
+            );
+            let _ = writeln!(
+                out,
+                "time and disk: {} (a run above {} or {} is refused without --force)",
+                limits::estimate(&scene, &stages, scene.render.exr, None).describe(),
+                limits::human_seconds(limits::MAX_SECONDS),
+                snowscape_core::memory::human_bytes(limits::MAX_BYTES)
             );
             drop(out);
             pipeline::warn(&warnings, strict)

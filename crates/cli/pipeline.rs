@@ -289,6 +289,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         None => {}
     }
     check_memory(scene, &opts.stages, opts.budget)?;
+    let cost = crate::limits::estimate(scene, &opts.stages, opts.exr, opts.frames);
+    crate::limits::check(scene, opts, &cost)?;
     std::fs::create_dir_all(&opts.out).map_err(CliError::write(&opts.out))?;
     run.start()?;
 

@@ -177,7 +177,7 @@ fn outside_depth(scene: &Scene, solid: &SolidGrid, snow: &Grid3<f32>) -> f32 {
 }
 
 /// The flakes' region for the scene's camera (or camera path) up to `far`.
-fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_snowfall::FlakeRegion {
+pub fn region(scene: &Scene, anim: &AnimationParams) -> snowscape_snowfall::FlakeRegion {
     // Along a path, the camera at every frame's time (a pan's middle views are not any key's).
     let cameras: Vec<Camera> = if anim.camera.is_empty() {
         vec![scene.camera]

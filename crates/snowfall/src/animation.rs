@@ -791,6 +791,18 @@ pub fn estimate_memory(
     )
 }
 
+/// The number of flakes the animation's region holds on average (what its time per frame
+/// grows with).
+pub fn expected_flakes(
+    params: &SnowfallParams,
+    anim: &AnimationParams,
+    region: impl Into<FlakeRegion>,
+) -> f64 {
+    let p = params.effective();
+    let base = FlakeType::from_cloud(p.cloud_temperature, p.flutter);
+    Plan::new(&base, anim, rate_of(params, anim), &region.into()).expected()
+}
+
 /// A Poisson number of mean `mean`: multiplication of uniforms below 10 (Knuth, TAOCP vol.
 /// 2, 3.4.1), above it the transformed rejection with squeeze PTRS (Hörmann 1993,
 /// "The transformed rejection method for generating Poisson random variables", Insurance:
