@@ -3,3 +3,4 @@
 mod apng;
 mod vdb;
 mod exr_layers;
+mod scene_glb;
