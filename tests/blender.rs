@@ -56,9 +56,9 @@ fn bpy_python() -> Result<PathBuf, String> {
 fn bounds(points: impl IntoIterator<Item = [f64; 3]>) -> Bounds {
     let mut b = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for p in points {
-        for i in 0..3 {
-            b.0[i] = b.0[i].min(p[i]);
-            b.1[i] = b.1[i].max(p[i]);
+        for (i, v) in p.into_iter().enumerate() {
+            b.0[i] = b.0[i].min(v);
+            b.1[i] = b.1[i].max(v);
         }
     }
     b

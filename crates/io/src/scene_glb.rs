@@ -175,7 +175,7 @@ pub fn write_scene_glb(path: &Path, nodes: &[GlbNode<'_>]) -> io::Result<()> {
         doc["accessors"] = Value::Array(accessors);
     }
     let mut json = doc.to_string().into_bytes();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let has_bin = bin_len > 0;

@@ -452,7 +452,7 @@ fn fly_and_settle<'s>(
     // (batch, its clearance map, its flights) waiting to settle.
     let mut pending: Option<(u64, ClearMap, Vec<Flights>)> = None;
     for batch in first..=n_batches {
-        if batch > first && batch < n_batches && batch % RESUMABLE_EVERY == 0 {
+        if batch > first && batch < n_batches && batch.is_multiple_of(RESUMABLE_EVERY) {
             // A resumable point: drain the pipeline.
             if let Some(p) = pending.take() {
                 settle(settler, p, &mut next_snapshot);
@@ -673,7 +673,7 @@ impl<'a> Settler<'a> {
             ));
         }
         let n_batches = n_parcels.div_ceil(BATCH as u64);
-        if cp.batch % RESUMABLE_EVERY != 0 || cp.batch > n_batches {
+        if !cp.batch.is_multiple_of(RESUMABLE_EVERY) || cp.batch > n_batches {
             return bad(format!("batch {} is not a resumable point", cp.batch));
         }
         if cp.count.len() != d.len()
