@@ -246,3 +246,34 @@ fn sigint_during_accumulation_exits_130_without_temporaries() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(out.join("image.png").is_file());
 }
+
+#[test]
+fn a_melt_killed_part_way_resumes_from_its_checkpoint_to_the_same_bytes() {
+    let dir = tempdir();
+    let o = run(&["new", "lantern-sunny"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let scene = dir.path().join("sunny.toml");
+    fs::write(&scene, &o.stdout).unwrap();
+    let reference_dir = dir.path().join("whole");
+    let o = start(&scene, &reference_dir, false).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let reference = files(&reference_dir);
+    assert!(reference.contains_key("snow_melted.npy"), "{reference:?}");
+
+    let out = dir.path().join("killed");
+    let mut child = start(&scene, &out, false).spawn().unwrap();
+    signal_when(&mut child, &out, "-KILL", &|o: &Path| {
+        o.join("checkpoint/melt.ckpt").is_file()
+    });
+    let _ = child.wait();
+    assert_complete_files(&out, &reference, "during the melt");
+    let o = start(&scene, &out, true).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains("melt: went on from the checkpoint")
+            || said.contains("melt") && said.contains("(from the interrupted run)"),
+        "{said}"
+    );
+    assert_same_run(&out, &reference, "during the melt");
+}

@@ -568,7 +568,12 @@ impl Run<'_> {
     fn load_melted(&mut self) -> Result<Grid3<f32>, String> {
         let out = &self.opts.out;
         let fill = self.load_grid(&out.join("snow_melted.npy"))?;
-        for name in ["melt_density.npy", "melt_water.npy", "melt_temperature.npy"] {
+        for name in [
+            "melt_density.npy",
+            "melt_water.npy",
+            "melt_temperature.npy",
+            "snow_melted.vdb",
+        ] {
             if !out.join(name).is_file() {
                 return Err(format!("{name} is missing"));
             }
@@ -659,7 +664,10 @@ impl Run<'_> {
         let ckpt_path = crate::resume::checkpoint_dir(&out).join("accumulate.ckpt");
         // An interrupted run's checkpoint, and the time-lapse covers it had handed out.
         let from = if self.resuming {
-            self.read_accumulate_checkpoint(&ckpt_path)
+            self.read_checkpoint(
+                &ckpt_path,
+                snowscape_snowfall::AccumulateCheckpoint::from_bytes,
+            )
         } else {
             None
         };
@@ -673,26 +681,9 @@ impl Run<'_> {
             }
         }
         let resumed_at = from.as_ref().map(|cp| (cp.parcels_done(), cp.n_parcels));
-        let mut failure: Option<CliError> = None;
-        let mut saved: Option<f64> = None;
-        let every = self.opts.checkpoint_every;
-        let mut last_save = Instant::now();
-        let mut hook = |pt: &snowscape_snowfall::ResumePoint<'_>| {
-            let stop = crate::interrupt::requested();
-            if stop.is_some() || last_save.elapsed().as_secs_f64() >= every {
-                let bytes = pt.checkpoint().to_bytes();
-                if let Err(e) = snowscape_io::atomic::write_bytes_atomic(&ckpt_path, &bytes) {
-                    failure = Some(CliError::write(&ckpt_path)(e));
-                    return ControlFlow::Break(());
-                }
-                last_save = Instant::now();
-                saved = Some(pt.parcels_done() as f64 / pt.parcels().max(1) as f64);
-            }
-            match stop {
-                Some(_) => ControlFlow::Break(()),
-                None => ControlFlow::Continue(()),
-            }
-        };
+        let mut saver = Saver::new(&ckpt_path, self.opts.checkpoint_every);
+        let mut hook =
+            |pt: &snowscape_snowfall::ResumePoint<'_>| saver.at(|| pt.checkpoint().to_bytes());
         let mut snapshot_error = None;
         let result = snowscape_snowfall::accumulate_resumable(
             solid,
@@ -714,7 +705,7 @@ impl Run<'_> {
             },
         );
         bar.finish();
-        if let Some(e) = failure.or(snapshot_error) {
+        if let Some(e) = saver.failure.take().or(snapshot_error) {
             return Err(e);
         }
         let acc = match result {
@@ -722,19 +713,19 @@ impl Run<'_> {
             Err(snowscape_snowfall::SnowfallError::Stopped { done, total }) => {
                 let signal = crate::interrupt::requested().unwrap_or(crate::interrupt::Signal::Int);
                 let pct = 100.0 * done as f64 / total.max(1) as f64;
-                let detail = match saved {
-                    Some(_) => format!(
+                let detail = match saver.saved {
+                    true => format!(
                         "accumulate stopped at {pct:.0} % of its {total} parcels, its checkpoint saved in {}",
                         ckpt_path.display()
                     ),
-                    None => format!("accumulate stopped at {pct:.0} % of its {total} parcels"),
+                    false => format!("accumulate stopped at {pct:.0} % of its {total} parcels"),
                 };
                 return Err(self.interrupted(signal, Some(detail)));
             }
             Err(e) => return Err(CliError::stage(stage)(e)),
         };
         self.write_grid("snow.npy", &acc.snow)?;
-        self.write_vdb(&[("density", &acc.snow)])?;
+        self.write_vdb("snow.vdb", &acc.snow)?;
         let seconds = t0.elapsed().as_secs_f64();
         // Nothing before the melt removes snow, so all of `depth` should lie.
         self.warn(acc.report.warnings(params.depth))?;
@@ -883,32 +874,62 @@ impl Run<'_> {
             forcing: snowscape_melt::Forcing::Weather,
         };
         let bar = StageBar::new(stage);
+        let ckpt_path = crate::resume::checkpoint_dir(&self.opts.out).join("melt.ckpt");
+        let from = if self.resuming {
+            self.read_checkpoint(&ckpt_path, snowscape_melt::MeltCheckpoint::from_bytes)
+        } else {
+            None
+        };
+        let resumed_at = from.as_ref().map(|cp| (cp.step, cp.steps));
         let mut lapse = TimeLapse::new(self, solid, sun, params.frame_interval > 0.0)?;
-        let melted =
-            snowscape_melt::melt_with_frames(&input, &bar, &mut |t, state| lapse.frame(t, &state));
+        // The time-lapse frames the interrupted run wrote keep their numbers.
+        lapse.count = from.as_ref().map_or(0, |cp| cp.frames as u32);
+        let mut saver = Saver::new(&ckpt_path, self.opts.checkpoint_every);
+        let melted = snowscape_melt::melt_resumable(
+            &input,
+            &bar,
+            &mut |t, state| lapse.frame(t, &state),
+            snowscape_melt::MeltResume {
+                from,
+                hook: &mut |pt| saver.at(|| pt.checkpoint().to_bytes()),
+            },
+        );
+        bar.finish();
+        if let Some(e) = saver.failure.take() {
+            return Err(e);
+        }
         let melted = match melted {
             Ok(m) => m,
             Err(snowscape_melt::MeltError::Stopped { done, steps }) => {
                 let signal = crate::interrupt::requested().unwrap_or(crate::interrupt::Signal::Int);
+                let kept = if saver.saved {
+                    format!(", its checkpoint saved in {}", ckpt_path.display())
+                } else {
+                    String::new()
+                };
                 return Err(self.interrupted(
                     signal,
                     Some(format!(
-                        "the melt stopped after {done} of its {steps} steps (it starts again on --resume)"
+                        "the melt stopped after {done} of its {steps} steps{kept}"
                     )),
                 ));
             }
             Err(e) => return Err(CliError::stage(stage)(e)),
         };
-        bar.finish();
         lapse.finish()?;
+        if let Some((step, steps)) = resumed_at {
+            self.notes.push(format!(
+                "melt: went on from the checkpoint after step {step} of {steps}"
+            ));
+        }
         let s = &melted.state;
         self.write_grid("snow_melted.npy", &s.fill)?;
         self.write_grid("melt_density.npy", &s.density)?;
         self.write_grid("melt_water.npy", &s.water)?;
         self.write_grid("melt_temperature.npy", &s.temperature)?;
         self.write_grid("melt_grain.npy", &s.grain)?;
-        // The volume for other tools: the snow as it fell, and as the melt left it.
-        self.write_vdb(&[("density", snow), ("melted", &s.fill)])?;
+        // The volume for other tools, as the melt left it.
+        self.write_vdb("snow_melted.vdb", &s.fill)?;
         let seconds = t0.elapsed().as_secs_f64();
         let r = &melted.report;
         self.complete(
@@ -920,6 +941,7 @@ impl Run<'_> {
                 r.hours, r.meltwater_kg, r.snow_volume_before_m3, r.snow_volume_after_m3
             ),
         )?;
+        let _ = std::fs::remove_file(&ckpt_path);
         self.grain = Some(melted.state.grain);
         Ok(melted.state.fill)
     }
@@ -1009,18 +1031,19 @@ impl Run<'_> {
         )
     }
 
-    /// The accumulation's checkpoint at `path` of the interrupted run, if there is a usable
-    /// one (a damaged one is noted and the accumulation starts from bare ground).
-    fn read_accumulate_checkpoint(
+    /// A stage's checkpoint at `path` of the interrupted run, read by `parse`, if there is a
+    /// usable one (a damaged one is noted, and the stage starts from its beginning).
+    fn read_checkpoint<T, E: std::fmt::Display>(
         &mut self,
         path: &Path,
-    ) -> Option<snowscape_snowfall::AccumulateCheckpoint> {
+        parse: impl FnOnce(&[u8]) -> Result<T, E>,
+    ) -> Option<T> {
         let bytes = std::fs::read(path).ok()?;
-        match snowscape_snowfall::AccumulateCheckpoint::from_bytes(&bytes) {
+        match parse(&bytes) {
             Ok(cp) => Some(cp),
             Err(e) => {
                 self.notes.push(format!(
-                    "--resume: {} is not usable ({e}); the accumulation started from bare ground",
+                    "--resume: {} is not usable ({e}); its stage started from the beginning",
                     path.display()
                 ));
                 None
@@ -1028,14 +1051,12 @@ impl Run<'_> {
         }
     }
 
-    /// Writes `snow.vdb` (OpenVDB, float fog volumes in world units) with `grids`.
-    fn write_vdb(&self, grids: &[(&str, &Grid3<f32>)]) -> Result<(), CliError> {
-        let path = self.opts.out.join("snow.vdb");
+    /// Writes `grid` as the OpenVDB file `name`: one float fog volume `density` in world
+    /// units (the name Blender's volume shader reads).
+    fn write_vdb(&self, name: &str, grid: &Grid3<f32>) -> Result<(), CliError> {
+        let path = self.opts.out.join(name);
         let spec = self.scene.domain;
-        let grids: Vec<snowscape_io::vdb::VdbGrid<'_>> = grids
-            .iter()
-            .map(|(name, g)| snowscape_io::vdb::VdbGrid::fog(name, g, &spec))
-            .collect();
+        let grids = [snowscape_io::vdb::VdbGrid::fog("density", grid, &spec)];
         snowscape_io::vdb::write_vdb(&path, &grids).map_err(CliError::write(&path))
     }
 
@@ -1064,6 +1085,49 @@ impl Run<'_> {
             Ok(())
         })
         .map_err(CliError::write(&path))
+    }
+}
+
+/// Saves a stage's checkpoints at its resumable points: every `every` seconds, and when a
+/// signal asks the run to stop (then it stops the stage).
+struct Saver<'p> {
+    path: &'p Path,
+    every: f64,
+    last: Instant,
+    /// Whether a checkpoint was saved.
+    saved: bool,
+    /// The write that failed (the stage is stopped then).
+    failure: Option<CliError>,
+}
+
+impl<'p> Saver<'p> {
+    fn new(path: &'p Path, every: f64) -> Self {
+        Self {
+            path,
+            every,
+            last: Instant::now(),
+            saved: false,
+            failure: None,
+        }
+    }
+
+    /// At a resumable point: saves `bytes()` when it is time or a signal came; stops the
+    /// stage on a signal or a failed write.
+    fn at(&mut self, bytes: impl FnOnce() -> Vec<u8>) -> ControlFlow<()> {
+        let stop = crate::interrupt::requested().is_some();
+        if stop || self.last.elapsed().as_secs_f64() >= self.every {
+            if let Err(e) = snowscape_io::atomic::write_bytes_atomic(self.path, &bytes()) {
+                self.failure = Some(CliError::write(self.path)(e));
+                return ControlFlow::Break(());
+            }
+            self.last = Instant::now();
+            self.saved = true;
+        }
+        if stop {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     }
 }
 

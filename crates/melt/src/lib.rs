@@ -34,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod balance;
+pub mod checkpoint;
 pub mod conduct;
 pub mod physics;
 pub mod rays;
@@ -43,7 +44,8 @@ pub mod support;
 pub mod surface;
 pub mod water;
 
-pub use run::{melt, melt_with_frames};
+pub use checkpoint::MeltCheckpoint;
+pub use run::{MeltPoint, MeltResume, melt, melt_resumable, melt_with_frames};
 pub use snowscape_params::{HeatSource, MeltParams};
 
 use glam::Vec3;
@@ -276,7 +278,11 @@ pub enum MeltError {
     /// An input value is out of range.
     #[error("{0}")]
     Input(String),
-    /// The caller asked the melt to stop ([`snowscape_core::Progress::stop_requested`]).
+    /// A saved melt cannot be read or does not belong to this melt.
+    #[error("unusable melt checkpoint: {0}")]
+    Checkpoint(String),
+    /// The caller asked the melt to stop ([`snowscape_core::Progress::stop_requested`], or
+    /// the resumable melt's hook).
     #[error("the melt stopped after {done} of {steps} steps")]
     Stopped {
         /// Steps done.

@@ -1,6 +1,7 @@
 //! The melt stage's loop: surface, energy, conduction, water, support, once per step.
 
 use crate::balance::{Weather, add};
+use crate::checkpoint::MeltCheckpoint;
 use crate::conduct::{Links, conduct};
 use crate::physics::{self, L_F};
 use crate::rays::{Hit, Occluders};
@@ -11,7 +12,8 @@ use crate::water::{columns, phase_step};
 use crate::{EnergyTerms, Forcing, MeltError, MeltInput, MeltReport, MeltState, Melted};
 use glam::Vec3;
 use rayon::prelude::*;
-use snowscape_core::{Progress, SolidGrid};
+use snowscape_core::{Grid3, Progress, SolidGrid};
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// Simulated seconds between full recomputations of what every surface voxel sees. Between
@@ -34,16 +36,103 @@ pub fn melt_with_frames(
     progress: &dyn Progress,
     frame: &mut dyn FnMut(f64, MeltState),
 ) -> Result<Melted, MeltError> {
+    melt_resumable(
+        input,
+        progress,
+        frame,
+        MeltResume {
+            from: None,
+            hook: &mut |_| ControlFlow::Continue(()),
+        },
+    )
+}
+
+/// A resumable melt's start and its say between steps.
+pub struct MeltResume<'a> {
+    /// Go on from this checkpoint (of the same input) rather than from the start.
+    pub from: Option<MeltCheckpoint>,
+    /// Called before every step but the first: it may save [`MeltPoint::checkpoint`], and
+    /// `ControlFlow::Break` stops the melt there with [`MeltError::Stopped`].
+    pub hook: &'a mut dyn FnMut(&MeltPoint<'_>) -> ControlFlow<()>,
+}
+
+/// The point between two steps where the melt can be saved and stopped.
+pub struct MeltPoint<'a> {
+    m: &'a Melting<'a>,
+    step: u64,
+    steps: u64,
+    frames: u64,
+}
+
+impl MeltPoint<'_> {
+    /// Steps done.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// Steps of the whole melt.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The state here, to save and resume from.
+    pub fn checkpoint(&self) -> MeltCheckpoint {
+        let m = self.m;
+        MeltCheckpoint {
+            step: self.step,
+            steps: self.steps,
+            frames: self.frames,
+            cells: m.cells.clone(),
+            views: m.views.clone(),
+            candidates: m.candidates.clone(),
+            last_refresh: m.last_refresh,
+            emptied_since: m.emptied_since,
+            report: m.report,
+            accounts: [m.heat_before, m.melted, m.refrozen, m.drained, m.to_ground],
+        }
+    }
+}
+
+/// [`melt_with_frames`], resumable: from `resume.from` if given, asking `resume.hook` between
+/// steps whether to go on. The state and report (apart from timings) are the uninterrupted
+/// melt's, bit for bit; the frames before the checkpoint were handed out by the run that
+/// saved it.
+pub fn melt_resumable(
+    input: &MeltInput,
+    progress: &dyn Progress,
+    frame: &mut dyn FnMut(f64, MeltState),
+    resume: MeltResume<'_>,
+) -> Result<Melted, MeltError> {
     let started = Instant::now();
     check(input)?;
     let mut m = Melting::new(input);
     let steps = input.params.steps();
     let dt = input.params.hours as f64 * 3600.0 / steps as f64;
     let every = input.params.frame_interval as f64 * 3600.0;
-    if every > 0.0 {
+    let (first, mut frames) = match resume.from {
+        Some(cp) => {
+            let at = (cp.step, cp.frames);
+            m.restore(cp, steps)?;
+            at
+        }
+        None => (0, 0),
+    };
+    if every > 0.0 && first == 0 {
         frame(0.0, m.cells.to_state());
+        frames += 1;
     }
-    for s in 0..steps {
+    for s in first..steps {
+        if s > first {
+            let point = MeltPoint {
+                m: &m,
+                step: s,
+                steps,
+                frames,
+            };
+            if (resume.hook)(&point).is_break() {
+                return Err(MeltError::Stopped { done: s, steps });
+            }
+        }
         if progress.stop_requested() {
             return Err(MeltError::Stopped { done: s, steps });
         }
@@ -58,6 +147,7 @@ pub fn melt_with_frames(
         );
         if every > 0.0 && (t1 / every + 1e-9).floor() > (t0 / every + 1e-9).floor() {
             frame(t1, m.cells.to_state());
+            frames += 1;
         }
         progress.set((s + 1) as f32 / steps as f32);
     }
@@ -156,6 +246,51 @@ impl<'a> Melting<'a> {
             drained: 0.0,
             to_ground: 0.0,
         }
+    }
+
+    /// Puts the melt as `cp` saved it (of a melt of `steps` steps on this input), building
+    /// what rays see, the field, the links and the columns again from the cells.
+    fn restore(&mut self, cp: MeltCheckpoint, steps: u64) -> Result<(), MeltError> {
+        let c = &cp.cells;
+        if c.dims != self.cells.dims || c.h.to_bits() != self.cells.h.to_bits() {
+            return Err(MeltError::Checkpoint(format!(
+                "grid {:?} of {} m, this melt's {:?} of {} m",
+                c.dims.as_array(),
+                c.h,
+                self.cells.dims.as_array(),
+                self.cells.h
+            )));
+        }
+        if cp.steps != steps || cp.step == 0 || cp.step >= steps || cp.views.len() > c.len() {
+            return Err(MeltError::Checkpoint(format!(
+                "step {} of {}, this melt has {steps} steps",
+                cp.step, cp.steps
+            )));
+        }
+        let solid = self.input.solid;
+        // What rays see: snow where a voxel is at least half full, as the steps keep it.
+        let mut fill = Grid3::<f32>::new(c.dims);
+        for (&v, &f) in c.voxel.iter().zip(&c.fill) {
+            fill.as_mut_slice()[v as usize] = f as f32;
+        }
+        self.occ = Occluders::new(solid, &fill);
+        self.cols = columns(c);
+        self.field = Field::new(c, solid);
+        self.links = Links::new(c);
+        self.cells = cp.cells;
+        self.views = cp.views;
+        self.candidates = cp.candidates;
+        self.last_refresh = cp.last_refresh;
+        self.emptied_since = cp.emptied_since;
+        self.report = cp.report;
+        [
+            self.heat_before,
+            self.melted,
+            self.refrozen,
+            self.drained,
+            self.to_ground,
+        ] = cp.accounts;
+        Ok(())
     }
 
     /// Step 1: the surface and what it sees at `t_mid` seconds.

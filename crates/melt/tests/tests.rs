@@ -5,4 +5,5 @@ mod common;
 mod conduction;
 mod energy;
 mod exposure;
+mod resume;
 mod spring_day;
