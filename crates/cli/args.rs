@@ -154,7 +154,7 @@ pub struct RunFlags {
     /// folder (resume.json and checkpoint/); refused, naming the change, if anything changed.
     #[arg(long)]
     pub resume: bool,
-    /// Seconds between the accumulation's checkpoints (0: at every resumable point).
+    /// Seconds between the accumulation's and the melt's checkpoints (0: at every resumable point).
     #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
     pub checkpoint_every: f64,
     /// Run even when the estimated time or disk space is above the limits.
