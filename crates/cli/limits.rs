@@ -250,7 +250,8 @@ pub fn check(scene: &Scene, opts: &RunOptions, cost: &RunCost) -> Result<(), Cli
             .into());
     }
     let bytes = cost.bytes();
-    let free = free_bytes(&opts.out);
+    // The files already in the folder (an earlier or interrupted run's) are overwritten.
+    let free = free_bytes(&opts.out).map(|f| f.saturating_add(existing_bytes(&opts.out)));
     let over_free = free.is_some_and(|f| bytes as f64 > 0.9 * f as f64);
     if (bytes > MAX_BYTES || over_free)
         && let Some(s) = biggest(&|s| s.bytes as f64)
@@ -277,6 +278,18 @@ pub fn check(scene: &Scene, opts: &RunOptions, cost: &RunCost) -> Result<(), Cli
             .into());
     }
     Ok(())
+}
+
+/// Bytes of the files in `out` and `out/frames`.
+fn existing_bytes(out: &Path) -> u64 {
+    [out.to_path_buf(), out.join("frames")]
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flat_map(|e| e.flatten())
+        .filter_map(|e| e.metadata().ok())
+        .filter(|m| m.is_file())
+        .map(|m| m.len())
+        .sum()
 }
 
 fn capitalise(s: &str) -> String {

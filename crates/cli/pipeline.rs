@@ -233,11 +233,18 @@ pub fn run_settings(scene: &Scene, opts: &RunOptions) -> BTreeMap<String, String
         opts.frames
             .map_or("all".into(), |f| format!("{}..{}", f.first, f.last)),
     );
-    if let Some(f) = &opts.snow_file {
-        let hash = std::fs::read(f)
+    // The snow given, by its contents (and a melted grid's grains beside it).
+    let hash = |f: &Path| {
+        std::fs::read(f)
             .map(|b| format!("fnv1a64:{:016x}", snowscape_scene::fnv1a(&b)))
-            .unwrap_or_else(|_| "unreadable".into());
-        s.insert("run --snow".into(), format!("{} {hash}", f.display()));
+            .unwrap_or_else(|_| "unreadable".into())
+    };
+    if let Some(f) = &opts.snow_file {
+        s.insert("run --snow".into(), hash(f));
+        let grain = f.with_file_name("melt_grain.npy");
+        if f.file_name().and_then(|n| n.to_str()) == Some("snow_melted.npy") && grain.is_file() {
+            s.insert("run --snow melt_grain.npy".into(), hash(&grain));
+        }
     }
     s.insert("snowscape version".into(), env!("CARGO_PKG_VERSION").into());
     s
@@ -357,12 +364,22 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, CliError> {
         }
         Grid3::new(scene.domain.dims)
     });
+    // A snowfall still to draw over the render's own picture needs that picture in memory:
+    // the render runs again then (the same bytes), rather than being taken from its files.
+    let snowfall_to_draw = opts.stages.contains(Stage::Snowfall)
+        && run
+            .previous
+            .as_ref()
+            .is_none_or(|m| m.completed(Stage::Snowfall).is_none());
     if opts.stages.contains(Stage::Render)
-        && run.resumed(Stage::Render, |r| r.check_rendered()).is_none()
+        && ((snowfall_to_draw && snowfall_reuses_render(scene, opts))
+            || run.resumed(Stage::Render, |r| r.check_rendered()).is_none())
     {
         run.render(&solid, &snow)?;
     }
-    if opts.stages.contains(Stage::Snowfall) && run.resumed(Stage::Snowfall, |_| Ok(())).is_none() {
+    if opts.stages.contains(Stage::Snowfall)
+        && run.resumed(Stage::Snowfall, |r| r.check_frames()).is_none()
+    {
         run.snowfall(&solid, &snow, covers)?;
     }
 
@@ -393,8 +410,7 @@ impl Run<'_> {
     fn start(&mut self) -> Result<(), CliError> {
         let out = &self.opts.out;
         let cutoff = SystemTime::now() - STALE_TEMP_AGE;
-        let removed = snowscape_io::atomic::remove_stale_temps(out, 2, cutoff)
-            .map_err(CliError::write(out))?;
+        let removed = remove_stale_temps(out, cutoff);
         if !removed.is_empty() {
             self.notes.push(format!(
                 "removed {} temporary file(s) that a killed run left in {}",
@@ -601,6 +617,31 @@ impl Run<'_> {
         }
     }
 
+    /// Whether the snowfall's frames (and its preview, for the whole animation) are there.
+    fn check_frames(&mut self) -> Result<(), String> {
+        let anim = self
+            .scene
+            .snowfall
+            .as_ref()
+            .and_then(|s| s.animation.as_ref())
+            .ok_or("the scene has no animation")?;
+        let range =
+            crate::snowfall::frame_range(anim, self.opts.frames).map_err(|e| e.to_string())?;
+        let n = anim.frame_count();
+        let frames = self.opts.out.join("frames");
+        if let Some(f) = (range.first..=range.last)
+            .find(|&f| !frames.join(crate::snowfall::frame_name(f, n)).is_file())
+        {
+            return Err(format!("frame {f} is missing"));
+        }
+        let whole = range.first == 0 && range.last + 1 == n;
+        if whole && anim.preview_width > 0 && !self.opts.out.join("snowfall_preview.png").is_file()
+        {
+            return Err("snowfall_preview.png is missing".into());
+        }
+        Ok(())
+    }
+
     /// A grid of the scene's shape from `path`.
     fn load_grid(&self, path: &Path) -> Result<Grid3<f32>, String> {
         let g = snowscape_io::npy::read_grid_f32(path).map_err(|e| e.to_string())?;
@@ -613,7 +654,7 @@ impl Run<'_> {
     /// After a complete run: the in-stage checkpoints are no longer needed.
     fn finish_checkpoints(&mut self) {
         let _ = std::fs::remove_dir_all(crate::resume::checkpoint_dir(&self.opts.out));
-        let _ = snowscape_io::atomic::remove_stale_temps(&self.opts.out, 2, self.started);
+        remove_stale_temps(&self.opts.out, self.started);
     }
 
     /// Stage *voxelize*: the ground and obstacles into the solid grid (`solid.npy`).
@@ -722,6 +763,9 @@ impl Run<'_> {
                 };
                 return Err(self.interrupted(signal, Some(detail)));
             }
+            Err(e @ snowscape_snowfall::SnowfallError::Checkpoint(_)) => {
+                return Err(checkpoint_error(&ckpt_path, &e));
+            }
             Err(e) => return Err(CliError::stage(stage)(e)),
         };
         self.write_grid("snow.npy", &acc.snow)?;
@@ -815,6 +859,13 @@ impl Run<'_> {
         );
         if let Some(v) = &fig.video {
             self.notes.push(format!("snowfall: {v}"));
+        }
+        // A signal during the video's encoding: the stage is not complete without it.
+        if let (Some(signal), true) = (crate::interrupt::requested(), self.opts.video) {
+            return Err(self.interrupted(
+                signal,
+                Some("the snowfall's frames are drawn, its video was not made".into()),
+            ));
         }
         self.complete(stage, seconds, &fig, what)
     }
@@ -914,6 +965,9 @@ impl Run<'_> {
                     )),
                 ));
             }
+            Err(e @ snowscape_melt::MeltError::Checkpoint(_)) => {
+                return Err(checkpoint_error(&ckpt_path, &e));
+            }
             Err(e) => return Err(CliError::stage(stage)(e)),
         };
         lapse.finish()?;
@@ -967,13 +1021,7 @@ impl Run<'_> {
             grain: grain.as_ref(),
         };
         let bar = StageBar::new(stage);
-        // The snowfall animation over this very picture (one cover, a fixed camera) reuses it.
-        let keep = self.opts.stages.contains(Stage::Snowfall)
-            && scene
-                .snowfall
-                .as_ref()
-                .and_then(|s| s.animation.as_ref())
-                .is_some_and(|a| !a.timelapse && a.camera.is_empty());
+        let keep = snowfall_reuses_render(scene, self.opts);
         let rendered = if keep {
             let (r, shadow) =
                 snowscape_render::render_backdrop(&input, &bar).map_err(CliError::stage(stage))?;
@@ -1129,6 +1177,38 @@ impl<'p> Saver<'p> {
             ControlFlow::Continue(())
         }
     }
+}
+
+/// The refusal of a checkpoint that reads but belongs to another run.
+fn checkpoint_error(path: &Path, e: &dyn std::fmt::Display) -> CliError {
+    CliError::input(format!(
+        "--resume: {}: {e}; remove it to run its stage from the beginning, or run without --resume",
+        path.display()
+    ))
+}
+
+/// Removes killed runs' temporaries untouched since `before` in `out`, `out/frames` and
+/// `out/checkpoint` (an unreadable folder is left as it is).
+fn remove_stale_temps(out: &Path, before: SystemTime) -> Vec<PathBuf> {
+    [
+        out.to_path_buf(),
+        out.join("frames"),
+        crate::resume::checkpoint_dir(out),
+    ]
+    .iter()
+    .flat_map(|d| snowscape_io::atomic::remove_stale_temps(d, 0, before).unwrap_or_default())
+    .collect()
+}
+
+/// Whether the snowfall animation draws over the render stage's own picture (one cover, a
+/// fixed camera), so the render hands it over in memory.
+fn snowfall_reuses_render(scene: &Scene, opts: &RunOptions) -> bool {
+    opts.stages.contains(Stage::Snowfall)
+        && scene
+            .snowfall
+            .as_ref()
+            .and_then(|s| s.animation.as_ref())
+            .is_some_and(|a| !a.timelapse && a.camera.is_empty())
 }
 
 /// The time-lapse cover `i` (after the bare ground) as kept for a resumed run.

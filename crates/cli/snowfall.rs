@@ -590,7 +590,12 @@ fn make_video(out: &Path, frames_dir: &Path, n_frames: u32, fps: f32) -> Result<
     let path = out.join("snowfall.mp4");
     let tmp = snowscape_io::atomic::temp_path(&path);
     let pattern = frames_dir.join(format!("snowfall_%0{}d.png", frame_digits(n_frames)));
-    let status = std::process::Command::new(&ffmpeg)
+    let mut command = std::process::Command::new(&ffmpeg);
+    // Its own process group: a Ctrl-C at the terminal asks snowscape to stop, which then
+    // stops cleanly after the video, rather than killing the encoder half-way.
+    #[cfg(unix)]
+    std::os::unix::process::CommandExt::process_group(&mut command, 0);
+    let status = command
         .args(["-y", "-loglevel", "error", "-framerate"])
         .arg(format!("{fps}"))
         .arg("-i")

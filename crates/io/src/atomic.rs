@@ -79,9 +79,12 @@ pub fn remove_stale_temps(
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(removed),
         Err(e) => return Err(e),
     };
-    for entry in entries {
-        let entry = entry?;
-        let kind = entry.file_type()?;
+    // An entry that vanishes meanwhile (another machine's run renaming its file into place)
+    // or cannot be read is left alone.
+    for entry in entries.flatten() {
+        let Ok(kind) = entry.file_type() else {
+            continue;
+        };
         let path = entry.path();
         if kind.is_dir() {
             if depth > 0 {
@@ -90,9 +93,12 @@ pub fn remove_stale_temps(
         } else if let Some(pid) = entry.file_name().to_str().and_then(temp_owner)
             && kind.is_file()
             && !process_alive(pid)
-            && entry.metadata()?.modified().is_ok_and(|t| t < before)
+            && entry
+                .metadata()
+                .and_then(|m| m.modified())
+                .is_ok_and(|t| t < before)
+            && fs::remove_file(&path).is_ok()
         {
-            fs::remove_file(&path)?;
             removed.push(path);
         }
     }

@@ -302,13 +302,9 @@ impl MeltCheckpoint {
             return Err(bad("cell arrays of different lengths"));
         }
         let wet = r.take(wn)?.iter().map(|&b| b != 0).collect();
-        let mut index = vec![crate::state::NONE; dims.len()];
-        for (c, &v) in voxel.iter().enumerate() {
-            let slot = index
-                .get_mut(v as usize)
-                .ok_or_else(|| bad("a cell outside the grid"))?;
-            *slot = c as u32;
-        }
+        // The voxel → cell index is built by the melt that resumes, once it has checked the
+        // grid against its own (nothing here is allocated by a size the file claims).
+        let index = Vec::new();
         let grain = arrays.pop().unwrap_or_default();
         let water = arrays.pop().unwrap_or_default();
         let heat = arrays.pop().unwrap_or_default();

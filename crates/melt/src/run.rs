@@ -42,7 +42,10 @@ pub fn melt_with_frames(
         frame,
         MeltResume {
             from: None,
-            hook: &mut |_| ControlFlow::Continue(()),
+            hook: &mut |_| match progress.stop_requested() {
+                true => ControlFlow::Break(()),
+                false => ControlFlow::Continue(()),
+            },
         },
     )
 }
@@ -132,9 +135,6 @@ pub fn melt_resumable(
             if (resume.hook)(&point).is_break() {
                 return Err(MeltError::Stopped { done: s, steps });
             }
-        }
-        if progress.stop_requested() {
-            return Err(MeltError::Stopped { done: s, steps });
         }
         let (t0, t1, t_mid) = (s as f64 * dt, (s + 1) as f64 * dt, (s as f64 + 0.5) * dt);
         m.see(t_mid);
@@ -267,6 +267,24 @@ impl<'a> Melting<'a> {
                 cp.step, cp.steps
             )));
         }
+        let bad = |why: &str| Err(MeltError::Checkpoint(why.to_string()));
+        let n = c.len();
+        let mut index = vec![crate::state::NONE; c.dims.len()];
+        for (cell, &v) in c.voxel.iter().enumerate() {
+            match index.get_mut(v as usize) {
+                Some(slot) if *slot == crate::state::NONE => *slot = cell as u32,
+                _ => return bad("a cell outside the grid, or two in one voxel"),
+            }
+        }
+        let warm = self.input.warm.len();
+        if cp.views.iter().flatten().any(|(_, v)| v.warm.len() != warm)
+            || cp.candidates.iter().flatten().any(|&k| k as usize >= n)
+        {
+            return bad("its views or surface candidates do not fit this melt");
+        }
+        let mut cp = cp;
+        cp.cells.index = index;
+        let c = &cp.cells;
         let solid = self.input.solid;
         // What rays see: snow where a voxel is at least half full, as the steps keep it.
         let mut fill = Grid3::<f32>::new(c.dims);

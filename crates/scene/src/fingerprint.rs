@@ -1,8 +1,9 @@
 //! What a run's results depend on in the scene, as a flat map that two runs can compare key
 //! by key: every value of the scene file under its key path (`snowfall.depth`,
-//! `object.1.material`), the quality it was scaled to, and the contents of every file the
-//! scene reads (meshes, height fields) by a hash of their bytes. `--resume` stores it with its
-//! checkpoints and names the keys that changed.
+//! `object.1.material`), the quality it was scaled to, and what the scene read from its files
+//! (every mesh's triangles and every height field's samples, as loaded, by a hash of their
+//! bits: a changed file, or a glTF's changed buffer, changes it). `--resume` stores it with
+//! its checkpoints and names the keys that changed.
 //!
 //! Promise: the same text, quality and files give the same map; any change of a value, an
 //! added or removed key, or a changed referenced file changes the entry of that key.
@@ -11,8 +12,9 @@ use crate::Scene;
 use std::collections::BTreeMap;
 
 impl Scene {
-    /// The scene's settings as `key path → value` (values as TOML writes them; referenced
-    /// files as `file <key path>` → `fnv1a64:<hash>` of their bytes, or `unreadable`).
+    /// The scene's settings as `key path → value` (values as TOML writes them; the loaded
+    /// meshes and height fields as `object.N.part.P mesh` / `ground height field` →
+    /// `fnv1a64:<hash>` of their bits; the render mode in effect).
     pub fn settings(&self) -> BTreeMap<String, String> {
         let mut out = BTreeMap::new();
         match self.source.text.parse::<toml::Table>() {
@@ -25,20 +27,38 @@ impl Scene {
                 );
             }
         }
-        let files: Vec<(String, String)> = out
-            .iter()
-            .filter(|(k, _)| k == &"path" || k.ends_with(".path"))
-            .map(|(k, v)| (k.clone(), v.trim_matches('"').to_string()))
-            .collect();
-        for (key, rel) in files {
-            let hash = std::fs::read(self.source.base_dir.join(&rel))
-                .map(|b| format!("fnv1a64:{:016x}", fnv1a(&b)))
-                .unwrap_or_else(|_| "unreadable".into());
-            out.insert(format!("file {key}"), hash);
+        // What the files held, as loaded.
+        let bits = |floats: &mut dyn Iterator<Item = f32>| {
+            let bytes: Vec<u8> = floats.flat_map(|v| v.to_bits().to_le_bytes()).collect();
+            format!("fnv1a64:{:016x}", fnv1a(&bytes))
+        };
+        for (o, object) in self.objects.iter().enumerate() {
+            for (p, part) in object.parts.iter().enumerate() {
+                if let snowscape_geometry::Shape::Mesh(m) = &part.shape {
+                    let mut it = m
+                        .mesh
+                        .positions
+                        .iter()
+                        .flat_map(|v| v.to_array())
+                        .chain(m.mesh.triangles.iter().flat_map(|t| t.map(f32::from_bits)));
+                    out.insert(format!("object.{o}.part.{p} mesh"), bits(&mut it));
+                }
+            }
+        }
+        if let snowscape_geometry::Ground::HeightField(h) = &self.ground {
+            let mut it = [h.origin.x, h.origin.y, h.size.x, h.size.y]
+                .into_iter()
+                .chain([h.nx as f32, h.nz as f32])
+                .chain(h.heights.iter().copied());
+            out.insert("ground height field".into(), bits(&mut it));
         }
         out.insert(
             "quality".into(),
             format!("{:?}", self.quality).to_lowercase(),
+        );
+        out.insert(
+            "render mode in effect".into(),
+            format!("{:?}", self.render.mode).to_lowercase(),
         );
         out
     }

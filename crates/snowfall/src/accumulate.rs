@@ -684,6 +684,16 @@ impl<'a> Settler<'a> {
         {
             return bad("its arrays do not fit this grid".into());
         }
+        if cp.count.iter().any(|&c| c > m)
+            || cp.col_top.iter().any(|&t| t as usize > d.ny)
+            || cp.stamps.iter().any(|&s| u64::from(s) > cp.batch + 1)
+            || cp
+                .settled
+                .checked_add(cp.escaped)
+                .is_none_or(|p| p > n_parcels)
+        {
+            return bad("its values are out of range for this accumulation".into());
+        }
         self.state.count.copy_from_slice(&cp.count);
         self.state.over.copy_from_slice(&cp.over);
         self.state.col_top.copy_from_slice(&cp.col_top);

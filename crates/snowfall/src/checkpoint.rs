@@ -44,7 +44,7 @@ pub struct AccumulateCheckpoint {
 impl AccumulateCheckpoint {
     /// Parcels settled or escaped so far.
     pub fn parcels_done(&self) -> u64 {
-        self.settled + self.escaped
+        self.settled.saturating_add(self.escaped)
     }
 
     /// The checkpoint as bytes: magic, version, the fields little-endian, the arrays with
@@ -107,7 +107,10 @@ impl AccumulateCheckpoint {
             *v = r.u64().ok_or_else(|| bad("truncated header"))?;
         }
         let count = r.bytes().ok_or_else(|| bad("truncated counts"))?.to_vec();
-        let over = r.bytes().ok_or_else(|| bad("truncated overhangs"))?.to_vec();
+        let over = r
+            .bytes()
+            .ok_or_else(|| bad("truncated overhangs"))?
+            .to_vec();
         let col_top = r
             .array::<2>()
             .ok_or_else(|| bad("truncated column tops"))?
@@ -217,7 +220,10 @@ mod tests {
     fn damage_is_an_error() {
         let b = sample().to_bytes();
         for cut in [0, 7, 12, 40, b.len() / 2, b.len() - 1] {
-            assert!(AccumulateCheckpoint::from_bytes(&b[..cut]).is_err(), "cut {cut}");
+            assert!(
+                AccumulateCheckpoint::from_bytes(&b[..cut]).is_err(),
+                "cut {cut}"
+            );
         }
         let mut flipped = b.clone();
         flipped[100] ^= 1;

@@ -43,14 +43,14 @@ pub mod wind;
 pub mod wind_grid;
 
 pub use accumulate::{
-    Accumulation, ResumePoint, Resumable, Source, accumulate, accumulate_from,
+    Accumulation, Resumable, ResumePoint, Source, accumulate, accumulate_from,
     accumulate_resumable, accumulate_with_snapshots, estimate_memory,
 };
-pub use checkpoint::{AccumulateCheckpoint, RESUMABLE_EVERY};
 pub use animation::{
     AnimationReport, FrameRun, Snowfall, estimate_memory as estimate_animation_memory,
 };
 pub use animation_wind::AnimationWind;
+pub use checkpoint::{AccumulateCheckpoint, RESUMABLE_EVERY};
 pub use cover_mask::{CoverMask, CoverView, Stop};
 pub use density::SnowRules;
 pub use error::SnowfallError;
