@@ -69,12 +69,20 @@ pub fn read_heightfield_png(path: &Path) -> Result<HeightImage, HeightFieldError
         path: path.to_path_buf(),
         source,
     })?;
+    read_heightfield_png_bytes(&bytes, path)
+}
+
+/// [`read_heightfield_png`] of a file's bytes in memory; `path` names it in error messages.
+pub fn read_heightfield_png_bytes(
+    bytes: &[u8],
+    path: &Path,
+) -> Result<HeightImage, HeightFieldError> {
     let corrupt = |e: ::image::ImageError| HeightFieldError::Corrupt {
         path: path.to_path_buf(),
         what: e.to_string(),
     };
-    let img = ::image::load_from_memory_with_format(&bytes, ::image::ImageFormat::Png)
-        .map_err(corrupt)?;
+    let img =
+        ::image::load_from_memory_with_format(bytes, ::image::ImageFormat::Png).map_err(corrupt)?;
     let (width, height) = (img.width() as usize, img.height() as usize);
     let values: Vec<f32> = match img {
         ::image::DynamicImage::ImageLuma16(b) => b

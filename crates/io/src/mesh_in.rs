@@ -1,10 +1,11 @@
 //! Reading obstacle meshes: Wavefront OBJ, glTF 2.0 (`.gltf` + buffers, or `.glb`) and PLY
 //! (ASCII, binary little- and big-endian).
 //!
-//! Promise: [`read_mesh`] returns a triangle mesh (polygons fan-triangulated, glTF node
-//! transforms applied, no normals) or a [`MeshReadError`] that names the file and says what
-//! was wrong. It never panics on corrupt input, and a file without any triangle is an error.
-//! Every index is checked against the vertex count and every position is finite.
+//! Promise: [`read_mesh`] (and [`read_mesh_bytes`], the same for bytes in memory) returns a
+//! triangle mesh (polygons fan-triangulated, glTF node transforms applied, no normals) or a
+//! [`MeshReadError`] that names the file and says what was wrong. It never panics on corrupt
+//! input (`fuzz/` fuzzes it), and a file without any triangle is an error. Every index is
+//! checked against the vertex count and every position is finite.
 
 mod gltf;
 mod obj;
@@ -72,34 +73,81 @@ impl From<&str> for ParseError {
     }
 }
 
+/// A mesh file format the reader knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshFormat {
+    /// Wavefront OBJ text.
+    Obj,
+    /// glTF 2.0: `.gltf` JSON or binary `.glb` (told apart by content).
+    Gltf,
+    /// PLY, ASCII or binary.
+    Ply,
+}
+
+impl MeshFormat {
+    /// The format a file extension names (case-insensitive, without the dot): `obj`,
+    /// `gltf` or `glb`, `ply`; `None` for any other.
+    pub fn from_extension(ext: &str) -> Option<MeshFormat> {
+        match ext.to_ascii_lowercase().as_str() {
+            "obj" => Some(MeshFormat::Obj),
+            "gltf" | "glb" => Some(MeshFormat::Gltf),
+            "ply" => Some(MeshFormat::Ply),
+            _ => None,
+        }
+    }
+
+    /// The name used in messages: `"OBJ"`, `"glTF"` or `"PLY"`.
+    fn name(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "OBJ",
+            MeshFormat::Gltf => "glTF",
+            MeshFormat::Ply => "PLY",
+        }
+    }
+}
+
 /// Reads a triangle mesh from an OBJ, glTF/GLB or PLY file, chosen by extension
 /// (case-insensitive). Positions are in the file's units and frame (glTF: after node
 /// transforms of the default scene); normals are left empty.
 pub fn read_mesh(path: &Path) -> Result<TriMesh, MeshReadError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let format: &'static str = match ext.as_str() {
-        "obj" => "OBJ",
-        "gltf" | "glb" => "glTF",
-        "ply" => "PLY",
-        _ => {
-            return Err(MeshReadError::UnknownFormat {
-                path: path.to_path_buf(),
-                ext,
-            });
-        }
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let Some(format) = MeshFormat::from_extension(ext) else {
+        return Err(MeshReadError::UnknownFormat {
+            path: path.to_path_buf(),
+            ext: ext.to_ascii_lowercase(),
+        });
     };
     let bytes = std::fs::read(path).map_err(|source| MeshReadError::Io {
         path: path.to_path_buf(),
         source,
     })?;
+    let base = Some(path.parent().unwrap_or(Path::new("")));
+    parse_mesh(&bytes, format, path, base)
+}
+
+/// Reads a triangle mesh from bytes in memory, with the same promise as [`read_mesh`];
+/// `name` names the input in error messages. A glTF file must carry its buffers
+/// (`data:` URIs or a GLB's binary chunk): a reference to another file is an error.
+pub fn read_mesh_bytes(
+    bytes: &[u8],
+    format: MeshFormat,
+    name: &Path,
+) -> Result<TriMesh, MeshReadError> {
+    parse_mesh(bytes, format, name, None)
+}
+
+/// Parses and validates; `base` is the folder a glTF's buffer files are read from (`None`:
+/// none are).
+fn parse_mesh(
+    bytes: &[u8],
+    format: MeshFormat,
+    path: &Path,
+    base: Option<&Path>,
+) -> Result<TriMesh, MeshReadError> {
     let parsed = match format {
-        "OBJ" => obj::parse(&bytes),
-        "glTF" => gltf::parse(&bytes, path.parent()),
-        _ => ply::parse(&bytes),
+        MeshFormat::Obj => obj::parse(bytes),
+        MeshFormat::Gltf => gltf::parse(bytes, base),
+        MeshFormat::Ply => ply::parse(bytes),
     };
     let mesh = parsed.and_then(validate).map_err(|e| match e {
         ParseError::Io(source) => MeshReadError::Io {
@@ -108,7 +156,7 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh, MeshReadError> {
         },
         ParseError::Corrupt(what) => MeshReadError::Corrupt {
             path: path.to_path_buf(),
-            format,
+            format: format.name(),
             what,
         },
     })?;

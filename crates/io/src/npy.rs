@@ -138,7 +138,7 @@ fn parse_header(bytes: &[u8], path: &str) -> Result<Header, NpyError> {
             "the magic string \\x93NUMPY at the start (is this a .npy file?)",
         ));
     }
-    let (len, start) = match bytes[6] {
+    let (len, start): (usize, usize) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
         2 | 3 if bytes.len() >= 12 => (
             u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
@@ -147,7 +147,7 @@ fn parse_header(bytes: &[u8], path: &str) -> Result<Header, NpyError> {
         _ => return Err(bad("format version 1, 2 or 3")),
     };
     let dict = bytes
-        .get(start..start + len)
+        .get(start..start.saturating_add(len))
         .ok_or_else(|| bad("a complete header"))?;
     let dict = std::str::from_utf8(dict).map_err(|_| bad("a text header"))?;
     let field = |key: &str| -> Option<&str> {
@@ -187,9 +187,15 @@ pub fn read_grid_f32(path: &Path) -> Result<Grid3<f32>, NpyError> {
         path: p.clone(),
         source,
     })?;
-    let h = parse_header(&bytes, &p)?;
+    read_grid_f32_bytes(&bytes, &p)
+}
+
+/// [`read_grid_f32`] of a file's bytes in memory; `name` names it in error messages.
+pub fn read_grid_f32_bytes(bytes: &[u8], name: &str) -> Result<Grid3<f32>, NpyError> {
+    let p = name;
+    let h = parse_header(bytes, p)?;
     let bad = |e: String| NpyError::Format {
-        path: p.clone(),
+        path: p.to_string(),
         expected: e,
     };
     let [nx, ny, nz] = <[usize; 3]>::try_from(h.shape.as_slice()).map_err(|_| {
@@ -203,7 +209,7 @@ pub fn read_grid_f32(path: &Path) -> Result<Grid3<f32>, NpyError> {
         .checked_mul(ny)
         .and_then(|v| v.checked_mul(nz))
         .ok_or_else(|| bad("a sane shape".into()))?;
-    let data = &bytes[h.data_offset..];
+    let data = bytes.get(h.data_offset..).unwrap_or_default();
     let (size, conv): (usize, fn(&[u8]) -> f32) = match h.descr.as_str() {
         "|b1" | "|u1" | "<u1" | ">u1" => (1, |b| b[0] as f32),
         "|i1" => (1, |b| b[0] as i8 as f32),
@@ -223,15 +229,17 @@ pub fn read_grid_f32(path: &Path) -> Result<Grid3<f32>, NpyError> {
             )));
         }
     };
-    if data.len() < n * size {
+    // Checked before allocating: the shape may announce far more than the file holds.
+    let need = n.checked_mul(size).filter(|&b| b <= data.len());
+    let Some(need) = need else {
         return Err(bad(format!(
-            "{} bytes of data for shape {:?}, found {}",
-            n * size,
+            "{} x {size} bytes of data for shape {:?}, found {}",
+            n,
             h.shape,
             data.len()
         )));
-    }
-    let mut out: Vec<f32> = data[..n * size].chunks_exact(size).map(conv).collect();
+    };
+    let mut out: Vec<f32> = data[..need].chunks_exact(size).map(conv).collect();
     if h.fortran {
         // Fortran order: x fastest. Reorder to C order (z fastest).
         let src = out.clone();

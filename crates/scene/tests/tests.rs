@@ -5,3 +5,4 @@ mod builtins;
 mod corpus;
 mod errors;
 mod every_key;
+mod robustness;

@@ -16,7 +16,8 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh, ParseError> {
         ignore_lines: true,
         ..Default::default()
     };
-    let mut reader = std::io::BufReader::new(bytes);
+    let bytes = positions_and_faces_only(bytes);
+    let mut reader = std::io::BufReader::new(&bytes[..]);
     // Materials are not needed; a missing .mtl must not fail the geometry.
     let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| {
         Err(tobj::LoadError::OpenFileFailed)
@@ -51,4 +52,23 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh, ParseError> {
         }
     }
     Ok(mesh)
+}
+
+/// The OBJ text without its texture-coordinate and normal statements (`vt`, `vn`), which a
+/// triangle mesh does not need: `tobj` multiplies a face's texture or normal index (a
+/// negative or zero index becomes a huge one) without an overflow check, a panic in builds
+/// with overflow checks, and reads a wrong element without. Lines are told apart as `tobj`
+/// does (on `\n`, words split at Unicode whitespace); a line that is not UTF-8 is kept, for
+/// `tobj` to refuse.
+fn positions_and_faces_only(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len());
+    for line in bytes.split_inclusive(|&b| b == b'\n') {
+        let first = std::str::from_utf8(line)
+            .ok()
+            .and_then(|l| l.split_whitespace().next());
+        if !matches!(first, Some("vt" | "vn")) {
+            out.extend_from_slice(line);
+        }
+    }
+    out
 }

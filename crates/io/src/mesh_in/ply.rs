@@ -169,7 +169,9 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh, ParseError> {
                     mesh.triangles.push([idx[0], idx[i - 1], idx[i]]);
                 }
             }
-        } else {
+        } else if !e.properties.is_empty() {
+            // (An element without properties has records of no bytes: nothing to skip,
+            // however large its count.)
             for r in 0..e.count {
                 for p in &e.properties {
                     read_property(&mut *src, p, |_| {})
