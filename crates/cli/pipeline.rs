@@ -666,7 +666,8 @@ impl Run<'_> {
         let solid = snowscape_voxel::voxelize(&scene.ground, &scene.objects, &scene.domain, &bar);
         bar.finish();
         self.write_grid("solid.npy", &solid.occupancy())?;
-        self.write_labels("labels.npy", &solid.labels)?;
+        // The labels (0 air, 1 ground, n + 2 object n) as little-endian uint16.
+        self.write_grid("labels.npy", &solid.labels)?;
         let solid_voxels = solid.solid_count();
         let seconds = t0.elapsed().as_secs_f64();
         self.complete(
@@ -1116,23 +1117,6 @@ impl Run<'_> {
     ) -> Result<(), CliError> {
         let path = self.opts.out.join(name);
         snowscape_io::npy::write_grid(&path, grid).map_err(CliError::write(&path))
-    }
-
-    /// Writes the solid grid's labels (0 air, 1 ground, `n + 2` object `n`) as a
-    /// little-endian `uint16` `.npy` of shape `(nx, ny, nz)`, atomically, beside `solid.npy`.
-    fn write_labels(&self, name: &str, labels: &Grid3<u16>) -> Result<(), CliError> {
-        let path = self.opts.out.join(name);
-        snowscape_io::atomic::write_atomic(&path, |w| {
-            w.write_all(&snowscape_io::npy::header("<u2", &labels.dims().as_array()))?;
-            let mut buf = Vec::with_capacity(1 << 20);
-            for chunk in labels.as_slice().chunks(1 << 18) {
-                buf.clear();
-                buf.extend(chunk.iter().flat_map(|v| v.to_le_bytes()));
-                w.write_all(&buf)?;
-            }
-            Ok(())
-        })
-        .map_err(CliError::write(&path))
     }
 }
 

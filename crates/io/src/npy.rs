@@ -48,6 +48,13 @@ impl NpyElement for u8 {
     }
 }
 
+impl NpyElement for u16 {
+    const DESCR: &'static str = "<u2";
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
 impl NpyElement for f32 {
     const DESCR: &'static str = "<f4";
     fn put(self, out: &mut Vec<u8>) {
