@@ -2,6 +2,6 @@
 
 mod apng;
 mod exr_layers;
-mod scene_glb;
 mod robustness;
+mod scene_glb;
 mod vdb;

@@ -17,16 +17,16 @@ mod build;
 pub mod builtin;
 mod describe;
 mod doc;
-mod fingerprint;
 pub mod error;
+mod fingerprint;
 mod load;
 pub mod schema;
 pub mod spans;
 mod warnings;
 
 pub use builtin::{builtin, builtin_names, builtins};
-pub use fingerprint::fnv1a;
 pub use error::SceneError;
+pub use fingerprint::fnv1a;
 pub use load::{load, parse, resolve};
 pub use snowscape_params::solar;
 pub use spans::SpanIndex;
