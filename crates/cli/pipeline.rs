@@ -105,7 +105,7 @@ pub struct RunOptions {
     pub video: bool,
     /// Go on from the checkpoints in `out` (`--resume`).
     pub resume: bool,
-    /// Seconds between the accumulation's checkpoints (`--checkpoint-every`).
+    /// Seconds between the accumulation's and the melt's checkpoints (`--checkpoint-every`).
     pub checkpoint_every: f64,
     /// Run past the time and disk limits (`--force`).
     pub force: bool,
