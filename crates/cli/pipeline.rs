@@ -714,11 +714,19 @@ impl Run<'_> {
             None
         };
         let mut snapshots = Vec::new();
+        let mut from = from;
         if let Some(cp) = &from {
-            for i in 0..cp.next_snapshot as usize {
-                match self.load_grid(&lapse_cover_path(&out, i)) {
-                    Ok(g) => snapshots.push(g),
-                    Err(why) => return Err(CliError::input(format!("--resume: {why}"))),
+            let kept: Result<Vec<_>, String> = (0..cp.next_snapshot as usize)
+                .map(|i| self.load_grid(&lapse_cover_path(&out, i)))
+                .collect();
+            match kept {
+                Ok(covers) => snapshots = covers,
+                // Without the covers it handed out, the checkpoint cannot be used.
+                Err(why) => {
+                    self.notes.push(format!(
+                        "--resume: a time-lapse cover is not usable ({why}); the accumulation started from bare ground"
+                    ));
+                    from = None;
                 }
             }
         }
