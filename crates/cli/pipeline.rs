@@ -569,7 +569,7 @@ impl Run<'_> {
             Some(k) => {
                 let mut v = vec![Grid3::new(self.scene.domain.dims)];
                 for i in 0..k.saturating_sub(2) {
-                    v.push(self.load_grid(&lapse_cover_path(&self.opts.out, i))?);
+                    v.push(self.load_cover(i)?);
                 }
                 if k > 1 {
                     v.push(snow.clone());
@@ -642,6 +642,26 @@ impl Run<'_> {
         Ok(())
     }
 
+    /// The time-lapse cover `i` as [`write_cover`] kept it.
+    fn load_cover(&self, i: usize) -> Result<Grid3<f32>, String> {
+        let (counts, fill) = lapse_cover_paths(&self.opts.out, i);
+        if !counts.is_file() {
+            return self.load_grid(&fill);
+        }
+        let mut g = self.load_grid(&counts)?;
+        let inv = 1.0 / self.parcels_per_voxel() as f32;
+        g.as_mut_slice().iter_mut().for_each(|v| *v *= inv);
+        Ok(g)
+    }
+
+    /// Parcels per voxel of the accumulation (as the stage clamps it).
+    fn parcels_per_voxel(&self) -> u8 {
+        self.scene
+            .snowfall
+            .as_ref()
+            .map_or(4, |p| p.parcels_per_voxel.clamp(2, 8) as u8)
+    }
+
     /// A grid of the scene's shape from `path`.
     fn load_grid(&self, path: &Path) -> Result<Grid3<f32>, String> {
         let g = snowscape_io::npy::read_grid_f32(path).map_err(|e| e.to_string())?;
@@ -703,6 +723,7 @@ impl Run<'_> {
             _ => Vec::new(),
         };
         let out = self.opts.out.clone();
+        let parcels_per_voxel = self.parcels_per_voxel();
         let ckpt_path = crate::resume::checkpoint_dir(&out).join("accumulate.ckpt");
         // An interrupted run's checkpoint, and the time-lapse covers it had handed out.
         let from = if self.resuming {
@@ -717,7 +738,7 @@ impl Run<'_> {
         let mut from = from;
         if let Some(cp) = &from {
             let kept: Result<Vec<_>, String> = (0..cp.next_snapshot as usize)
-                .map(|i| self.load_grid(&lapse_cover_path(&out, i)))
+                .map(|i| self.load_cover(i))
                 .collect();
             match kept {
                 Ok(covers) => snapshots = covers,
@@ -743,9 +764,8 @@ impl Run<'_> {
             &bar,
             &mut |i, grid| {
                 // Kept for a resumed run; the cover itself goes on to the snowfall.
-                let path = lapse_cover_path(&out, i);
-                if let Err(e) = snowscape_io::npy::write_grid(&path, &grid) {
-                    snapshot_error.get_or_insert(CliError::write(&path)(e));
+                if let Err(e) = write_cover(&out, i, &grid, parcels_per_voxel) {
+                    snapshot_error.get_or_insert(e);
                 }
                 snapshots.push(grid);
             },
@@ -1203,9 +1223,38 @@ fn snowfall_reuses_render(scene: &Scene, opts: &RunOptions) -> bool {
             .is_some_and(|a| !a.timelapse && a.camera.is_empty())
 }
 
-/// The time-lapse cover `i` (after the bare ground) as kept for a resumed run.
-fn lapse_cover_path(out: &Path, i: usize) -> PathBuf {
-    crate::resume::checkpoint_dir(out).join(format!("lapse_cover_{i:03}.npy"))
+/// The files of time-lapse cover `i` (after the bare ground) as kept for a resumed run:
+/// parcel counts (`uint8`), or the fill (`float32`) when counts would not give it back.
+fn lapse_cover_paths(out: &Path, i: usize) -> (PathBuf, PathBuf) {
+    let dir = crate::resume::checkpoint_dir(out);
+    (
+        dir.join(format!("lapse_cover_{i:03}.counts.npy")),
+        dir.join(format!("lapse_cover_{i:03}.npy")),
+    )
+}
+
+/// Keeps time-lapse cover `i` for a resumed run: as `uint8` parcel counts of `1 / m` voxel
+/// (a quarter of the bytes) when every fill comes back from its count bit for bit, as the
+/// accumulation makes them; as the `float32` fill otherwise.
+fn write_cover(out: &Path, i: usize, grid: &Grid3<f32>, m: u8) -> Result<(), CliError> {
+    let (counts_path, fill_path) = lapse_cover_paths(out, i);
+    let inv = 1.0 / m as f32;
+    let counts: Option<Vec<u8>> = grid
+        .as_slice()
+        .iter()
+        .map(|&v| {
+            let c = (v * m as f32).round();
+            (c >= 0.0 && c <= 255.0 && (c as u8) as f32 * inv == v).then_some(c as u8)
+        })
+        .collect();
+    match counts.and_then(|c| Grid3::from_vec(grid.dims(), c)) {
+        Some(c) => {
+            snowscape_io::npy::write_grid(&counts_path, &c).map_err(CliError::write(&counts_path))
+        }
+        None => {
+            snowscape_io::npy::write_grid(&fill_path, grid).map_err(CliError::write(&fill_path))
+        }
+    }
 }
 
 /// The sun the picture is lit by after the melt (where the moving sun stands at its end,
