@@ -1244,7 +1244,7 @@ fn write_cover(out: &Path, i: usize, grid: &Grid3<f32>, m: u8) -> Result<(), Cli
         .iter()
         .map(|&v| {
             let c = (v * m as f32).round();
-            (c >= 0.0 && c <= 255.0 && (c as u8) as f32 * inv == v).then_some(c as u8)
+            ((0.0..=255.0).contains(&c) && (c as u8) as f32 * inv == v).then_some(c as u8)
         })
         .collect();
     match counts.and_then(|c| Grid3::from_vec(grid.dims(), c)) {
