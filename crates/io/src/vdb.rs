@@ -21,9 +21,9 @@
 //! - Format: file format version 224 (what OpenVDB 10 to 12 write, Blender's bundled
 //!   library among them; OpenVDB 13 writes 225 and reads 224), library version 10.0,
 //!   grid offsets present (so readers can load one grid or only the metadata), full 32-bit
-//!   floats (no half floats), per-grid compression "active mask" only (inactive values are
-//!   not stored; no zlib or Blosc, so any OpenVDB build reads it whatever codecs it was
-//!   built with). Little-endian.
+//!   floats (no half floats), per-grid compression "active mask" and zip: inactive values are
+//!   not stored, and each leaf's active values are one zlib stream when that is smaller
+//!   (zlib is a required part of every OpenVDB build; no Blosc). Little-endian.
 //! - Determinism: the same grids give byte-identical files. There is no timestamp, and the
 //!   file's UUID (which OpenVDB fills with random bits) is a hash of the content.
 //! - The file is written atomically (`crate::atomic::write_atomic`): an error leaves no
@@ -38,8 +38,8 @@
 //! the grid and the voxel).
 //!
 //! Memory: the writer makes one pass over each grid to find its non-empty leaves (keeping
-//! 64 bytes of mask per leaf, not the values), then streams the values from the grid into
-//! the file. A grid is never copied.
+//! 64 bytes of mask per leaf), then compresses each leaf's values in turn and keeps only the
+//! compressed bytes until the file is written. A grid is never copied.
 
 use crate::atomic::write_atomic;
 use snowscape_core::{Grid3, GridSpec};
@@ -57,8 +57,8 @@ const FILE_VERSION: u32 = 224;
 const LIBRARY_VERSION: (u32, u32) = (10, 0);
 /// `OPENVDB_MAGIC`, stored as a little-endian 64-bit integer.
 const MAGIC: i64 = 0x5644_4220;
-/// Per-grid compression flags: `COMPRESS_ACTIVE_MASK` only.
-const COMPRESS_ACTIVE_MASK: u32 = 0x2;
+/// Per-grid compression flags: `COMPRESS_ZIP | COMPRESS_ACTIVE_MASK`.
+const COMPRESSION: u32 = 0x1 | 0x2;
 /// Per-node byte `NO_MASK_OR_INACTIVE_VALS`: every inactive value is the background, so
 /// only the active values follow.
 const NO_MASK_OR_INACTIVE_VALS: u8 = 0;
@@ -146,10 +146,9 @@ struct Plan {
     /// From the compression flags to the end of the topology (grid position .. block
     /// position in OpenVDB's terms).
     head: Vec<u8>,
-    /// Leaves in the order OpenVDB's depth-first traversal writes them.
-    leaves: Vec<Leaf>,
-    /// Bytes of the leaf buffers (block position .. end position).
-    buffers_len: u64,
+    /// The leaf buffers (block position .. end position): each leaf's value mask, per-node
+    /// byte and zipped active values.
+    buffers: Vec<u8>,
     /// Hash of the active values and their positions, for the UUID.
     value_hash: Hash128,
 }
@@ -213,17 +212,16 @@ fn plan(g: &VdbGrid<'_>) -> io::Result<Plan> {
         .iter()
         .map(|l| l.mask.iter().map(|w| w.count_ones() as u64).sum::<u64>())
         .sum();
-    let buffers_len = leaves.len() as u64 * (64 + 1) + 4 * active;
+    let buffers = leaf_buffers(g.grid, &leaves);
 
     let mut head = Vec::new();
-    put_u32(&mut head, COMPRESS_ACTIVE_MASK);
+    put_u32(&mut head, COMPRESSION);
     grid_metadata(&mut head, g, active, scan.bbox);
     transform(&mut head, g.spec);
     topology(&mut head, &leaves);
     Ok(Plan {
         head,
-        leaves,
-        buffers_len,
+        buffers,
         value_hash: scan.hash,
     })
 }
@@ -373,6 +371,7 @@ fn internal_node(out: &mut Vec<u8>, child_mask: &[u64]) {
     put_words(out, child_mask);
     out.resize(out.len() + child_mask.len() * 8, 0); // value mask: all off
     out.push(NO_MASK_OR_INACTIVE_VALS);
+    zip_to(out, &[]); // no active values
 }
 
 fn set_bit(words: &mut [u64], n: usize) {
@@ -481,27 +480,30 @@ fn emit<W: Write>(w: &mut W, grids: &[VdbGrid<'_>], plans: &[Plan]) -> io::Resul
         put_str(&mut desc, ""); // not an instance
         let grid_pos = pos + desc.len() as u64 + 24;
         let block_pos = grid_pos + p.head.len() as u64;
-        let end_pos = block_pos + p.buffers_len;
+        let end_pos = block_pos + p.buffers.len() as u64;
         for v in [grid_pos, block_pos, end_pos] {
             desc.extend_from_slice(&(v as i64).to_le_bytes());
         }
         w.write_all(&desc)?;
         w.write_all(&p.head)?;
-        write_buffers(w, g.grid, &p.leaves)?;
+        w.write_all(&p.buffers)?;
         pos = end_pos;
     }
     Ok(())
 }
 
-/// Each leaf's buffer: value mask, the per-node byte, the active values in offset order.
-fn write_buffers<W: Write>(w: &mut W, grid: &Grid3<f32>, leaves: &[Leaf]) -> io::Result<()> {
+/// Each leaf's buffer: value mask, the per-node byte, the active values in offset order as
+/// OpenVDB's `zipToStream` writes them (the zlib stream's length then the stream, or minus
+/// the raw length then the raw bytes when zlib does not make them smaller).
+fn leaf_buffers(grid: &Grid3<f32>, leaves: &[Leaf]) -> Vec<u8> {
     let dims = grid.dims();
     let data = grid.as_slice();
-    let mut buf: Vec<u8> = Vec::with_capacity(64 + 1 + 4 * 512);
+    let mut out = Vec::new();
+    let mut buf: Vec<u8> = Vec::with_capacity(4 * 512);
     for l in leaves {
         buf.clear();
-        put_words(&mut buf, &l.mask);
-        buf.push(NO_MASK_OR_INACTIVE_VALS);
+        put_words(&mut out, &l.mask);
+        out.push(NO_MASK_OR_INACTIVE_VALS);
         let [ox, oy, oz] = l.origin.map(|c| c as usize);
         for (x, word) in l.mask.iter().enumerate() {
             for y in 0..8 {
@@ -517,9 +519,27 @@ fn write_buffers<W: Write>(w: &mut W, grid: &Grid3<f32>, leaves: &[Leaf]) -> io:
                 }
             }
         }
-        w.write_all(&buf)?;
+        zip_to(&mut out, &buf);
     }
-    Ok(())
+    out
+}
+
+/// `bytes` as OpenVDB's `zipToStream` writes them: `Int64` length and the zlib stream when
+/// it is smaller, else `Int64` minus the length and the bytes themselves.
+fn zip_to(out: &mut Vec<u8>, bytes: &[u8]) {
+    let zipped = (!bytes.is_empty())
+        .then(|| miniz_oxide::deflate::compress_to_vec_zlib(bytes, 6))
+        .filter(|z| z.len() < bytes.len());
+    match zipped {
+        Some(z) => {
+            out.extend_from_slice(&(z.len() as i64).to_le_bytes());
+            out.extend_from_slice(&z);
+        }
+        None => {
+            out.extend_from_slice(&(-(bytes.len() as i64)).to_le_bytes());
+            out.extend_from_slice(bytes);
+        }
+    }
 }
 
 fn put_u32(out: &mut Vec<u8>, v: u32) {
@@ -670,8 +690,7 @@ mod tests {
             dims,
         };
         let p = plan(&VdbGrid::fog("e", &grid, &spec)).unwrap();
-        assert!(p.leaves.is_empty());
-        assert_eq!(p.buffers_len, 0);
+        assert!(p.buffers.is_empty());
         // The head ends with: buffer count 1, background 0, 0 tiles, 0 children.
         let tail = &p.head[p.head.len() - 16..];
         assert_eq!(tail, &[1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
