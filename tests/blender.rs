@@ -1,11 +1,13 @@
-//! Blender imports `scene.glb`: the real binary runs the tiny fixture scene, then Blender (bpy,
+//! Blender imports `scene.glb` and `snow.vdb`: the real binary runs the tiny fixture scene, then Blender (bpy,
 //! the `bpy==5.0.1` wheel in the venv that `scripts/blender/setup.sh` makes) imports the file
 //! with its own glTF importer (`scripts/blender/check_import.py`). Every mesh comes in as an
 //! object named as in the scene (`snow`, each `[[object]]` by its name, `ground`), with its
 //! material's colour, at scale 1 (metres), in Blender's +z-up axes: Blender (x, y, z) = ours
 //! (x, −z, y). The snow's box is compared with `snow_surface.ply` from the same run, the
 //! others' with the meshes stored in the file and, for the plate (a box, tessellated
-//! exactly), with the scene file's numbers.
+//! exactly), with the scene file's numbers. Then Blender's OpenVDB importer loads the run's
+//! `snow.vdb` (`scripts/blender/check_volume.py`): one FLOAT grid `density`, no load error,
+//! and a box that holds every voxel with snow and exceeds it by at most one 8-voxel leaf.
 //!
 //! Without the venv or bpy the test prints `SKIPPED blender import: ...` (how to install) and
 //! passes; it skips for no other reason. The venv is `$SNOWSCAPE_BPY_VENV` (relative to the
@@ -306,4 +308,71 @@ fn blender_imports_the_scene_in_metres_with_z_up() {
     assert!(g.0[0] >= -0.4 - TOL && g.1[0] <= 0.4 + TOL, "ground {g:?}");
     assert!(g.0[1] >= -0.4 - TOL && g.1[1] <= 0.4 + TOL, "ground {g:?}");
     assert!(g.1[0] - g.0[0] > 0.5, "ground {g:?}");
+
+    // The volume: Blender's OpenVDB import of snow.vdb from the same run.
+    let o = Command::new(&python)
+        .arg(repo().join("scripts/blender/check_volume.py"))
+        .arg(out.join("snow.vdb"))
+        .output()
+        .expect("the venv's python runs");
+    assert!(o.status.success(), "check_volume.py failed: {}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let vol: Value = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("SNOWSCAPE_JSON "))
+        .map(|j| serde_json::from_str(j).unwrap())
+        .unwrap_or_else(|| panic!("no SNOWSCAPE_JSON line: {}", text(&o)));
+    assert_eq!(
+        vol["grids"],
+        serde_json::json!([["density", "FLOAT"]]),
+        "{vol}"
+    );
+    assert!(vol["loaded"].as_bool().unwrap(), "{vol}");
+    assert_eq!(vol["error"], "", "{vol}");
+    // Its box holds every voxel with snow (world corners, the file's own axes: Blender does
+    // not turn volumes) and exceeds it by at most one 8-voxel leaf on each side.
+    let spec = scene.domain;
+    let d = spec.dims;
+    let snow = read_npy_f32(&out.join("snow.npy"), d.len());
+    let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
+    for (n, &v) in snow.iter().enumerate() {
+        if v != 0.0 {
+            let ijk = [n / (d.ny * d.nz), (n / d.nz) % d.ny, n % d.nz];
+            for a in 0..3 {
+                lo[a] = lo[a].min(ijk[a]);
+                hi[a] = hi[a].max(ijk[a] + 1);
+            }
+        }
+    }
+    assert!(lo[0] != usize::MAX, "the run made no snow");
+    let h = spec.voxel as f64;
+    let origin = spec.origin.to_array();
+    for a in 0..3 {
+        let (want_lo, want_hi) = (
+            origin[a] as f64 + lo[a] as f64 * h,
+            origin[a] as f64 + hi[a] as f64 * h,
+        );
+        let got_lo = vol["bbox"][0][a].as_f64().unwrap();
+        let got_hi = vol["bbox"][1][a].as_f64().unwrap();
+        assert!(
+            got_lo <= want_lo + TOL && got_lo >= want_lo - 8.0 * h - TOL,
+            "axis {a}: Blender's volume starts at {got_lo}, the snow at {want_lo}"
+        );
+        assert!(
+            got_hi >= want_hi - TOL && got_hi <= want_hi + 8.0 * h + TOL,
+            "axis {a}: Blender's volume ends at {got_hi}, the snow at {want_hi}"
+        );
+    }
+}
+
+/// The `float32` values of a `.npy` file of `n` values (little-endian, as we write them).
+fn read_npy_f32(path: &Path, n: usize) -> Vec<f32> {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..6], b"\x93NUMPY", "{}", path.display());
+    let header = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let data = &b[10 + header..];
+    assert_eq!(data.len(), 4 * n, "{}", path.display());
+    data.chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
 }
