@@ -236,7 +236,7 @@ pub fn run_settings(scene: &Scene, opts: &RunOptions) -> BTreeMap<String, String
     // The snow given, by its contents (and a melted grid's grains beside it).
     let hash = |f: &Path| {
         std::fs::read(f)
-            .map(|b| format!("fnv1a64:{:016x}", snowscape_scene::fnv1a(&b)))
+            .map(|b| format!("fnv1a64:{:016x}", snowscape_core::rng::fnv1a(&b)))
             .unwrap_or_else(|_| "unreadable".into())
     };
     if let Some(f) = &opts.snow_file {

@@ -21,7 +21,12 @@ pub fn mix64(mut z: u64) -> u64 {
 
 /// A 64-bit key from a stage name (FNV-1a), so streams of different stages differ.
 pub const fn stage_key(stage: &str) -> u64 {
-    let b = stage.as_bytes();
+    fnv1a(stage.as_bytes())
+}
+
+/// FNV-1a, 64 bits: a stable content hash (checkpoints' checksums, `--resume`'s
+/// fingerprints), not for security.
+pub const fn fnv1a(b: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut i = 0;
     while i < b.len() {

@@ -169,24 +169,37 @@ pub fn write_glb(path: &Path, mesh: &TriMesh) -> io::Result<()> {
             w.write_all(&(bin_len as u32).to_le_bytes())?;
             w.write_all(&CHUNK_BIN.to_le_bytes())?;
             let mut buf = Vec::with_capacity(1 << 16);
-            for list in [&mesh.positions[..], &normals[..]] {
-                for p in list {
-                    for v in [p.x, p.y, p.z] {
-                        buf.extend_from_slice(&v.to_le_bytes());
-                    }
-                    flush_if_full(w, &mut buf)?;
-                }
-            }
-            for t in &mesh.triangles {
-                for &i in t {
-                    buf.extend_from_slice(&i.to_le_bytes());
-                }
-                flush_if_full(w, &mut buf)?;
-            }
+            put_mesh_bin(w, &mut buf, mesh, &normals)?;
             w.write_all(&buf)?;
         }
         Ok(())
     })
+}
+
+/// One mesh's part of a GLB binary chunk, in the order of its three views: positions,
+/// normals (`f32` x y z each) and the `u32` indices, staged in `buf` and handed to `w` as
+/// it fills.
+pub(crate) fn put_mesh_bin(
+    w: &mut impl Write,
+    buf: &mut Vec<u8>,
+    mesh: &TriMesh,
+    normals: &[Vec3],
+) -> io::Result<()> {
+    for list in [&mesh.positions[..], normals] {
+        for p in list {
+            for v in [p.x, p.y, p.z] {
+                buf.extend_from_slice(&v.to_le_bytes());
+            }
+            flush_if_full(w, buf)?;
+        }
+    }
+    for t in &mesh.triangles {
+        for &i in t {
+            buf.extend_from_slice(&i.to_le_bytes());
+        }
+        flush_if_full(w, buf)?;
+    }
+    Ok(())
 }
 
 /// Hands a full staging buffer to the writer.

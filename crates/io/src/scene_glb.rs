@@ -30,7 +30,7 @@
 use crate::atomic::write_atomic;
 use crate::mesh_out::{
     ARRAY_BUFFER, CHUNK_BIN, CHUNK_JSON, ELEMENT_ARRAY_BUFFER, FLOAT, GLB_MAGIC, UNSIGNED_INT,
-    check_indices, flush_if_full, invalid, normals_of,
+    check_indices, invalid, normals_of, put_mesh_bin,
 };
 use serde_json::{Value, json};
 use snowscape_core::TriMesh;
@@ -198,20 +198,7 @@ pub fn write_scene_glb(path: &Path, nodes: &[GlbNode<'_>]) -> io::Result<()> {
         w.write_all(&CHUNK_BIN.to_le_bytes())?;
         let mut buf = Vec::with_capacity(1 << 16);
         for (mesh, normals) in &written {
-            for list in [&mesh.positions[..], &normals[..]] {
-                for p in list {
-                    for v in [p.x, p.y, p.z] {
-                        buf.extend_from_slice(&v.to_le_bytes());
-                    }
-                    flush_if_full(w, &mut buf)?;
-                }
-            }
-            for t in &mesh.triangles {
-                for &i in t {
-                    buf.extend_from_slice(&i.to_le_bytes());
-                }
-                flush_if_full(w, &mut buf)?;
-            }
+            put_mesh_bin(w, &mut buf, mesh, normals)?;
         }
         w.write_all(&buf)
     })

@@ -12,6 +12,7 @@ use crate::state::Cells;
 use crate::surface::View;
 use crate::{EnergyTerms, MeltError, MeltReport};
 use glam::Vec3;
+use snowscape_core::rng::fnv1a;
 
 const MAGIC: &[u8; 8] = b"SNOWMLT\0";
 const VERSION: u32 = 1;
@@ -366,11 +367,4 @@ impl MeltCheckpoint {
             accounts,
         })
     }
-}
-
-/// FNV-1a, 64 bits.
-fn fnv1a(b: &[u8]) -> u64 {
-    b.iter().fold(0xcbf2_9ce4_8422_2325, |h, &x| {
-        (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
 }

@@ -9,6 +9,7 @@
 //! added or removed key, or a changed referenced file changes the entry of that key.
 
 use crate::Scene;
+use snowscape_core::rng::fnv1a;
 use std::collections::BTreeMap;
 
 impl Scene {
@@ -88,13 +89,6 @@ fn flatten(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
             out.insert(prefix.to_string(), leaf.to_string());
         }
     }
-}
-
-/// FNV-1a, 64 bits: a stable content hash (not for security).
-pub fn fnv1a(b: &[u8]) -> u64 {
-    b.iter().fold(0xcbf2_9ce4_8422_2325, |h, &x| {
-        (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
 }
 
 #[cfg(test)]

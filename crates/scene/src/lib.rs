@@ -26,7 +26,6 @@ mod warnings;
 
 pub use builtin::{builtin, builtin_names, builtins};
 pub use error::SceneError;
-pub use fingerprint::fnv1a;
 pub use load::{load, parse, resolve};
 pub use snowscape_params::solar;
 pub use spans::SpanIndex;

@@ -9,6 +9,7 @@
 //! error, never a panic. The bytes hold no file I/O: the caller writes them (atomically).
 
 use crate::error::SnowfallError;
+use snowscape_core::rng::fnv1a;
 
 /// Parcel batches (of 8192) between the points where an accumulation can be saved.
 pub const RESUMABLE_EVERY: u64 = 16;
@@ -176,13 +177,6 @@ impl<'a> Reader<'a> {
         self.at += len;
         Some(s.chunks_exact(N).map(|c| c.try_into().unwrap_or([0; N])))
     }
-}
-
-/// FNV-1a, 64 bits.
-fn fnv1a(b: &[u8]) -> u64 {
-    b.iter().fold(0xcbf2_9ce4_8422_2325, |h, &x| {
-        (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
 }
 
 #[cfg(test)]
