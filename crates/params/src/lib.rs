@@ -5,6 +5,8 @@
 //!   read by the accumulation stage and the snowfall animation;
 //! - [`animation`]: the `[snowfall.animation]` table (duration, flakes, shutter, lens,
 //!   time-lapse, camera path), read by the snowfall animation;
+//! - [`drift`]: the `[snowfall.drift]` table (how long the wind moves the landed snow, its
+//!   threshold, open or tiled sides), read by the accumulation stage;
 //! - [`render`]: the `[render]` table (the symbols of the seed's equation (26)), read by the
 //!   render stage;
 //! - [`melt`]: the `[melt]` table (air, clouds, wind, warm objects, duration), read by the
@@ -22,6 +24,7 @@
 #![warn(missing_docs)]
 
 pub mod animation;
+pub mod drift;
 pub mod melt;
 pub mod render;
 pub mod snow_type;
@@ -29,6 +32,7 @@ pub mod snowfall;
 pub mod solar;
 
 pub use animation::{AnimationParams, CameraKey, OrientationData};
+pub use drift::{DriftBoundary, DriftParams};
 pub use melt::{HeatSource, MeltParams};
 pub use render::{RenderMode, RenderParams};
 pub use snow_type::SnowType;

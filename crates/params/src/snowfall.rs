@@ -80,6 +80,14 @@ pub struct SnowfallParams {
     /// The snowfall animation (`[snowfall.animation]`): falling flakes drawn as frames over
     /// the cover. None: no animation.
     pub animation: Option<crate::animation::AnimationParams>,
+    /// Drifting snow (`[snowfall.drift]`): the wind moving landed snow by saltation.
+    pub drift: crate::drift::DriftParams,
+    /// Open-area fraction per scene object (index n for object n, label n + 2), 0 = solid
+    /// (the default for objects past the end): the object's `porosity` key, a screen the
+    /// mean wind and drifting snow pass partly through (a slatted fence, a hedge). Not a key
+    /// of this table: the scene fills it in from `[[object]]`.
+    #[serde(skip)]
+    pub porosity: Vec<f32>,
 }
 
 impl Default for SnowfallParams {
@@ -98,6 +106,8 @@ impl Default for SnowfallParams {
             flutter: 1.0,
             parcels_per_voxel: 4,
             animation: None,
+            drift: crate::drift::DriftParams::default(),
+            porosity: Vec::new(),
         }
     }
 }
@@ -142,6 +152,15 @@ impl SnowfallParams {
                 format!("an integer in 2..=8, found {}", self.parcels_per_voxel),
             );
         }
+        c.within("drift", |c| self.drift.check(c));
+        for (n, &phi) in self.porosity.iter().enumerate() {
+            if !(0.0..0.95).contains(&phi) {
+                c.fail(
+                    &format!("porosity of object {n}"),
+                    format!("an open fraction in 0..0.95, found {phi}"),
+                );
+            }
+        }
         if let Some(a) = &self.animation {
             c.within("animation", |c| a.check(c));
         }
@@ -158,6 +177,16 @@ impl SnowfallParams {
                 })
             }
         });
+    }
+
+    /// The open-area fraction of the voxels labelled `label` (`SolidGrid` labels: object n
+    /// is n + 2): the object's `porosity`, 0 for solid objects, the ground and air.
+    pub fn open_fraction(&self, label: u16) -> f32 {
+        (label as usize)
+            .checked_sub(2)
+            .and_then(|n| self.porosity.get(n))
+            .copied()
+            .unwrap_or(0.0)
     }
 
     /// The parameters with `preset` applied, for parameters made in code: a key still at
