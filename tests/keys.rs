@@ -8,8 +8,9 @@
 //! with those of the unchanged scene: `snow.npy` for what accumulate reads,
 //! `snow_melted.npy` (and the time-lapse frames) for what melt reads, `image.png` (and whether `image.exr` exists) for
 //! what render reads, the snowfall's frames and preview for what the animation reads (its keys
-//! against the scene with a short animation added). A key reserved for a stage not built yet
-//! must change nothing.
+//! against the scene with a short animation added), and `snow.npy` for drifting's keys
+//! (`[snowfall.drift]`) against the scene in a wind strong enough to drift the snow. A key
+//! reserved for a stage not built yet must change nothing.
 
 use crate::util::{run, tempdir, text};
 use snowscape_core::Stage;
@@ -182,6 +183,13 @@ fn changed() -> BTreeMap<&'static str, &'static str> {
         ("snowfall.animation.camera.time", "0.1"),
         ("snowfall.animation.camera.position", "[0.8, 0.8, 1.2]"),
         ("snowfall.animation.camera.look_at", "[0.1, 0.3, 0.0]"),
+        // Drifting's keys, against the drifting base (`drifting`).
+        ("snowfall.drift.enabled", "false"),
+        ("snowfall.drift.during", "2.0"),
+        ("snowfall.drift.after", "1.0"),
+        ("snowfall.drift.threshold", "0.3"),
+        ("snowfall.drift.boundary", "\"tiled\""),
+        ("snowfall.drift.inflow", "0.2"),
     ])
 }
 
@@ -227,15 +235,58 @@ fn animated() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
     t
 }
 
-/// Whether `key` belongs to the snowfall animation (tested against the animated base).
-fn animates(key: &str) -> bool {
-    key.starts_with("snowfall.animation.")
+/// The base scene in a wind strong enough to drift the snow (8 m/s, friction velocity well
+/// above a threshold of 0.1 m/s), drifting for an hour, open along the wind so that `inflow`
+/// counts.
+fn drifting() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
+    let mut t = base();
+    let snowfall = t.iter_mut().find(|(n, _)| *n == "snowfall").unwrap();
+    snowfall.1.retain(|(k, _)| *k != "wind");
+    snowfall.1.push(("wind", "[8.0, 0.0, 0.0]"));
+    let at = t.iter().position(|(n, _)| *n == "melt").unwrap();
+    t.insert(
+        at,
+        (
+            "snowfall.drift",
+            vec![
+                ("during", "1.0"),
+                ("threshold", "0.1"),
+                ("boundary", "\"open\""),
+            ],
+        ),
+    );
+    t
 }
 
-/// The scene text (the animated one for the animation's keys) with `key` set to `value` (a
-/// key of the form `table.key`).
-fn scene_text(change: Option<(&str, &str)>, animate: bool) -> String {
-    let mut tables = if animate { animated() } else { base() };
+/// Which base scene a key is tested against.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Base {
+    Plain,
+    /// For the snowfall animation's keys.
+    Animated,
+    /// For drifting's keys.
+    Drifting,
+}
+
+/// The base that `key` is tested against.
+fn base_for(key: &str) -> Base {
+    if key.starts_with("snowfall.animation.") {
+        Base::Animated
+    } else if key.starts_with("snowfall.drift.") {
+        Base::Drifting
+    } else {
+        Base::Plain
+    }
+}
+
+/// The scene text (the animated one for the animation's keys, the drifting one for
+/// drifting's) with `key` set to `value` (a key of the form `table.key`).
+fn scene_text(change: Option<(&str, &str)>, base_scene: Base) -> String {
+    let mut tables = match base_scene {
+        Base::Plain => base(),
+        Base::Animated => animated(),
+        Base::Drifting => drifting(),
+    };
     if let Some((key, value)) = change {
         let (table, k) = key.rsplit_once('.').unwrap_or(("", key));
         let table = match table {
@@ -342,6 +393,7 @@ fn every_stage_key_changes_the_output() {
                 && k != "snowfall.vortex"
                 && k != "snowfall.animation"
                 && k != "snowfall.animation.camera"
+                && k != "snowfall.drift"
                 && k != "melt.heat"
         })
         .collect();
@@ -356,19 +408,24 @@ fn every_stage_key_changes_the_output() {
     );
 
     let dir = tempdir();
-    let plain = run_scene(dir.path(), "base", &scene_text(None, false));
-    let animated = run_scene(dir.path(), "animated", &scene_text(None, true));
+    let plain = run_scene(dir.path(), "base", &scene_text(None, Base::Plain));
+    let animated = run_scene(dir.path(), "animated", &scene_text(None, Base::Animated));
+    let drifting = run_scene(dir.path(), "drifting", &scene_text(None, Base::Drifting));
     assert!(animated.snowfall.len() == 4, "three frames and the preview");
     assert!(plain.snowfall.is_empty());
     let mut dead = Vec::new();
     for (n, key) in keys.iter().enumerate() {
         let value = changed[key.as_str()];
-        let anim = animates(key);
-        let base = if anim { &animated } else { &plain };
+        let which = base_for(key);
+        let base = match which {
+            Base::Plain => &plain,
+            Base::Animated => &animated,
+            Base::Drifting => &drifting,
+        };
         let got = run_scene(
             dir.path(),
             &format!("k{n}"),
-            &scene_text(Some((key, value)), anim),
+            &scene_text(Some((key, value)), which),
         );
         let reads = match schema::reader(key) {
             Some(Reader::Stages(s)) => s,

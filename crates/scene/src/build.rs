@@ -8,7 +8,9 @@
 //! most [`MAX_VOXELS`] voxels; temperatures −40..+5 °C, blur passes 1..3, threshold
 //! 0.3..0.7 (checked by the stages' own `check`); camera not degenerate, nor any key of the
 //! snowfall animation's camera path with the camera's up, fov and size; object names
-//! unique; mesh files readable; no NaN or infinity anywhere.
+//! unique; an object's `porosity` 0 ≤ φ < 0.95; mesh files readable; no NaN or infinity
+//! anywhere. An object's `porosity` goes to the snowfall table's per-object list
+//! ([`snowscape_params::SnowfallParams::porosity`], index n for object n).
 
 use crate::doc::{
     DomainDoc, GroundDoc, HeightFieldDoc, MaterialRef, MaterialTable, MeshRef, ObjectDoc,
@@ -203,6 +205,7 @@ pub(crate) fn build(doc: SceneDoc, ctx: Ctx) -> Result<Scene, SceneError> {
         // animation's default rate with it, while the preset is still known.
         snowfall: doc.snowfall.as_ref().map(|s| {
             let mut sf = s.with_preset(|key| ctx.spans.contains(&format!("snowfall.{key}")));
+            sf.porosity = porosity_of(&doc.object);
             if let Some(a) = &mut sf.animation
                 && a.rate.is_none()
                 && a.count.is_none()
@@ -395,6 +398,9 @@ fn build_objects(
         };
         let transform = transform_of(o.translate, o.rotate, o.scale);
         p.check(&base, |c| transform.check(c));
+        if let Some(phi) = o.porosity {
+            check_porosity(phi, &base, p);
+        }
         let (parts, paths) = object_parts(o, &base, ctx, p);
         objects.push(Object {
             name,
@@ -405,6 +411,29 @@ fn build_objects(
         part_paths.push(paths);
     }
     (objects, part_paths)
+}
+
+/// The most open a porous object may be: beyond it a screen hardly stops the wind.
+const MAX_POROSITY: f32 = 0.95;
+
+/// `object.N.porosity`: an open-area fraction, 0 ≤ porosity < [`MAX_POROSITY`].
+fn check_porosity(phi: f32, base: &str, p: &mut Problems) {
+    if !(0.0..MAX_POROSITY).contains(&phi) {
+        p.check(base, |c| {
+            c.fail(
+                "porosity",
+                format!(
+                    "an open-area fraction, 0 <= porosity < {MAX_POROSITY} (0 = solid, a slatted snow fence about 0.5), found {phi}"
+                ),
+            )
+        });
+    }
+}
+
+/// Each object's `porosity` in file order (index n for object n, `SolidGrid` label n + 2:
+/// one `[[object]]` is one object, whatever its parts or mesh file hold), 0 where not written.
+fn porosity_of(docs: &[ObjectDoc]) -> Vec<f32> {
+    docs.iter().map(|o| o.porosity.unwrap_or(0.0)).collect()
 }
 
 /// Object `n`'s name: as written (not blank, not a duplicate), else `object-N`.

@@ -175,6 +175,8 @@ with_shape_keys! {
         translate: Option<Vec3>,
         rotate: Option<Vec3>,
         scale: Option<Vec3>,
+        // Open-area fraction for the mean wind and drifting snow (0 = solid).
+        porosity: Option<f32>,
         part: Option<Vec<PartDoc>>,
     }
 }

@@ -64,7 +64,9 @@ pub struct Scene {
     /// accumulate or snowfall stage then). Its wind preset is applied (the result has
     /// `preset = none`), and its `animation` (`[snowfall.animation]`, the snowfall stage's
     /// table) has `rate` filled in with the preset's [`AnimationParams::default_rate`] when
-    /// the file writes neither `rate` nor `count`.
+    /// the file writes neither `rate` nor `count`. Its `porosity` holds every object's
+    /// `porosity` key in file order (index n for object n, `SolidGrid` label n + 2; 0 where
+    /// the object does not write it), and its `drift` the `[snowfall.drift]` table.
     ///
     /// [`AnimationParams::default_rate`]: snowscape_params::AnimationParams::default_rate
     pub snowfall: Option<SnowfallParams>,

@@ -52,6 +52,8 @@ pub fn reader(key: &str) -> Option<Reader> {
         },
         ("object", "name") => Reader::Run,
         ("object", "material") => Reader::Stages(RENDER),
+        // An object's open fraction: the mean wind and drifting snow pass partly through.
+        ("object", "porosity") => Reader::Stages(ACCUMULATE),
         ("object", k) => {
             let k = k.strip_prefix("part.").unwrap_or(k);
             if matches!(k, "translate" | "rotate" | "scale" | "part") || shape_key(k) {
@@ -66,6 +68,12 @@ pub fn reader(key: &str) -> Option<Reader> {
                 .is_some_and(|a| ANIMATION_KEYS.contains(&a)) =>
         {
             Reader::Stages(SNOWFALL)
+        }
+        ("snowfall", k)
+            if k.strip_prefix("drift.")
+                .is_some_and(|d| DRIFT_KEYS.contains(&d)) =>
+        {
+            Reader::Stages(ACCUMULATE)
         }
         ("sun", "irradiance") => Reader::Stages(MELT),
         ("sun", "azimuth" | "elevation" | "latitude" | "longitude" | "time") => {
@@ -100,6 +108,17 @@ const SNOWFALL_KEYS: &[&str] = &[
     "vortex.span",
     "flutter",
     "parcels_per_voxel",
+];
+
+/// Keys of `[snowfall.drift]` (all read by accumulate: drifting is part of the cover's
+/// making).
+const DRIFT_KEYS: &[&str] = &[
+    "enabled",
+    "during",
+    "after",
+    "threshold",
+    "boundary",
+    "inflow",
 ];
 
 /// Keys of `[snowfall.animation]` (all read by the snowfall animation).
@@ -509,9 +528,17 @@ mod tests {
             "melt.sky_samples",
             "snowfall.animation.preview_width",
             "snowfall.animation.camera.look_at",
+            "snowfall.drift.boundary",
+            "snowfall.drift.inflow",
+            "object.porosity",
         ] {
             assert!(k.iter().any(|x| x == key), "{key} not in {k:?}");
         }
+        assert!(!k.iter().any(|x| x == "object.part.porosity"));
+        assert!(
+            !k.iter().any(|x| x == "snowfall.porosity"),
+            "filled in by the scene"
+        );
         assert!(!k.iter().any(|x| x == "render.phong_n"));
     }
 
@@ -535,6 +562,7 @@ mod tests {
                     .iter()
                     .map(|s| format!("snowfall.animation.{s}")),
             )
+            .chain(DRIFT_KEYS.iter().map(|s| format!("snowfall.drift.{s}")))
             .chain(RENDER_KEYS.iter().map(|s| format!("render.{s}")))
             .chain(MELT_KEYS.iter().map(|s| format!("melt.{s}")))
         {
@@ -555,5 +583,12 @@ mod tests {
             Some(Reader::Stages(SNOWFALL))
         );
         assert_eq!(reader("snowfall.animation.wind"), None);
+        assert_eq!(
+            reader("snowfall.drift.threshold"),
+            Some(Reader::Stages(ACCUMULATE))
+        );
+        assert_eq!(reader("snowfall.drift.wind"), None);
+        assert_eq!(reader("object.porosity"), Some(Reader::Stages(ACCUMULATE)));
+        assert_eq!(reader("object.part.porosity"), None);
     }
 }

@@ -318,3 +318,55 @@ fn preview_quality_leaves_the_animation_as_written() {
         "preview_width is kept"
     );
 }
+
+/// The built-in scenes show `[snowfall.drift]` and each object's `porosity` commented out at
+/// their defaults: uncommented, they give the same scene (and drifting's defaults, solid
+/// objects).
+#[test]
+fn the_commented_drift_table_and_porosity_are_the_defaults() {
+    for name in builtin_names() {
+        let text = builtin(name).unwrap();
+        let mut out = String::new();
+        // Whether the last table header was written (not commented out), and whether the
+        // lines are inside the commented drift table.
+        let (mut real_table, mut in_drift) = (true, false);
+        for line in text.lines() {
+            let mut l = line;
+            if line == "# [snowfall.drift]" {
+                in_drift = true;
+                real_table = true;
+                l = &line[2..];
+            } else if in_drift && line.starts_with("# ") && line.contains(" = ") {
+                l = &line[2..];
+            } else {
+                in_drift = false;
+                if line.starts_with('[') {
+                    real_table = true;
+                } else if line.starts_with("# [") {
+                    real_table = false;
+                } else if real_table && line.starts_with("# porosity = ") {
+                    l = &line[2..];
+                }
+            }
+            out.push_str(l);
+            out.push('\n');
+        }
+        let plain = scene(name);
+        let shown = parse(&out, &format!("builtin:{name}"), Path::new("."))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            shown.source.spans.contains("snowfall.drift.inflow"),
+            "{name}: no drift table shown"
+        );
+        for n in 0..plain.objects.len() {
+            assert!(
+                shown.source.spans.contains(&format!("object.{n}.porosity")),
+                "{name}: object {n} shows no porosity"
+            );
+        }
+        assert_eq!(shown.snowfall, plain.snowfall, "{name}");
+        let sf = plain.snowfall.unwrap();
+        assert_eq!(sf.drift, snowscape_params::DriftParams::default(), "{name}");
+        assert_eq!(sf.porosity, vec![0.0; plain.objects.len()], "{name}");
+    }
+}

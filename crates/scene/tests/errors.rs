@@ -352,3 +352,143 @@ fn a_camera_path_key_must_form_an_image_with_the_scene_camera() {
     assert!(e.message().starts_with("camera.up:"), "{e}");
     assert!(e.related_errors().is_empty(), "{e}");
 }
+
+#[test]
+fn snowfall_drift_keys_are_located_and_default_when_left_out() {
+    use snowscape_params::{DriftBoundary, DriftParams};
+    let drift = |body: &str| format!("{HEAD}[snowfall]\n[snowfall.drift]\n{body}");
+    // Unknown keys list the accepted ones, at the key.
+    let e = err(&drift("during = 2.0\nafterwards = 1.0\n"));
+    assert_eq!((e.line(), e.column()), (7, 1));
+    assert!(
+        e.message()
+            .starts_with("snowfall.drift: unknown key `afterwards`"),
+        "{e}"
+    );
+    for k in [
+        "`enabled`",
+        "`after`",
+        "`threshold`",
+        "`boundary`",
+        "`inflow`",
+    ] {
+        assert!(e.message().contains(k), "{e}");
+    }
+    // Range errors point at the value, with the table's path.
+    let e = err(&drift("during =  0.0\n"));
+    assert_eq!((e.line(), e.column()), (6, 11));
+    assert_eq!(
+        e.message(),
+        "snowfall.drift.during: expected a number in 0.1..=240, found 0"
+    );
+    let e = err(&drift("enabled = true\ninflow = 2.5\n"));
+    assert_eq!((e.line(), e.column()), (7, 10));
+    assert!(e.message().starts_with("snowfall.drift.inflow:"), "{e}");
+    // 0 is "from the snow"; a written threshold is 0.05..2 m/s.
+    let e = err(&drift("threshold = 0.01\n"));
+    assert_eq!(e.line(), 6);
+    assert!(e.message().starts_with("snowfall.drift.threshold:"), "{e}");
+    ok(&drift("threshold = 0.0\n"));
+    // The sides: tiled or open, nothing else.
+    let e = err(&drift("boundary = \"closed\"\n"));
+    assert_eq!(e.line(), 6);
+    assert!(e.message().contains("unknown variant `closed`"), "{e}");
+    assert!(
+        e.message().contains("`tiled`") && e.message().contains("`open`"),
+        "{e}"
+    );
+    // As an inline table too.
+    let e = err(&format!("{HEAD}[snowfall]\ndrift = {{ after = -1.0 }}\n"));
+    assert_eq!(e.line(), 5);
+    assert!(e.message().starts_with("snowfall.drift.after:"), "{e}");
+    // Left out: the defaults; written: as written; a later stage can point at its keys.
+    let s = ok(&format!("{HEAD}[snowfall]\n"));
+    assert_eq!(s.snowfall.unwrap().drift, DriftParams::default());
+    let s = ok(&drift(
+        "enabled = false\nduring = 12\nafter = 24.0\nthreshold = 0.3\nboundary = \"open\"\ninflow = 0.5\n",
+    ));
+    assert_eq!(s.error_at("snowfall.drift.inflow", "x").line(), 11);
+    assert_eq!(
+        s.snowfall.unwrap().drift,
+        DriftParams {
+            enabled: false,
+            during: 12.0,
+            after: 24.0,
+            threshold: 0.3,
+            boundary: DriftBoundary::Open,
+            inflow: 0.5,
+        }
+    );
+}
+
+#[test]
+fn porosity_is_checked_at_its_key_and_indexed_like_the_object_labels() {
+    // Out of range, or not a number: at the value, saying what was expected.
+    for bad in ["0.95", "-0.1", "1.5"] {
+        let e = err(&format!(
+            "{HEAD}[[object]]\nname = \"fence\"\nbox = {{ center = [0, 0.3, 0], size = [0.8, 0.6, 0.05] }}\nporosity = {bad}\n"
+        ));
+        assert_eq!((e.line(), e.column()), (7, 12), "{e}");
+        assert_eq!(
+            e.message(),
+            format!(
+                "object.0.porosity: expected an open-area fraction, 0 <= porosity < 0.95 \
+                 (0 = solid, a slatted snow fence about 0.5), found {bad}"
+            )
+        );
+    }
+    let e = err(&format!(
+        "{HEAD}[[object]]\nbox = {{ center = [0, 0.3, 0], size = [0.8, 0.6, 0.05] }}\nporosity = \"half\"\n"
+    ));
+    assert_eq!(e.line(), 6, "{e}");
+    assert!(e.message().contains("expected a number"), "{e}");
+    // Not a key of a part.
+    let e = err(&format!(
+        "{HEAD}[[object]]\n[[object.part]]\nsphere = {{ center = [0, 0, 0], radius = 0.1 }}\nporosity = 0.5\n"
+    ));
+    assert_eq!(e.line(), 7, "{e}");
+    assert!(e.message().contains("unknown key `porosity`"), "{e}");
+
+    // One entry per [[object]] in file order (a union of parts or a mesh file is still one
+    // object, one label): index n is object n, label n + 2; 0 where not written.
+    let dir = scratch("porosity");
+    std::fs::write(
+        dir.join("tet.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
+    let objects = "[[object]]\nname = \"post\"\ncylinder = { base = [0, 0, 0], height = 0.3, radius = 0.05 }\n\
+                   [[object]]\nname = \"fence\"\nporosity = 0.5\n\
+                   [[object.part]]\nbox = { center = [0, 0.2, -0.3], size = [0.8, 0.4, 0.02] }\n\
+                   [[object.part]]\nbox = { center = [0, 0.2, 0.3], size = [0.8, 0.4, 0.02] }\n\
+                   [[object]]\nname = \"rock\"\nmesh = \"tet.obj\"\nscale = [0.1, 0.1, 0.1]\n\
+                   [[object]]\nname = \"hedge\"\nsphere = { center = [0.3, 0.1, 0.3], radius = 0.1 }\nporosity = 0\n\
+                   [[object]]\nname = \"screen\"\nmesh = { path = \"tet.obj\" }\nporosity = 0.25\n";
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, format!("{HEAD}{objects}[snowfall]\n")).unwrap();
+    let s = load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.objects.len(), 5);
+    let sf = s.snowfall.unwrap();
+    assert_eq!(sf.porosity, [0.0, 0.5, 0.0, 0.0, 0.25]);
+    assert_eq!(
+        sf.open_fraction(snowscape_core::SolidGrid::object_label(1)),
+        0.5
+    );
+    assert_eq!(
+        sf.open_fraction(snowscape_core::SolidGrid::object_label(4)),
+        0.25
+    );
+    assert_eq!(
+        sf.open_fraction(snowscape_core::SolidGrid::object_label(2)),
+        0.0
+    );
+    assert_eq!(sf.open_fraction(1), 0.0, "the ground is solid");
+    // No object writes it: all solid, one entry each.
+    let s = ok(&format!(
+        "{HEAD}[[object]]\nsphere = {{ center = [0, 0, 0], radius = 0.1 }}\n[snowfall]\n"
+    ));
+    assert_eq!(s.snowfall.unwrap().porosity, [0.0]);
+    // Without [snowfall] the key is still checked, and nothing carries it.
+    std::fs::write(&path, format!("{HEAD}{objects}")).unwrap();
+    assert!(load(&path).unwrap().snowfall.is_none());
+}

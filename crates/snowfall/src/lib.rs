@@ -6,6 +6,7 @@
 //! - [`density`]: ground temperature → fresh density, stickiness, repose, overhang;
 //! - [`wind`]: the vortex field (mean wind, boundary layer, Lamb–Oseen elements, shedding);
 //! - [`wind_grid`]: the field sampled on a coarse grid per frame, flowing around obstacles;
+//! - [`flow`]: the mean wind solved to a steady state (separation, screens, log profile);
 //! - [`flake`]: one flake's equation of motion with implicit drag and flutter;
 //! - [`accumulate`]: parcels released, flown and settled into the snow grid;
 //! - [`animation`]: the snowfall animation's flakes, born over the camera's [`region`] (a
@@ -32,6 +33,7 @@ pub mod cover_mask;
 pub mod density;
 pub mod error;
 pub mod flake;
+pub mod flow;
 pub mod habit;
 pub mod region;
 pub mod report;

@@ -1,0 +1,1063 @@
+//! The mean wind over the scene, solved: a coarse-grid incompressible flow run to a steady
+//! state, so the air slows in front of an obstacle, speeds up over it, separates at its lee
+//! edge into a bubble of reverse flow and reattaches downstream; a slatted fence or hedge
+//! lets part of it through; over open snow the profile is logarithmic.
+//!
+//! The thesis's field (`wind`) is kinematic: a mean wind plus vortex elements. Drifts depend
+//! on the mean flow's features (Tabler 1980), which a kinematic field cannot give, so the
+//! mean part is solved here and the vortex elements ride on it as its unsteady part.
+//!
+//! **Equations** (per unit density, on a staggered MAC grid, Bridson 2015 ch. 2–5):
+//!
+//! ```text
+//! ∂u/∂t + (u·∇)u = −∇p + ∇·(ν_t ∇u) − (K |u| / 2Δ) u [screens] − wall drag,   ∇·u = 0
+//! ```
+//!
+//! - **Advection** semi-Lagrangian (Stam 1999): each face value is fetched from where the flow
+//!   carried it from, a step `dt` back (unconditionally stable).
+//! - **Eddy viscosity** by Prandtl's mixing length, ν_t = l² |S| with |S| = √(2 S_ij S_ij),
+//!   l = κ d / (1 + κ d / λ) (Blackadar 1962; d the distance to the nearest solid or the
+//!   ground, λ a tenth of the air's depth, κ = 0.4).
+//! - **Walls** (ground, snow, obstacles) close their faces (u·n = 0) and take a log-law
+//!   stress on the velocity along them: τ/ρ = u*², u* = κ |u_p| / ln(z_p / z₀) at the first
+//!   cell's centre z_p = Δ/2 (the standard wall function; Launder & Spalding 1974), applied
+//!   implicitly. `z₀ = 0` means slip walls (no friction), the uniform wind of the thesis.
+//! - **Screens**: a cell crossed by a porous object of open fraction φ loses ½ K u² of
+//!   pressure over its length Δ, with Idelchik's thin perforated plate coefficient
+//!   K = (1 + 0.707 √(1 − φ) − φ)² / φ² (Idelchik 1986, diagram 8-1; K = 4 at φ = 0.5),
+//!   scaled by the share of the cell's cross-section it covers. A solid object thinner than
+//!   half a cell is a screen of φ = 0 (K capped at 10⁴): a thin wall still stops the air.
+//! - **Projection** (Chorin 1968): the pressure Poisson equation solved by conjugate
+//!   gradients with a Jacobi preconditioner, warm-started from the last step's pressure.
+//! - **Sides**: tiled (periodic, the domain repeats) or open along the wind (the log profile
+//!   comes in, the outflow side is free: p = 0, zero gradient). The top is a lid moving at
+//!   the scene's `wind` that air may leave or enter through (p = 0), the bottom closed.
+//!
+//! Pseudo-time steps of one cell's travel at the top wind run until the largest change per
+//! step falls below 10⁻³ of the wind speed times the step (a steady state), or a step limit.
+//!
+//! **Deterministic**: every sum runs in a fixed order (per chunk of fixed size, then in
+//! order), so the flow is the same on any number of threads.
+
+use glam::Vec3;
+use rayon::prelude::*;
+use snowscape_core::{Dims, GridSpec};
+
+/// von Kármán's constant.
+pub const KARMAN: f32 = 0.4;
+/// Largest screen loss coefficient (φ → 0: a thin solid wall).
+const K_MAX: f32 = 1.0e4;
+/// Pseudo-time step in cells of travel at the top wind (semi-Lagrangian: any is stable).
+const CFL: f32 = 1.0;
+/// Blackadar's asymptotic mixing length λ in depths of the air (large: l ≈ κ d, whose
+/// steady state over open ground with a lid is the log profile the flow starts from).
+const LAMBDA_DEPTHS: f32 = 10.0;
+/// Most explicit diffusion substeps per pseudo-time step.
+const MAX_SUBSTEPS: usize = 4;
+/// Cells per chunk of a parallel sum.
+const CHUNK: usize = 4096;
+
+/// What one fine voxel is to the air.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Voxel {
+    /// Free air.
+    Air,
+    /// Ground or snow: a wall.
+    Solid,
+    /// An obstacle voxel with the given open fraction (0 = solid object, up to 0.95 a screen).
+    Obstacle(f32),
+}
+
+/// The air's cells on the coarse grid: walls and the screens' loss coefficients.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlowCells {
+    /// The coarse cells.
+    pub spec: GridSpec,
+    /// Wall flag per cell (C order over `spec.dims`).
+    pub solid: Vec<bool>,
+    /// Screen loss coefficient K per cell (0 = free air).
+    pub loss: Vec<f32>,
+}
+
+/// The coarse grid covering `spec`'s domain with cells of edge `cell` (at least 2 per axis).
+pub fn coarse_spec(spec: &GridSpec, cell: f32) -> GridSpec {
+    let s = spec.size();
+    let n = |x: f32| ((x / cell).ceil() as usize).max(2);
+    GridSpec {
+        origin: spec.origin,
+        voxel: cell,
+        dims: Dims::new(n(s.x), n(s.y), n(s.z)),
+    }
+}
+
+/// Idelchik's loss coefficient of a thin perforated plate of open fraction `phi`.
+pub fn screen_loss(phi: f32) -> f32 {
+    if phi <= 1e-3 {
+        return K_MAX;
+    }
+    let phi = phi.min(1.0);
+    ((1.0 + 0.707 * (1.0 - phi).sqrt() - phi).powi(2) / (phi * phi)).min(K_MAX)
+}
+
+impl FlowCells {
+    /// The coarse cells of edge `cell` over the fine grid `fine`, from what each fine voxel
+    /// is (`kind(index)`, C order): a cell at least half walls (ground, snow, or an obstacle
+    /// of open fraction 0) is a wall; otherwise its obstacle voxels make a screen covering
+    /// n / a² of its cross-section (a voxels per cell edge), of their least open fraction.
+    pub fn from_voxels(fine: &GridSpec, cell: f32, kind: impl Fn(usize) -> Voxel + Sync) -> Self {
+        let spec = coarse_spec(fine, cell);
+        let d = spec.dims;
+        let fd = fine.dims;
+        let r = cell / fine.voxel;
+        let a2 = (r * r).max(1.0);
+        let (solid, loss): (Vec<bool>, Vec<f32>) = (0..d.len())
+            .into_par_iter()
+            .map(|c| {
+                let (i, j, k) = d.coords(c);
+                let lo = |a: usize, n: usize| ((a as f32 * r).floor() as usize).min(n);
+                let hi = |a: usize, n: usize| (((a + 1) as f32 * r).floor() as usize).min(n);
+                let (mut n, mut n_wall, mut n_obst) = (0usize, 0usize, 0usize);
+                let mut phi_min = 1.0f32;
+                for fi in lo(i, fd.nx)..hi(i, fd.nx) {
+                    for fj in lo(j, fd.ny)..hi(j, fd.ny) {
+                        for fk in lo(k, fd.nz)..hi(k, fd.nz) {
+                            n += 1;
+                            match kind(fd.index(fi, fj, fk)) {
+                                Voxel::Air => {}
+                                Voxel::Solid => n_wall += 1,
+                                Voxel::Obstacle(phi) => {
+                                    if phi <= 0.0 {
+                                        n_wall += 1;
+                                    }
+                                    n_obst += 1;
+                                    phi_min = phi_min.min(phi);
+                                }
+                            }
+                        }
+                    }
+                }
+                if n == 0 || 2 * n_wall >= n {
+                    return (n > 0, 0.0);
+                }
+                if n_obst == 0 {
+                    return (false, 0.0);
+                }
+                let cover = (n_obst as f32 / a2).min(1.0);
+                let phi = 1.0 - cover * (1.0 - phi_min);
+                (false, screen_loss(phi))
+            })
+            .unzip();
+        FlowCells { spec, solid, loss }
+    }
+}
+
+/// How the sides behave and what drives the flow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowBoundary {
+    /// The wind at the top of the domain (horizontal), m/s.
+    pub wind: Vec3,
+    /// Roughness length of the walls, metres (0 = slip walls).
+    pub z0: f32,
+    /// Height of the ground under the inflow profile, metres (open sides only).
+    pub ground_y: f32,
+    /// Open along the wind (true) or tiled (false).
+    pub open: bool,
+}
+
+impl FlowBoundary {
+    /// Which axes are open: x and z open where the wind crosses them by at least a tenth of
+    /// its speed, when `open`.
+    fn open_axes(&self) -> (bool, bool) {
+        let s = self.wind.length();
+        if !self.open || s <= 0.0 {
+            return (false, false);
+        }
+        (
+            self.wind.x.abs() >= 0.1 * s,
+            self.wind.z.abs() >= 0.1 * s,
+        )
+    }
+
+    /// The inflow profile's factor at height `y` (log law from the ground to the top at `top`).
+    fn profile(&self, y: f32, top: f32) -> f32 {
+        if self.z0 <= 0.0 {
+            return 1.0;
+        }
+        let h = (y - self.ground_y).max(0.0);
+        let h_top = (top - self.ground_y).max(1e-3);
+        (1.0 + h / self.z0).ln() / (1.0 + h_top / self.z0).ln()
+    }
+}
+
+/// The solved mean wind.
+#[derive(Clone, Debug)]
+pub struct MeanFlow {
+    /// The coarse cells.
+    pub spec: GridSpec,
+    /// Velocity per cell centre (C order, zero in walls), m/s.
+    pub velocity: Vec<Vec3>,
+    /// Face velocities normal to x, y and z (for a warm start).
+    faces: [Vec<f32>; 3],
+    /// Pressure per cell (for a warm start).
+    pressure: Vec<f32>,
+    /// Pseudo-time steps run.
+    pub steps: u32,
+    /// Largest change of the last step relative to the wind speed per step (the steady
+    /// state's residual).
+    pub change: f32,
+    /// Largest |∇·u| per cell relative to the largest face speed.
+    pub divergence: f32,
+}
+
+/// Steps of a solve from rest.
+pub const MAX_STEPS: u32 = 1500;
+
+/// The flow's grid: dims, cell edge, sides, walls.
+struct Mac<'a> {
+    d: Dims,
+    h: f32,
+    /// Periodic in x and z.
+    px: bool,
+    pz: bool,
+    solid: &'a [bool],
+}
+
+impl Mac<'_> {
+    #[inline]
+    fn fluid(&self, i: i64, j: i64, k: i64) -> Option<usize> {
+        let d = self.d;
+        if j < 0 || j >= d.ny as i64 {
+            return None;
+        }
+        let i = self.wrap_x(i)?;
+        let k = self.wrap_z(k)?;
+        let c = d.index(i, j as usize, k);
+        (!self.solid[c]).then_some(c)
+    }
+    #[inline]
+    fn wrap_x(&self, i: i64) -> Option<usize> {
+        wrap(i, self.d.nx, self.px)
+    }
+    #[inline]
+    fn wrap_z(&self, k: i64) -> Option<usize> {
+        wrap(k, self.d.nz, self.pz)
+    }
+    /// Number of faces along `axis` (one more than cells).
+    fn face_dims(&self, axis: usize) -> Dims {
+        let d = self.d;
+        match axis {
+            0 => Dims::new(d.nx + 1, d.ny, d.nz),
+            1 => Dims::new(d.nx, d.ny + 1, d.nz),
+            _ => Dims::new(d.nx, d.ny, d.nz + 1),
+        }
+    }
+    /// The two cells a face of `axis` at (i, j, k) lies between (the lower first), `None`
+    /// where there is no cell (outside a non-periodic side).
+    fn face_cells(&self, axis: usize, i: usize, j: usize, k: usize) -> [Option<usize>; 2] {
+        let (i, j, k) = (i as i64, j as i64, k as i64);
+        match axis {
+            0 => [self.fluid_or_wall(i - 1, j, k), self.fluid_or_wall(i, j, k)],
+            1 => [self.fluid_or_wall(i, j - 1, k), self.fluid_or_wall(i, j, k)],
+            _ => [self.fluid_or_wall(i, j, k - 1), self.fluid_or_wall(i, j, k)],
+        }
+    }
+    fn fluid_or_wall(&self, i: i64, j: i64, k: i64) -> Option<usize> {
+        let d = self.d;
+        if j < 0 || j >= d.ny as i64 {
+            return None;
+        }
+        Some(d.index(self.wrap_x(i)?, j as usize, self.wrap_z(k)?))
+    }
+}
+
+#[inline]
+fn wrap(i: i64, n: usize, periodic: bool) -> Option<usize> {
+    if i >= 0 && (i as usize) < n {
+        Some(i as usize)
+    } else if periodic {
+        Some(i.rem_euclid(n as i64) as usize)
+    } else {
+        None
+    }
+}
+
+/// What a face is.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Face {
+    /// Between two fluid cells: solved.
+    Open,
+    /// Touching a wall, or the bottom: u·n = 0.
+    Closed,
+    /// The inflow side: the profile, fixed.
+    Inflow,
+    /// An outflow side or the top: free (zero gradient), p = 0 beyond.
+    Free,
+}
+
+/// Solves the steady mean flow over `cells` with `bc`, from `warm` (an earlier solution on
+/// the same cells' grid, e.g. before the snow surface changed) or from the inflow profile,
+/// for at most `max_steps` pseudo-time steps.
+pub fn solve_mean_flow(
+    cells: &FlowCells,
+    bc: &FlowBoundary,
+    warm: Option<&MeanFlow>,
+    max_steps: u32,
+) -> MeanFlow {
+    let spec = cells.spec;
+    let d = spec.dims;
+    let (ox, oz) = bc.open_axes();
+    let mac = Mac {
+        d,
+        h: spec.voxel,
+        px: !ox,
+        pz: !oz,
+        solid: &cells.solid,
+    };
+    let h = spec.voxel;
+    let top = spec.origin.y + spec.size().y;
+    let wind = Vec3::new(bc.wind.x, 0.0, bc.wind.z);
+    let speed = wind.length();
+    let kinds: [Vec<Face>; 3] = std::array::from_fn(|a| face_kinds(&mac, a, wind));
+    // The inflow profile, also the start from rest.
+    let profile = |a: usize, i: usize, j: usize, k: usize| -> f32 {
+        let y = spec.origin.y + h * (j as f32 + if a == 1 { 0.0 } else { 0.5 });
+        let _ = (i, k);
+        let f = bc.profile(y, top);
+        match a {
+            0 => wind.x * f,
+            2 => wind.z * f,
+            _ => 0.0,
+        }
+    };
+    let mut faces: [Vec<f32>; 3] = match warm {
+        Some(w) if w.spec.dims == d => w.faces.clone(),
+        _ => std::array::from_fn(|a| {
+            let fd = mac.face_dims(a);
+            (0..fd.len())
+                .map(|f| {
+                    let (i, j, k) = fd.coords(f);
+                    if kinds[a][f] == Face::Closed {
+                        0.0
+                    } else {
+                        profile(a, i, j, k)
+                    }
+                })
+                .collect()
+        }),
+    };
+    // Inflow faces hold the profile whatever the start.
+    for (a, fa) in faces.iter_mut().enumerate() {
+        let fd = mac.face_dims(a);
+        for (f, u) in fa.iter_mut().enumerate() {
+            match kinds[a][f] {
+                Face::Inflow => {
+                    let (i, j, k) = fd.coords(f);
+                    *u = profile(a, i, j, k);
+                }
+                Face::Closed => *u = 0.0,
+                _ => {}
+            }
+        }
+    }
+    let mut pressure = match warm {
+        Some(w) if w.spec.dims == d => w.pressure.clone(),
+        _ => vec![0.0f32; d.len()],
+    };
+    let empty = MeanFlow {
+        spec,
+        velocity: vec![Vec3::ZERO; d.len()],
+        faces: faces.clone(),
+        pressure: pressure.clone(),
+        steps: 0,
+        change: 0.0,
+        divergence: 0.0,
+    };
+    if speed <= 0.0 {
+        return empty;
+    }
+    let dt = CFL * h / speed;
+    let wall_dist = wall_distance(&mac);
+    let air_depth = (top - bc.ground_y).max(h);
+    let lambda = LAMBDA_DEPTHS * air_depth;
+    let mixing: Vec<f32> = wall_dist
+        .iter()
+        .map(|&dw| {
+            let l = KARMAN * dw;
+            l / (1.0 + l / lambda)
+        })
+        .collect();
+    // Wall-function coefficient (κ / ln(z_p / z₀))² at the first cell's centre.
+    let c_wall = if bc.z0 > 0.0 {
+        let z_p = 0.5 * h;
+        (KARMAN / (z_p / bc.z0).max(1.0001).ln()).powi(2)
+    } else {
+        0.0
+    };
+    let lid = [wind.x, 0.0, wind.z];
+    let mut steps = 0;
+    let mut change = f32::INFINITY;
+    let tol = 1e-3 * speed;
+    while steps < max_steps {
+        steps += 1;
+        let centre = cell_velocities(&mac, &faces);
+        // Eddy viscosity per cell: l² |S|.
+        let nu: Vec<f32> = (0..d.len())
+            .into_par_iter()
+            .map(|c| {
+                if cells.solid[c] {
+                    0.0
+                } else {
+                    mixing[c] * mixing[c] * strain_rate(&mac, &centre, c)
+                }
+            })
+            .collect();
+        let nu_max = nu.iter().fold(0.0f32, |m, &v| m.max(v));
+        // Advection (semi-Lagrangian), then diffusion in as many explicit substeps as keep
+        // it stable (dt ν / Δ² ≤ 1/6).
+        let mut next: [Vec<f32>; 3] = std::array::from_fn(|a| {
+            advect(&mac, &faces, &kinds[a], a, dt, spec.origin)
+        });
+        let n_sub = ((6.0 * dt * nu_max / (h * h)).ceil() as usize).clamp(1, MAX_SUBSTEPS);
+        // Above what those substeps keep stable, ν is capped (high in the air, where the
+        // mixing length is long and the shear weak: it only slows the approach there).
+        let nu_cap = n_sub as f32 * h * h / (6.0 * dt);
+        let nu: Vec<f32> = nu.into_iter().map(|v| v.min(nu_cap)).collect();
+        if std::env::var_os("FLOW_DEBUG").is_some() { eprintln!("n_sub {n_sub}"); }
+        for _ in 0..n_sub {
+            next = std::array::from_fn(|a| {
+                diffuse(&mac, &next[a], &kinds[a], a, &nu, dt / n_sub as f32, lid[a])
+            });
+        }
+        // Walls' stress and the screens' loss, implicit.
+        let centre = cell_velocities(&mac, &next);
+        for (a, fa) in next.iter_mut().enumerate() {
+            let fd = mac.face_dims(a);
+            fa.par_iter_mut().enumerate().for_each(|(f, u)| {
+                if kinds[a][f] != Face::Open && kinds[a][f] != Face::Free {
+                    return;
+                }
+                let (i, j, k) = fd.coords(f);
+                let cs = mac.face_cells(a, i, j, k);
+                let mut drag = 0.0f32;
+                for c in cs.into_iter().flatten() {
+                    if cells.solid[c] {
+                        continue;
+                    }
+                    let speed_c = centre[c].length();
+                    drag += 0.5 * cells.loss[c] * speed_c / (2.0 * h);
+                    if c_wall > 0.0 {
+                        drag += 0.5 * c_wall * speed_c * walls_along(&mac, c, a) / h;
+                    }
+                }
+                *u /= 1.0 + dt * drag;
+            });
+        }
+        // Projection.
+        // Each step's projection to a residual of 10⁻⁴ of the wind per cell (the steps
+        // converge together); the last one, below, to 10⁻⁶ relative.
+        project(&mac, &kinds, &mut next, &mut pressure, 1e-6, 1e-4 * speed as f64);
+        sync_periodic(&mac, &mut next);
+        // Steady yet?
+        let mut dmax = 0.0f32;
+        for a in 0..3 {
+            let m = next[a]
+                .par_chunks(CHUNK)
+                .zip(faces[a].par_chunks(CHUNK))
+                .map(|(x, y)| {
+                    x.iter()
+                        .zip(y)
+                        .fold(0.0f32, |m, (&p, &q)| m.max((p - q).abs()))
+                })
+                .collect::<Vec<f32>>();
+            dmax = m.into_iter().fold(dmax, f32::max);
+        }
+        faces = next;
+        change = dmax / speed;
+        if dmax < tol {
+            break;
+        }
+    }
+    project(&mac, &kinds, &mut faces, &mut pressure, 1e-6, 0.0);
+    sync_periodic(&mac, &mut faces);
+    let divergence = relative_divergence(&mac, &kinds, &faces);
+    MeanFlow {
+        spec,
+        velocity: cell_velocities(&mac, &faces),
+        faces,
+        pressure,
+        steps,
+        change,
+        divergence,
+    }
+}
+
+/// A periodic side's last faces are its first: copy them over (they evolve alike; this
+/// keeps them bit-equal).
+fn sync_periodic(mac: &Mac, faces: &mut [Vec<f32>; 3]) {
+    let d = mac.d;
+    if mac.px {
+        let fd = mac.face_dims(0);
+        for j in 0..d.ny {
+            for k in 0..d.nz {
+                faces[0][fd.index(d.nx, j, k)] = faces[0][fd.index(0, j, k)];
+            }
+        }
+    }
+    if mac.pz {
+        let fd = mac.face_dims(2);
+        for i in 0..d.nx {
+            for j in 0..d.ny {
+                faces[2][fd.index(i, j, d.nz)] = faces[2][fd.index(i, j, 0)];
+            }
+        }
+    }
+}
+
+/// Every face's kind for `axis`.
+fn face_kinds(mac: &Mac, axis: usize, wind: Vec3) -> Vec<Face> {
+    let fd = mac.face_dims(axis);
+    let d = mac.d;
+    (0..fd.len())
+        .map(|f| {
+            let (i, j, k) = fd.coords(f);
+            let [a, b] = mac.face_cells(axis, i, j, k);
+            let is_fluid = |c: Option<usize>| c.is_some_and(|c| !mac.solid[c]);
+            match (a, b) {
+                (Some(_), Some(_)) => {
+                    if is_fluid(a) && is_fluid(b) {
+                        Face::Open
+                    } else {
+                        Face::Closed
+                    }
+                }
+                (None, Some(_)) | (Some(_), None) => {
+                    let inner = a.or(b);
+                    if !is_fluid(inner) {
+                        return Face::Closed;
+                    }
+                    match axis {
+                        // The bottom is closed, the top free.
+                        1 => {
+                            if j == 0 {
+                                Face::Closed
+                            } else {
+                                Face::Free
+                            }
+                        }
+                        // An open side: inflow where the wind comes in.
+                        0 => {
+                            let low_side = i == 0;
+                            if (low_side && wind.x > 0.0) || (!low_side && wind.x < 0.0) {
+                                Face::Inflow
+                            } else {
+                                Face::Free
+                            }
+                        }
+                        _ => {
+                            let low_side = k == 0;
+                            if (low_side && wind.z > 0.0) || (!low_side && wind.z < 0.0) {
+                                Face::Inflow
+                            } else {
+                                Face::Free
+                            }
+                        }
+                    }
+                }
+                (None, None) => Face::Closed,
+            }
+        })
+        .map(|f| {
+            let _ = d;
+            f
+        })
+        .collect()
+}
+
+/// Distance from each fluid cell's centre to the nearest wall (or the bottom), metres: a
+/// chamfer distance transform (weights 1, √2, √3 over the 26 neighbours, two passes).
+fn wall_distance(mac: &Mac) -> Vec<f32> {
+    let d = mac.d;
+    let h = mac.h;
+    let mut dist: Vec<f32> = (0..d.len())
+        .map(|c| {
+            let (_, j, _) = d.coords(c);
+            if mac.solid[c] {
+                0.0
+            } else {
+                // The bottom is a wall half a cell below the lowest centres.
+                (j as f32 + 0.5) * h
+            }
+        })
+        .collect();
+    // Fluid cells next to a wall are half a cell from it.
+    let mut order: Vec<(i64, i64, i64, f32)> = Vec::new();
+    for di in -1..=1i64 {
+        for dj in -1..=1i64 {
+            for dk in -1..=1i64 {
+                if (di, dj, dk) != (0, 0, 0) {
+                    let w = ((di * di + dj * dj + dk * dk) as f32).sqrt();
+                    order.push((di, dj, dk, w));
+                }
+            }
+        }
+    }
+    for c in 0..d.len() {
+        if mac.solid[c] {
+            continue;
+        }
+        let (i, j, k) = d.coords(c);
+        for &(di, dj, dk, w) in &order {
+            if let Some(n) = mac.fluid_or_wall(i as i64 + di, j as i64 + dj, k as i64 + dk)
+                && mac.solid[n]
+            {
+                dist[c] = dist[c].min((w - 0.5) * h);
+            }
+        }
+    }
+    for pass in 0..2 {
+        let cells: Box<dyn Iterator<Item = usize>> = if pass == 0 {
+            Box::new(0..d.len())
+        } else {
+            Box::new((0..d.len()).rev())
+        };
+        for c in cells {
+            if mac.solid[c] {
+                continue;
+            }
+            let (i, j, k) = d.coords(c);
+            let mut best = dist[c];
+            for &(di, dj, dk, w) in &order {
+                if let Some(n) = mac.fluid_or_wall(i as i64 + di, j as i64 + dj, k as i64 + dk)
+                    && !mac.solid[n]
+                {
+                    best = best.min(dist[n] + w * h);
+                }
+            }
+            dist[c] = best;
+        }
+    }
+    dist
+}
+
+/// How many walls a fluid cell `c` has beside it across `axis`' tangential directions:
+/// the wall function acts on the velocity along a wall (for axis x: walls below/above and
+/// at the z sides).
+fn walls_along(mac: &Mac, c: usize, axis: usize) -> f32 {
+    let (i, j, k) = mac.d.coords(c);
+    let (i, j, k) = (i as i64, j as i64, k as i64);
+    let wall = |a: i64, b: i64, e: i64| -> f32 {
+        if b < 0 {
+            return 1.0;
+        }
+        match mac.fluid_or_wall(a, b, e) {
+            Some(n) if mac.solid[n] => 1.0,
+            _ => 0.0,
+        }
+    };
+    match axis {
+        0 => wall(i, j - 1, k) + wall(i, j + 1, k) + wall(i, j, k - 1) + wall(i, j, k + 1),
+        1 => wall(i - 1, j, k) + wall(i + 1, j, k) + wall(i, j, k - 1) + wall(i, j, k + 1),
+        _ => wall(i, j - 1, k) + wall(i, j + 1, k) + wall(i - 1, j, k) + wall(i + 1, j, k),
+    }
+}
+
+/// Cell-centre velocities: the mean of each cell's two faces per axis (zero in walls).
+fn cell_velocities(mac: &Mac, faces: &[Vec<f32>; 3]) -> Vec<Vec3> {
+    let d = mac.d;
+    let fx = mac.face_dims(0);
+    let fy = mac.face_dims(1);
+    let fz = mac.face_dims(2);
+    (0..d.len())
+        .into_par_iter()
+        .map(|c| {
+            if mac.solid[c] {
+                return Vec3::ZERO;
+            }
+            let (i, j, k) = d.coords(c);
+            Vec3::new(
+                0.5 * (faces[0][fx.index(i, j, k)] + faces[0][fx.index(i + 1, j, k)]),
+                0.5 * (faces[1][fy.index(i, j, k)] + faces[1][fy.index(i, j + 1, k)]),
+                0.5 * (faces[2][fz.index(i, j, k)] + faces[2][fz.index(i, j, k + 1)]),
+            )
+        })
+        .collect()
+}
+
+/// |S| = √(2 S_ij S_ij) at cell `c` from central differences of the cell-centre velocities
+/// (one-sided next to walls and sides).
+fn strain_rate(mac: &Mac, u: &[Vec3], c: usize) -> f32 {
+    let d = mac.d;
+    let (i, j, k) = d.coords(c);
+    let (i, j, k) = (i as i64, j as i64, k as i64);
+    let grad = |di: i64, dj: i64, dk: i64| -> Vec3 {
+        let at = |s: i64| mac.fluid(i + s * di, j + s * dj, k + s * dk).map(|n| u[n]);
+        match (at(1), at(-1)) {
+            (Some(a), Some(b)) => (a - b) / (2.0 * mac.h),
+            (Some(a), None) => (a - u[c]) / mac.h,
+            (None, Some(b)) => (u[c] - b) / mac.h,
+            (None, None) => {
+                // Between two walls or a wall and the bottom: the shear to the walls.
+                -u[c] / mac.h
+            }
+        }
+    };
+    let gx = grad(1, 0, 0);
+    let gy = grad(0, 1, 0);
+    let gz = grad(0, 0, 1);
+    // S_ij = ½ (∂u_i/∂x_j + ∂u_j/∂x_i); 2 S_ij S_ij.
+    let s2 = 2.0 * (gx.x * gx.x + gy.y * gy.y + gz.z * gz.z)
+        + (gy.x + gx.y).powi(2)
+        + (gz.x + gx.z).powi(2)
+        + (gz.y + gy.z).powi(2);
+    s2.sqrt()
+}
+
+/// Trilinear sample of the face component `axis` at world point `p` (periodic axes wrap,
+/// others clamp to the faces that exist).
+fn sample_component(mac: &Mac, faces: &[f32], axis: usize, p: Vec3, origin: Vec3) -> f32 {
+    let fd = mac.face_dims(axis);
+    let mut q = (p - origin) / mac.h;
+    // Face positions: the axis' own coordinate on integers, the others at half cells.
+    for a in 0..3 {
+        if a != axis {
+            q[a] -= 0.5;
+        }
+    }
+    let dims = [fd.nx, fd.ny, fd.nz];
+    let periodic = [mac.px, false, mac.pz];
+    let mut idx = [[0usize; 2]; 3];
+    let mut w = [0.0f32; 3];
+    for a in 0..3 {
+        let n = dims[a];
+        // A periodic axis repeats every cell count (its last face is its first).
+        let period = if a == axis { n - 1 } else { n };
+        if periodic[a] {
+            let f = q[a].floor();
+            w[a] = q[a] - f;
+            let i0 = (f as i64).rem_euclid(period as i64) as usize;
+            idx[a] = [i0, (i0 + 1) % period];
+        } else {
+            let x = q[a].clamp(0.0, (n - 1) as f32);
+            let i0 = (x.floor() as usize).min(n.saturating_sub(2));
+            w[a] = x - i0 as f32;
+            idx[a] = [i0, (i0 + 1).min(n - 1)];
+        }
+    }
+    let at = |a: usize, b: usize, c: usize| faces[fd.index(idx[0][a], idx[1][b], idx[2][c])];
+    let lx = |b: usize, c: usize| at(0, b, c) + (at(1, b, c) - at(0, b, c)) * w[0];
+    let lz = |b: usize| lx(b, 0) + (lx(b, 1) - lx(b, 0)) * w[2];
+    lz(0) + (lz(1) - lz(0)) * w[1]
+}
+
+/// Semi-Lagrangian advection of the faces of `axis`: each open or free face takes the value
+/// found a step `dt` back along the flow.
+fn advect(
+    mac: &Mac,
+    faces: &[Vec<f32>; 3],
+    kinds: &[Face],
+    axis: usize,
+    dt: f32,
+    origin: Vec3,
+) -> Vec<f32> {
+    let fd = mac.face_dims(axis);
+    (0..fd.len())
+        .into_par_iter()
+        .map(|f| {
+            let u_f = faces[axis][f];
+            if !matches!(kinds[f], Face::Open | Face::Free) {
+                return u_f;
+            }
+            let (i, j, k) = fd.coords(f);
+            let mut p = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5);
+            p[axis] -= 0.5;
+            let p = origin + mac.h * p;
+            let v = Vec3::new(
+                sample_component(mac, &faces[0], 0, p, origin),
+                sample_component(mac, &faces[1], 1, p, origin),
+                sample_component(mac, &faces[2], 2, p, origin),
+            );
+            sample_component(mac, &faces[axis], axis, p - dt * v, origin)
+        })
+        .collect()
+}
+
+/// One explicit step of ν_t ∇²u for the faces of `axis`: neighbours of the same component;
+/// walls and non-periodic sides are zero-gradient (their stress is the wall function's),
+/// the top's ghost is the lid's `lid` value.
+fn diffuse(
+    mac: &Mac,
+    u: &[f32],
+    kinds: &[Face],
+    axis: usize,
+    nu: &[f32],
+    dt: f32,
+    lid: f32,
+) -> Vec<f32> {
+    let fd = mac.face_dims(axis);
+    let h2 = mac.h * mac.h;
+    let periodic = [mac.px, false, mac.pz];
+    let dims = [fd.nx, fd.ny, fd.nz];
+    (0..fd.len())
+        .into_par_iter()
+        .map(|f| {
+            let u_f = u[f];
+            if !matches!(kinds[f], Face::Open | Face::Free) {
+                return u_f;
+            }
+            let (i, j, k) = fd.coords(f);
+            let cs = mac.face_cells(axis, i, j, k);
+            let (mut nu_f, mut n) = (0.0f32, 0.0f32);
+            for c in cs.into_iter().flatten() {
+                nu_f += nu[c];
+                n += 1.0;
+            }
+            let nu_f = nu_f / n.max(1.0);
+            if nu_f <= 0.0 {
+                return u_f;
+            }
+            let pos = [i as i64, j as i64, k as i64];
+            let mut lap = 0.0f32;
+            for a in 0..3 {
+                for s in [-1i64, 1] {
+                    let mut q = pos;
+                    q[a] += s;
+                    let n_a = dims[a] as i64;
+                    let period = if a == axis { n_a - 1 } else { n_a };
+                    let inside = q[a] >= 0 && q[a] < n_a;
+                    let v = if a == 1 && q[1] >= n_a && axis != 1 {
+                        // Above the top: the lid.
+                        lid
+                    } else if inside || periodic[a] {
+                        if !inside {
+                            q[a] = q[a].rem_euclid(period);
+                        }
+                        let g = fd.index(q[0] as usize, q[1] as usize, q[2] as usize);
+                        match kinds[g] {
+                            Face::Closed => u_f,
+                            _ => u[g],
+                        }
+                    } else {
+                        u_f
+                    };
+                    lap += v - u_f;
+                }
+            }
+            u_f + dt * nu_f * lap / h2
+        })
+        .collect()
+}
+
+/// Makes the faces divergence-free: solves Σ_open faces (p_n − p_c) = ∇·u* for p (p = 0 beyond
+/// free faces, none across inflow and closed ones) and subtracts its gradient.
+fn project(
+    mac: &Mac,
+    kinds: &[Vec<Face>; 3],
+    faces: &mut [Vec<f32>; 3],
+    p: &mut [f32],
+    rel: f64,
+    abs: f64,
+) {
+    let d = mac.d;
+    let n = d.len();
+    // Per cell: its six faces (axis, face index, sign of outflow).
+    let div: Vec<f32> = (0..n)
+        .into_par_iter()
+        .map(|c| {
+            if mac.solid[c] {
+                return 0.0;
+            }
+            cell_faces(mac, c)
+                .iter()
+                .map(|&(a, f, s)| s * faces[a][f])
+                .sum()
+        })
+        .collect();
+    // The operator's diagonal: the faces that let pressure act (open and free).
+    let diag: Vec<f32> = (0..n)
+        .map(|c| {
+            if mac.solid[c] {
+                return 0.0;
+            }
+            cell_faces(mac, c)
+                .iter()
+                .filter(|&&(a, f, _)| matches!(kinds[a][f], Face::Open | Face::Free))
+                .count() as f32
+        })
+        .collect();
+    // Neighbour across an open face (None across a free face: p = 0 there).
+    let neighbours: Vec<[Option<usize>; 6]> = (0..n)
+        .map(|c| {
+            let mut out = [None; 6];
+            if mac.solid[c] {
+                return out;
+            }
+            let (i, j, k) = d.coords(c);
+            let (i, j, k) = (i as i64, j as i64, k as i64);
+            let around = [
+                (i - 1, j, k),
+                (i + 1, j, k),
+                (i, j - 1, k),
+                (i, j + 1, k),
+                (i, j, k - 1),
+                (i, j, k + 1),
+            ];
+            for (s, (&(a, f, _), &(x, y, z))) in cell_faces(mac, c).iter().zip(&around).enumerate()
+            {
+                if kinds[a][f] == Face::Open {
+                    out[s] = mac.fluid(x, y, z);
+                }
+            }
+            out
+        })
+        .collect();
+    // M p = −div with M = −A, A p = Σ_open (p_n − p_c) − (free faces) p_c.
+    let apply = |x: &[f32], out: &mut [f32]| {
+        out.par_iter_mut().enumerate().for_each(|(c, o)| {
+            if diag[c] == 0.0 {
+                *o = 0.0;
+                return;
+            }
+            let mut s = diag[c] * x[c];
+            for nb in neighbours[c].iter().flatten() {
+                s -= x[*nb];
+            }
+            *o = s;
+        });
+    };
+    let b: Vec<f32> = div
+        .iter()
+        .zip(&diag)
+        .map(|(&v, &m)| if m > 0.0 { -v } else { 0.0 })
+        .collect();
+    // Residual of the warm start.
+    let mut ap = vec![0.0f32; n];
+    apply(p, &mut ap);
+    let mut r: Vec<f32> = b.iter().zip(&ap).map(|(&b, &a)| b - a).collect();
+    let precond = |r: &[f32], z: &mut [f32]| {
+        z.par_iter_mut().enumerate().for_each(|(c, z)| {
+            *z = if diag[c] > 0.0 { r[c] / diag[c] } else { 0.0 };
+        });
+    };
+    let b_norm = dot(&b, &b).sqrt();
+    if b_norm > 0.0 {
+        let mut z = vec![0.0f32; n];
+        precond(&r, &mut z);
+        let mut s = z.clone();
+        let mut rz = dot(&r, &z);
+        let mut a_s = vec![0.0f32; n];
+        let goal = (rel * b_norm).max(abs * (n as f64).sqrt());
+        for _it in 0..1000 {
+            if dot(&r, &r).sqrt() <= goal {
+                if std::env::var_os("FLOW_DEBUG").is_some() { eprintln!("cg {_it}"); }
+                break;
+            }
+            apply(&s, &mut a_s);
+            let s_as = dot(&s, &a_s);
+            if s_as <= 0.0 {
+                break;
+            }
+            let alpha = rz / s_as;
+            p.par_iter_mut()
+                .zip(r.par_iter_mut())
+                .zip(s.par_iter().zip(a_s.par_iter()))
+                .for_each(|((p, r), (&s, &a))| {
+                    *p += (alpha * s as f64) as f32;
+                    *r -= (alpha * a as f64) as f32;
+                });
+            precond(&r, &mut z);
+            let rz_new = dot(&r, &z);
+            let beta = (rz_new / rz) as f32;
+            rz = rz_new;
+            s.par_iter_mut()
+                .zip(z.par_iter())
+                .for_each(|(s, &z)| *s = z + beta * *s);
+        }
+    }
+    // u = u* − ∇p on open and free faces.
+    for a in 0..3 {
+        let fd = mac.face_dims(a);
+        let kinds = &kinds[a];
+        faces[a].par_iter_mut().enumerate().for_each(|(f, u)| {
+            if !matches!(kinds[f], Face::Open | Face::Free) {
+                return;
+            }
+            let (i, j, k) = fd.coords(f);
+            let [lo, hi] = mac.face_cells(a, i, j, k);
+            let pl = lo.map_or(0.0, |c| p[c]);
+            let ph = hi.map_or(0.0, |c| p[c]);
+            *u -= ph - pl;
+        });
+    }
+}
+
+/// The six faces of cell `c`: (axis, face index, +1 for outflow through it, −1 inflow).
+fn cell_faces(mac: &Mac, c: usize) -> [(usize, usize, f32); 6] {
+    let (i, j, k) = mac.d.coords(c);
+    let fx = mac.face_dims(0);
+    let fy = mac.face_dims(1);
+    let fz = mac.face_dims(2);
+    // A periodic side's last face is its first: index the wrapped one.
+    let xi = |i: usize| if mac.px && i == mac.d.nx { 0 } else { i };
+    let zk = |k: usize| if mac.pz && k == mac.d.nz { 0 } else { k };
+    [
+        (0, fx.index(xi(i), j, k), -1.0),
+        (0, fx.index(xi(i + 1), j, k), 1.0),
+        (1, fy.index(i, j, k), -1.0),
+        (1, fy.index(i, j + 1, k), 1.0),
+        (2, fz.index(i, j, zk(k)), -1.0),
+        (2, fz.index(i, j, zk(k + 1)), 1.0),
+    ]
+}
+
+/// Largest |∇·u| per fluid cell relative to the largest face speed.
+fn relative_divergence(mac: &Mac, _kinds: &[Vec<Face>; 3], faces: &[Vec<f32>; 3]) -> f32 {
+    let mut u_max = 0.0f32;
+    for fa in faces {
+        u_max = fa.iter().fold(u_max, |m, &v| m.max(v.abs()));
+    }
+    if u_max == 0.0 {
+        return 0.0;
+    }
+    let d = mac.d;
+    let m = (0..d.len())
+        .filter(|&c| !mac.solid[c])
+        .map(|c| {
+            cell_faces(mac, c)
+                .iter()
+                .map(|&(a, f, s)| s * faces[a][f])
+                .sum::<f32>()
+                .abs()
+        })
+        .fold(0.0f32, f32::max);
+    m / u_max
+}
+
+/// Σ x·y in f64, in fixed chunks summed in order (the same on any number of threads).
+fn dot(x: &[f32], y: &[f32]) -> f64 {
+    x.par_chunks(CHUNK)
+        .zip(y.par_chunks(CHUNK))
+        .map(|(a, b)| a.iter().zip(b).map(|(&p, &q)| p as f64 * q as f64).sum::<f64>())
+        .collect::<Vec<f64>>()
+        .into_iter()
+        .sum()
+}
+
+impl MeanFlow {
+    /// Trilinear velocity at `p` from the cell centres (outside, the edge cells).
+    pub fn at(&self, p: Vec3) -> Vec3 {
+        let d = self.spec.dims;
+        let q = (p - self.spec.origin) / self.spec.voxel - Vec3::splat(0.5);
+        let clamp = |x: f32, n: usize| x.clamp(0.0, (n - 1) as f32);
+        let q = Vec3::new(clamp(q.x, d.nx), clamp(q.y, d.ny), clamp(q.z, d.nz));
+        let i0 = (q.x as usize).min(d.nx - 2);
+        let j0 = (q.y as usize).min(d.ny - 2);
+        let k0 = (q.z as usize).min(d.nz - 2);
+        let t = q - Vec3::new(i0 as f32, j0 as f32, k0 as f32);
+        let at = |i: usize, j: usize, k: usize| self.velocity[d.index(i, j, k)];
+        let x00 = at(i0, j0, k0).lerp(at(i0 + 1, j0, k0), t.x);
+        let x01 = at(i0, j0, k0 + 1).lerp(at(i0 + 1, j0, k0 + 1), t.x);
+        let x10 = at(i0, j0 + 1, k0).lerp(at(i0 + 1, j0 + 1, k0), t.x);
+        let x11 = at(i0, j0 + 1, k0 + 1).lerp(at(i0 + 1, j0 + 1, k0 + 1), t.x);
+        x00.lerp(x01, t.z).lerp(x10.lerp(x11, t.z), t.y)
+    }
+}
