@@ -33,6 +33,7 @@
 
 use crate::checkpoint::{AccumulateCheckpoint, RESUMABLE_EVERY};
 use crate::density::SnowRules;
+use crate::drift::{DriftReport, Drifter, Moved};
 use crate::error::SnowfallError;
 use crate::habit::FlakeType;
 use crate::report::AccumulateReport;
@@ -263,6 +264,11 @@ fn accumulate_inner(
         tiling: &tiling,
     };
     let mut settler = Settler::new(solid, state);
+    // Drifting, interleaved with the snowfall at its drained points, then after it.
+    let mut drifter = match source {
+        Source::Sky => Drifter::new(solid, &p, &rules, m, n_parcels, seed),
+        Source::Point { .. } => None,
+    };
     let start = match &resume.from {
         Some(cp) => {
             settler.restore(cp, solid, n_parcels, m, fractions.len())?;
@@ -275,8 +281,25 @@ fn accumulate_inner(
         start,
         fractions,
     };
-    fly_and_settle(&ctx, &mut settler, &run, progress, snapshot, resume.hook)?;
-    Ok(settler.finish(&ctx, solid, &p, &rules, n_parcels))
+    fly_and_settle(
+        &ctx,
+        &mut settler,
+        &run,
+        progress,
+        snapshot,
+        resume.hook,
+        drifter.as_mut(),
+    )?;
+    let drift = drifter.map(|mut dr| {
+        let mut mv = settler.moved();
+        dr.advance(&mut mv, p.drift.hours() as f64);
+        dr.finish(&mut mv);
+        settler.account_drift(&dr.report);
+        dr.report
+    });
+    let mut acc = settler.finish(&ctx, solid, &p, &rules, n_parcels);
+    acc.report.drift = drift;
+    Ok(acc)
 }
 
 /// Refuses parameters out of range and a grid that does not match its labels or is too
@@ -428,6 +451,7 @@ fn fly_and_settle<'s>(
     progress: &dyn Progress,
     snapshot: &mut (dyn FnMut(usize, Grid3<f32>) + Send),
     hook: &mut dyn FnMut(&ResumePoint<'_>) -> ControlFlow<()>,
+    mut drifter: Option<&mut Drifter>,
 ) -> Result<(), SnowfallError> {
     let (n_parcels, fractions) = (run.n_parcels, run.fractions);
     let (first, mut next_snapshot) = run.start;
@@ -458,18 +482,26 @@ fn fly_and_settle<'s>(
                 settle(settler, p, &mut next_snapshot);
             }
             view.catch_up(settler, d);
-            let point = ResumePoint {
-                settler,
-                batch,
-                n_parcels,
-                m: ctx.m,
-                next_snapshot,
-            };
-            if hook(&point).is_break() {
-                return Err(SnowfallError::Stopped {
-                    done: point.parcels_done(),
-                    total: n_parcels,
-                });
+            if let Some(dr) = drifter.as_deref_mut() {
+                // Drifting while it snows, up to the share of the snowfall settled; the
+                // drifting state is not in a checkpoint, so no resumable point is offered.
+                let done = range(batch - 1).1 as f64 / n_parcels.max(1) as f64;
+                dr.advance(&mut settler.moved(), dr.during_hours() * done);
+                view.catch_up(settler, d);
+            } else {
+                let point = ResumePoint {
+                    settler,
+                    batch,
+                    n_parcels,
+                    m: ctx.m,
+                    next_snapshot,
+                };
+                if hook(&point).is_break() {
+                    return Err(SnowfallError::Stopped {
+                        done: point.parcels_done(),
+                        total: n_parcels,
+                    });
+                }
             }
         }
         let clear = ClearMap::build(d, &view.top);
@@ -616,6 +648,24 @@ struct Settler<'a> {
     retraced: u64,
     /// Voxels that received snow since the view was last brought up to date.
     changed: Vec<u32>,
+}
+
+impl<'a> Settler<'a> {
+    /// The live grid as drifting moves it.
+    fn moved(&mut self) -> Moved<'_, 'a> {
+        Moved {
+            state: &mut self.state,
+            occ: &mut self.occ,
+            changed: &mut self.changed,
+        }
+    }
+
+    /// Takes drifting's moves into the accounts: launched + blown in = settled + escaped +
+    /// blown out.
+    fn account_drift(&mut self, r: &DriftReport) {
+        self.settled = self.settled + r.parcels_deposited - r.parcels_eroded;
+        self.escaped += r.parcels_lost;
+    }
 }
 
 impl Settler<'_> {

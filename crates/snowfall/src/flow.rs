@@ -31,7 +31,10 @@
 //!   gradients with a Jacobi preconditioner, warm-started from the last step's pressure.
 //! - **Sides**: tiled (periodic, the domain repeats) or open along the wind (the log profile
 //!   comes in, the outflow side is free: p = 0, zero gradient). The top is a lid moving at
-//!   the scene's `wind` that air may leave or enter through (p = 0), the bottom closed.
+//!   the scene's `wind`: closed when the sides are open (the air deflected over an obstacle
+//!   goes on downwind instead of leaking out of the top, which spread the slowing in front
+//!   of a fence over the whole fetch), open to air (p = 0) when they tile. The bottom is
+//!   closed.
 //!
 //! Pseudo-time steps of one cell's travel at the top wind run until the largest change per
 //! step falls below 10⁻³ of the wind speed times the step (a steady state), or a step limit.
@@ -103,13 +106,13 @@ impl FlowCells {
     /// The coarse cells of edge `cell` over the fine grid `fine`, from what each fine voxel
     /// is (`kind(index)`, C order): a cell at least half walls (ground, snow, or an obstacle
     /// of open fraction 0) is a wall; otherwise its obstacle voxels make a screen covering
-    /// n / a² of its cross-section (a voxels per cell edge), of their least open fraction.
+    /// n_o a / n of its cross-section (n_o of its n voxels, a voxels per cell edge: one
+    /// layer of voxels across a full cell covers it), of their least open fraction.
     pub fn from_voxels(fine: &GridSpec, cell: f32, kind: impl Fn(usize) -> Voxel + Sync) -> Self {
         let spec = coarse_spec(fine, cell);
         let d = spec.dims;
         let fd = fine.dims;
         let r = cell / fine.voxel;
-        let a2 = (r * r).max(1.0);
         let (solid, loss): (Vec<bool>, Vec<f32>) = (0..d.len())
             .into_par_iter()
             .map(|c| {
@@ -142,7 +145,8 @@ impl FlowCells {
                 if n_obst == 0 {
                     return (false, 0.0);
                 }
-                let cover = (n_obst as f32 / a2).min(1.0);
+                // Share of the cross-section: the obstacle voxels over one layer of the cell.
+                let cover = (n_obst as f32 * r / n as f32).min(1.0);
                 let phi = 1.0 - cover * (1.0 - phi_min);
                 (false, screen_loss(phi))
             })
@@ -172,10 +176,7 @@ impl FlowBoundary {
         if !self.open || s <= 0.0 {
             return (false, false);
         }
-        (
-            self.wind.x.abs() >= 0.1 * s,
-            self.wind.z.abs() >= 0.1 * s,
-        )
+        (self.wind.x.abs() >= 0.1 * s, self.wind.z.abs() >= 0.1 * s)
     }
 
     /// The inflow profile's factor at height `y` (log law from the ground to the top at `top`).
@@ -317,12 +318,18 @@ pub fn solve_mean_flow(
     let top = spec.origin.y + spec.size().y;
     let wind = Vec3::new(bc.wind.x, 0.0, bc.wind.z);
     let speed = wind.length();
-    let kinds: [Vec<Face>; 3] = std::array::from_fn(|a| face_kinds(&mac, a, wind));
-    // The inflow profile, also the start from rest.
+    let kinds: [Vec<Face>; 3] = std::array::from_fn(|a| face_kinds(&mac, a, wind, ox || oz));
+    // The inflow profile: the model's own boundary layer over the inflow side's ground
+    // (a precursor run, tiled, on a column of cells), so the wind does not adjust from a
+    // profile the model would not keep; also the start from rest.
+    let precursor = (ox || oz).then(|| inflow_profile(cells, bc));
     let profile = |a: usize, i: usize, j: usize, k: usize| -> f32 {
         let y = spec.origin.y + h * (j as f32 + if a == 1 { 0.0 } else { 0.5 });
         let _ = (i, k);
-        let f = bc.profile(y, top);
+        let f = match &precursor {
+            Some(p) => p[j.min(p.len() - 1)],
+            None => bc.profile(y, top),
+        };
         match a {
             0 => wind.x * f,
             2 => wind.z * f,
@@ -414,15 +421,13 @@ pub fn solve_mean_flow(
         let nu_max = nu.iter().fold(0.0f32, |m, &v| m.max(v));
         // Advection (semi-Lagrangian), then diffusion in as many explicit substeps as keep
         // it stable (dt ν / Δ² ≤ 1/6).
-        let mut next: [Vec<f32>; 3] = std::array::from_fn(|a| {
-            advect(&mac, &faces, &kinds[a], a, dt, spec.origin)
-        });
+        let mut next: [Vec<f32>; 3] =
+            std::array::from_fn(|a| advect(&mac, &faces, &kinds[a], a, dt, spec.origin));
         let n_sub = ((6.0 * dt * nu_max / (h * h)).ceil() as usize).clamp(1, MAX_SUBSTEPS);
         // Above what those substeps keep stable, ν is capped (high in the air, where the
         // mixing length is long and the shear weak: it only slows the approach there).
         let nu_cap = n_sub as f32 * h * h / (6.0 * dt);
         let nu: Vec<f32> = nu.into_iter().map(|v| v.min(nu_cap)).collect();
-        if std::env::var_os("FLOW_DEBUG").is_some() { eprintln!("n_sub {n_sub}"); }
         for _ in 0..n_sub {
             next = std::array::from_fn(|a| {
                 diffuse(&mac, &next[a], &kinds[a], a, &nu, dt / n_sub as f32, lid[a])
@@ -455,7 +460,14 @@ pub fn solve_mean_flow(
         // Projection.
         // Each step's projection to a residual of 10⁻⁴ of the wind per cell (the steps
         // converge together); the last one, below, to 10⁻⁶ relative.
-        project(&mac, &kinds, &mut next, &mut pressure, 1e-6, 1e-4 * speed as f64);
+        project(
+            &mac,
+            &kinds,
+            &mut next,
+            &mut pressure,
+            1e-6,
+            1e-4 * speed as f64,
+        );
         sync_periodic(&mac, &mut next);
         // Steady yet?
         let mut dmax = 0.0f32;
@@ -491,6 +503,31 @@ pub fn solve_mean_flow(
     }
 }
 
+/// The factor on the top wind per level of the tiled flow over the ground of the domain's
+/// first column (walls from the bottom up to the first air cell there), run to its steady
+/// state on a column of 2 × 2 cells.
+fn inflow_profile(cells: &FlowCells, bc: &FlowBoundary) -> Vec<f32> {
+    let d = cells.spec.dims;
+    let ground = (0..d.ny)
+        .take_while(|&j| cells.solid[d.index(0, j, 0)])
+        .count();
+    let dims = Dims::new(2, d.ny, 2);
+    let column = FlowCells {
+        spec: GridSpec { dims, ..cells.spec },
+        solid: (0..dims.len()).map(|c| dims.coords(c).1 < ground).collect(),
+        loss: vec![0.0; dims.len()],
+    };
+    let tiled = FlowBoundary { open: false, ..*bc };
+    let flow = solve_mean_flow(&column, &tiled, None, 20 * MAX_STEPS);
+    let speed = Vec3::new(bc.wind.x, 0.0, bc.wind.z).length().max(1e-6);
+    (0..d.ny)
+        .map(|j| {
+            let u = flow.velocity[dims.index(0, j, 0)];
+            Vec3::new(u.x, 0.0, u.z).length() / speed
+        })
+        .collect()
+}
+
 /// A periodic side's last faces are its first: copy them over (they evolve alike; this
 /// keeps them bit-equal).
 fn sync_periodic(mac: &Mac, faces: &mut [Vec<f32>; 3]) {
@@ -514,7 +551,7 @@ fn sync_periodic(mac: &Mac, faces: &mut [Vec<f32>; 3]) {
 }
 
 /// Every face's kind for `axis`.
-fn face_kinds(mac: &Mac, axis: usize, wind: Vec3) -> Vec<Face> {
+fn face_kinds(mac: &Mac, axis: usize, wind: Vec3, closed_top: bool) -> Vec<Face> {
     let fd = mac.face_dims(axis);
     let d = mac.d;
     (0..fd.len())
@@ -538,7 +575,7 @@ fn face_kinds(mac: &Mac, axis: usize, wind: Vec3) -> Vec<Face> {
                     match axis {
                         // The bottom is closed, the top free.
                         1 => {
-                            if j == 0 {
+                            if j == 0 || closed_top {
                                 Face::Closed
                             } else {
                                 Face::Free
@@ -946,9 +983,8 @@ fn project(
         let mut rz = dot(&r, &z);
         let mut a_s = vec![0.0f32; n];
         let goal = (rel * b_norm).max(abs * (n as f64).sqrt());
-        for _it in 0..1000 {
+        for _ in 0..1000 {
             if dot(&r, &r).sqrt() <= goal {
-                if std::env::var_os("FLOW_DEBUG").is_some() { eprintln!("cg {_it}"); }
                 break;
             }
             apply(&s, &mut a_s);
@@ -1036,7 +1072,12 @@ fn relative_divergence(mac: &Mac, _kinds: &[Vec<Face>; 3], faces: &[Vec<f32>; 3]
 fn dot(x: &[f32], y: &[f32]) -> f64 {
     x.par_chunks(CHUNK)
         .zip(y.par_chunks(CHUNK))
-        .map(|(a, b)| a.iter().zip(b).map(|(&p, &q)| p as f64 * q as f64).sum::<f64>())
+        .map(|(a, b)| {
+            a.iter()
+                .zip(b)
+                .map(|(&p, &q)| p as f64 * q as f64)
+                .sum::<f64>()
+        })
         .collect::<Vec<f64>>()
         .into_iter()
         .sum()

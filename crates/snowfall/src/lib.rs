@@ -6,6 +6,7 @@
 //! - [`density`]: ground temperature → fresh density, stickiness, repose, overhang;
 //! - [`wind`]: the vortex field (mean wind, boundary layer, Lamb–Oseen elements, shedding);
 //! - [`wind_grid`]: the field sampled on a coarse grid per frame, flowing around obstacles;
+//! - [`drift`]: drifting snow, saltation under the solved wind, drifts and cornices;
 //! - [`flow`]: the mean wind solved to a steady state (separation, screens, log profile);
 //! - [`flake`]: one flake's equation of motion with implicit drag and flutter;
 //! - [`accumulate`]: parcels released, flown and settled into the snow grid;
@@ -31,6 +32,7 @@ pub mod animation_wind;
 pub mod checkpoint;
 pub mod cover_mask;
 pub mod density;
+pub mod drift;
 pub mod error;
 pub mod flake;
 pub mod flow;

@@ -73,6 +73,9 @@ pub struct AccumulateReport {
     pub wind_cells: u64,
     /// Frames of the wind.
     pub wind_frames: u32,
+    /// Drifting snow, when it ran (`[snowfall.drift]`, wind above nothing: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drift: Option<crate::drift::DriftReport>,
 }
 
 impl AccumulateReport {
@@ -118,6 +121,7 @@ impl AccumulateReport {
             standing_height_m: rules.standing_height_m,
             wind_cells: wind.map(|w| w.spec.dims.len() as u64).unwrap_or(0),
             wind_frames: wind.map(|w| w.frames.len() as u32).unwrap_or(0),
+            drift: None,
         }
     }
 }

@@ -366,6 +366,75 @@ impl<'a> SnowState<'a> {
         }
     }
 
+    /// The floor of column (i, k) for drifting: the first level j from the bottom that is
+    /// neither solid (other than a screen, `screen(label)`) nor full snow; its parcels are
+    /// the bed's partial top. Snow resting on a screen or hanging beside an edge is above
+    /// the floor (the saltating snow passes under a fence's bottom gap and through it).
+    pub fn floor(&self, i: usize, k: usize, screen: &dyn Fn(u16) -> bool) -> usize {
+        let mut j = 0;
+        while j < self.dims.ny {
+            let q = self.idx(i, j, k);
+            let l = *self.solid.labels.get(i, j, k);
+            let wall = l != SolidGrid::AIR && !screen(l);
+            if !(wall || (l == SolidGrid::AIR && self.count[q] >= self.rules.m)) {
+                break;
+            }
+            j += 1;
+        }
+        j
+    }
+
+    /// Takes one parcel off the top of column (i, k)'s floor (the partial voxel at `floor`,
+    /// else the full snow voxel under it) for the wind, when that keeps every rule: the
+    /// voxel is snow, and no hanging snow beside it holds onto it. Returns the voxel.
+    pub fn erode(&mut self, i: usize, k: usize, floor: usize) -> Option<usize> {
+        let j = if floor < self.dims.ny && self.count[self.idx(i, floor, k)] > 0 {
+            floor
+        } else if floor > 0 {
+            floor - 1
+        } else {
+            return None;
+        };
+        let c = self.idx(i, j, k);
+        if self.is_solid_idx(c) || self.count[c] == 0 {
+            return None;
+        }
+        // Above it only air (or nothing) within the column, so nothing rests on it.
+        if j + 1 < self.dims.ny && self.count[self.idx(i, j + 1, k)] > 0 {
+            return None;
+        }
+        // A full voxel holds hanging snow beside it: keep it while any hangs there.
+        if self.count[c] >= self.rules.m {
+            for (dx, dz) in SIDES {
+                if let Some((a, b)) = self.side(i, k, dx, dz) {
+                    let q = self.idx(a, j, b);
+                    let below_occupied = j > 0 && self.occupied(self.idx(a, j - 1, b));
+                    if !self.is_solid_idx(q) && self.count[q] > 0 && !below_occupied {
+                        return None;
+                    }
+                }
+            }
+        }
+        self.count[c] -= 1;
+        if self.count[c] == 0 {
+            self.over[c] = 0;
+            let col = i * self.dims.nz + k;
+            if self.col_top[col] as usize == j + 1 {
+                let mut t = j;
+                while t > 0 && !self.nonempty(self.idx(i, t - 1, k)) {
+                    t -= 1;
+                }
+                self.col_top[col] = t as u16;
+            }
+        }
+        Some(c)
+    }
+
+    /// Parcels in voxel (i, j, k) (0 for solid).
+    pub fn parcels(&self, i: usize, j: usize, k: usize) -> u8 {
+        self.count[self.idx(i, j, k)]
+    }
+
     /// Puts one parcel into (i, j, k); `hang` is its overhang when held sideways.
     fn deposit(&mut self, i: usize, j: usize, k: usize, hang: Option<u32>) -> Settled {
         let c = self.idx(i, j, k);

@@ -166,12 +166,14 @@ impl Occupancy {
         }
     }
 
-    /// Voxel `idx` (air) now holds `count` parcels.
+    /// Voxel `idx` (air) now holds `count` parcels (0 after drifting took its last).
     #[inline]
     pub fn set(&mut self, idx: usize, count: u8) {
         self.occ[idx] = count;
         if count > 0 {
             self.any[idx >> 6] |= 1 << (idx & 63);
+        } else {
+            self.any[idx >> 6] &= !(1 << (idx & 63));
         }
     }
 
