@@ -16,7 +16,8 @@
 //!    at least k = 3 − round(2 s) of its 4 side neighbours are solid or full snow
 //!    (literature.md §1.3: k = 3 dry … 1 wet).
 //! 5. **Standing height** H_s = 0.04 m + 0.26 m · s²: cohesive snow stands in a vertical
-//!    wall at an edge up to the critical height of a vertical cut, H = 4c / (ρ g) (soil
+//!    wall at an edge, or in the face of a fresh deposit beside bare ground (a cut: `snow`
+//!    rule 3), up to the critical height of a vertical cut, H = 4c / (ρ g) (soil
 //!    mechanics, Terzaghi); with a cohesion c of order 100 Pa for new wet snow and
 //!    ρ ≈ 150 kg/m³ that is about 0.3 m [R: order of magnitude]. Even dry new snow is not
 //!    cohesionless (its branched crystals interlock: powder stacks up on a fence rail or a
@@ -56,7 +57,7 @@ pub struct SnowRules {
     pub lateral_support: u32,
     /// How far hanging snow may reach past its support, metres.
     pub max_overhang_m: f32,
-    /// Height cohesive snow may stand in a vertical wall at an edge, metres.
+    /// Height cohesive snow may stand in a vertical wall at an edge or in a cut face, metres.
     pub standing_height_m: f32,
 }
 

@@ -18,7 +18,15 @@
 //!    the base of its own snow stack; a neighbour with nothing that high is an *edge*, and
 //!    the drop there is measured to the base, and the stack may stand max(tan θ · d, H_s)
 //!    high (H_s the standing height of cohesive snow: a wet cushion ends in a wall at a
-//!    plate's edge, dry snow in a bevel at the angle of repose). Otherwise the parcel moves to one of the too-low neighbours (chosen at
+//!    plate's edge, dry snow in a bevel at the angle of repose). The same height bounds a
+//!    **cut**: a neighbour whose surface is bare solid (ground or an object, no snow on it)
+//!    beside a parcel still where it landed (no repose move yet), when the stack is backed
+//!    (the column opposite that neighbour is within tan θ · d of the parcel's surface): the
+//!    face of a deposit beside a bare patch, such as a roof's shadow in calm air, stands
+//!    vertical up to H_s, the critical height of a vertical cut H = 4c/(ρg) (Terzaghi) that
+//!    H_s stands for (`density` rule 5). Snow that slides (has moved) and a peak (nothing
+//!    behind it) still rest at the angle of repose, so a poured cone keeps its flanks.
+//!    Otherwise the parcel moves to one of the too-low neighbours (chosen at
 //!    random weighted by the excess drop, from the parcel's seeded hash): onto its surface,
 //!    or over an edge, where it may be held sideways (wet snow grows a cap, 冠雪) or falls.
 //!
@@ -56,7 +64,7 @@ pub(crate) struct VoxelRules {
     pub tan_theta: f32,
     pub k_lateral: u32,
     pub o_max: u32,
-    /// Height (voxels) a stack may stand over an edge.
+    /// Height (voxels) a stack may stand over an edge or in a cut face.
     pub stand: f32,
     pub m: u8,
 }
@@ -203,6 +211,35 @@ impl<'a> SnowState<'a> {
         base
     }
 
+    /// Is the stack at (i, j, k) backed on the side away from neighbour `(dx, dz)`: does
+    /// the opposite column have a surface (snow or solid, searched down from level j to
+    /// `base` − 1) at least `min_h` high? A face with snow behind it, not a peak.
+    fn backed(
+        &self,
+        i: usize,
+        j: usize,
+        k: usize,
+        (dx, dz): (i64, i64),
+        min_h: f32,
+        base: usize,
+    ) -> bool {
+        let Some((a, b)) = self.side(i, k, -dx, -dz) else {
+            return false;
+        };
+        let m = self.rules.m as f32;
+        for y in (base.saturating_sub(1)..=j).rev() {
+            let q = self.idx(a, y, b);
+            if self.is_solid_idx(q) {
+                return y as f32 + 1.0 >= min_h;
+            }
+            let cnt = self.count[q];
+            if cnt > 0 {
+                return y as f32 + cnt as f32 / m >= min_h;
+            }
+        }
+        false
+    }
+
     /// Drops from (i, j, k) to the first voxel that holds snow or is supported below;
     /// `None` when it falls out of the bottom.
     fn drop_down(&self, i: usize, mut j: usize, k: usize) -> Option<usize> {
@@ -233,6 +270,8 @@ impl<'a> SnowState<'a> {
         }
         // May the parcel be held sideways where it is now (first touch, or over an edge)?
         let mut may_hang = true;
+        // Still where it landed (no repose move yet): it may stand in a cut face.
+        let mut fresh = true;
         let mut moves = 0u32;
         loop {
             let c = self.idx(i, j, k);
@@ -281,12 +320,14 @@ impl<'a> SnowState<'a> {
                 // Surface of the neighbour column, searched down from level j to the level
                 // of what supports this stack (base − 1); nothing there makes it an edge.
                 let mut h_n = None;
+                let mut bare = false;
                 let mut y = j as i64;
                 // Levels j and j − 1 are never below base − 1.
                 while y >= 0 && (y + 1 >= j as i64 || y >= base_of(self) as i64 - 1) {
                     let q = self.idx(a, y as usize, b);
                     if self.is_solid_idx(q) {
                         h_n = Some(y as f32 + 1.0);
+                        bare = true;
                         break;
                     }
                     let cnt = self.count[q];
@@ -300,12 +341,21 @@ impl<'a> SnowState<'a> {
                     Some(h) => (h, false),
                     None => (base_of(self) as f32, true),
                 };
-                // At an edge cohesive snow may stand in a vertical wall up to `stand`.
-                let limit = if edge {
-                    (self.rules.tan_theta * d).max(self.rules.stand)
+                // At an edge cohesive snow may stand in a vertical wall up to `stand`; so
+                // may the face of a fresh deposit beside bare ground (a cut: module notes, rule 3).
+                let repose = self.rules.tan_theta * d;
+                let mut limit = if edge {
+                    repose.max(self.rules.stand)
                 } else {
-                    self.rules.tan_theta * d
+                    repose
                 };
+                if bare
+                    && fresh
+                    && h_c - h > limit
+                    && self.backed(i, j, k, (dx, dz), h_c - repose, base_of(self))
+                {
+                    limit = repose.max(self.rules.stand);
+                }
                 let excess = h_c - h - limit;
                 if excess > 1e-6 {
                     cand[n_cand] = (a, b, h, edge, excess);
@@ -333,6 +383,7 @@ impl<'a> SnowState<'a> {
                 }
             }
             let (a, b, h, edge, _) = cand[pick];
+            fresh = false;
             if !edge {
                 // Onto the neighbour's surface (into its partial voxel, or onto its top).
                 let y = h.floor();
