@@ -325,6 +325,16 @@ fn sample_wind(p: &SnowfallParams, solid: &SolidGrid, seed: u64) -> (Option<Wind
     (wind, period)
 }
 
+/// The wind an accumulation of `params` with `seed` over `solid` flies its parcels through
+/// (`None` in still air): for measuring what the flakes meet (tests, diagnostics).
+pub fn accumulation_wind(
+    solid: &SolidGrid,
+    params: &SnowfallParams,
+    seed: u64,
+) -> Option<WindGrid> {
+    sample_wind(&params.effective(), solid, seed).0
+}
+
 /// How many parcels fall: from the sky, enough for `depth` on open level ground,
 /// N = round(depth / h · m · nx · nz) (see the module documentation); from a point, as
 /// many as it pours. At most 4 × 10⁹.
