@@ -5,6 +5,7 @@ mod accumulation;
 mod animation;
 mod caps;
 mod determinism;
+mod drip_line;
 mod repose;
 mod resume;
 mod scenes;
