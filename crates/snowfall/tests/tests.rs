@@ -6,6 +6,7 @@ mod animation;
 mod caps;
 mod determinism;
 mod drifting;
+mod drip_line;
 mod repose;
 mod resume;
 mod scenes;
