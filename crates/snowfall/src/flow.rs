@@ -44,7 +44,7 @@
 
 use glam::Vec3;
 use rayon::prelude::*;
-use snowscape_core::{Dims, GridSpec};
+use snowscape_core::{Dims, GridSpec, SolidGrid};
 
 /// von Kármán's constant.
 pub const KARMAN: f32 = 0.4;
@@ -55,6 +55,8 @@ const CFL: f32 = 1.0;
 /// Blackadar's asymptotic mixing length λ in depths of the air (large: l ≈ κ d, whose
 /// steady state over open ground with a lid is the log profile the flow starts from).
 const LAMBDA_DEPTHS: f32 = 10.0;
+/// Do screens bound the mixing length?
+const SCREEN_BOUNDS_EDDIES: bool = true;
 /// Most explicit diffusion substeps per pseudo-time step.
 const MAX_SUBSTEPS: usize = 4;
 /// Cells per chunk of a parallel sum.
@@ -152,6 +154,24 @@ impl FlowCells {
             })
             .unzip();
         FlowCells { spec, solid, loss }
+    }
+}
+
+impl FlowCells {
+    /// The coarse cells over a solid grid alone: the ground a wall, object n a wall or, with
+    /// an open fraction `open_fraction[n]` > 0, a screen.
+    pub fn from_solid(solid: &SolidGrid, cell: f32, open_fraction: &[f32]) -> Self {
+        let labels = solid.labels.as_slice();
+        FlowCells::from_voxels(&solid.spec, cell, |idx| match labels[idx] {
+            SolidGrid::AIR => Voxel::Air,
+            SolidGrid::GROUND => Voxel::Solid,
+            l => Voxel::Obstacle(
+                open_fraction
+                    .get(l as usize - 2)
+                    .copied()
+                    .unwrap_or(0.0),
+            ),
+        })
     }
 }
 
@@ -383,7 +403,14 @@ pub fn solve_mean_flow(
         return empty;
     }
     let dt = CFL * h / speed;
-    let wall_dist = wall_distance(&mac);
+    // Screens bound the eddies as walls do (the mixing length shrinks toward a fence).
+    let eddy_walls: Vec<bool> = (0..d.len())
+        .map(|c| cells.solid[c] || (SCREEN_BOUNDS_EDDIES && cells.loss[c] > 0.0))
+        .collect();
+    let wall_dist = wall_distance(&Mac {
+        solid: &eddy_walls,
+        ..mac
+    });
     let air_depth = (top - bc.ground_y).max(h);
     let lambda = LAMBDA_DEPTHS * air_depth;
     let mixing: Vec<f32> = wall_dist

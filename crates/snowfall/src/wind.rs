@@ -32,7 +32,8 @@
 use glam::Vec3;
 use rand::RngExt;
 use snowscape_core::{Aabb, SolidGrid, rng};
-use snowscape_params::SnowfallParams;
+use crate::flow::FlowBoundary;
+use snowscape_params::{DriftBoundary, SnowfallParams};
 
 /// What made a vortex element, which decides how it lives and dies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,10 +169,11 @@ pub struct VortexField {
     /// Time since the start, seconds.
     pub time: f32,
     shedders: Vec<Shedder>,
-    obstacles: Vec<Obstacle>,
-    /// Per obstacle, the tile shifts of the images whose wakes reach the domain.
-    wake_images: Vec<Vec<Vec3>>,
-    ground_y: Option<f32>,
+    /// What the mean wind is solved with ([`crate::flow`]): the wind at the top, the
+    /// ground's roughness, tiled or open sides.
+    pub flow_boundary: FlowBoundary,
+    /// Open-area fraction per scene object (0 solid): screens the mean wind passes through.
+    pub open_fraction: Vec<f32>,
     shedding: f32,
     turbulence: f32,
     seed: u64,
@@ -220,16 +222,19 @@ impl VortexField {
             bounds,
             time: 0.0,
             shedders: Vec::new(),
-            obstacles: obstacles.to_vec(),
-            wake_images: Vec::new(),
-            ground_y,
+            flow_boundary: FlowBoundary {
+                wind: Vec3::new(p.wind.x, 0.0, p.wind.z),
+                z0: p.roughness,
+                ground_y: ground_y.unwrap_or(bounds.min.y),
+                open: p.drift.boundary == DriftBoundary::Open,
+            },
+            open_fraction: p.porosity.clone(),
             shedding: p.shedding,
             turbulence: p.turbulence,
             seed,
             births: 0,
         };
         field.shedders = field.make_shedders(obstacles);
-        field.wake_images = field.make_wake_images();
         let n_ambient = (16.0 * p.turbulence).ceil() as usize;
         for _ in 0..n_ambient {
             let e = field.ambient_eddy(true);
@@ -259,115 +264,6 @@ impl VortexField {
             }
             None => self.mean,
         }
-    }
-
-    /// Factor (0..1) on the mean wind in the separation bubble behind obstacles: 0.2 at
-    /// the lee face, rising linearly to 1 at 5 heights downwind, under a bubble that falls
-    /// from the obstacle's top to the ground over that length (the recirculation zone of a
-    /// wall or fence is about 5–10 heights long; Tabler 1980). Used before the projection,
-    /// which then turns the flow over the bubble instead of through it.
-    ///
-    /// The domain tiles the plane (flakes leaving a side come in at the opposite one), so
-    /// the wakes do too: a wake longer than the way to the downwind side goes on from the
-    /// upwind side, as the wake of the obstacle's image in the tile upwind. The air that
-    /// leaves a side is then the air that comes in, and open ground gets even snow up to
-    /// the sides.
-    pub fn wake_factor(&self, p: Vec3) -> f32 {
-        let Some(d) = self.wake_direction() else {
-            return 1.0;
-        };
-        let cross = Vec3::Y.cross(d);
-        let mut f = 1.0f32;
-        for (o, images) in self.obstacles.iter().zip(&self.wake_images) {
-            let b = o.bounds;
-            let half = 0.5 * b.size();
-            let along = half.x * d.x.abs() + half.z * d.z.abs();
-            let across = half.x * cross.x.abs() + half.z * cross.z.abs();
-            let g = self.ground_y.unwrap_or(b.min.y).max(b.min.y - 1.0);
-            let height = (b.max.y - g).max(1e-3);
-            let l_w = 5.0 * height;
-            for &shift in images {
-                let r = p - (b.center() + shift);
-                let s = r.dot(d) - along;
-                if s <= 0.0 || s >= l_w {
-                    continue;
-                }
-                let lateral = r.dot(cross).abs() - across;
-                let w_l = if lateral <= 0.0 {
-                    1.0
-                } else {
-                    (1.0 - lateral / (0.5 * height)).max(0.0)
-                };
-                let bubble = height * (1.0 - s / l_w);
-                if p.y - g < bubble && w_l > 0.0 {
-                    f = f.min(1.0 - 0.8 * (1.0 - s / l_w) * w_l);
-                }
-            }
-        }
-        f
-    }
-
-    /// The mean wind's horizontal direction where it is strong enough to leave wakes.
-    fn wake_direction(&self) -> Option<Vec3> {
-        let u_h = Vec3::new(self.mean.x, 0.0, self.mean.z);
-        let u = u_h.length();
-        (u >= 0.05 && self.shedding > 0.0).then(|| u_h / u)
-    }
-
-    /// Per obstacle, the shifts (whole tiles of `bounds` in x and z) of its images whose
-    /// wakes reach into the domain, the obstacle itself (no shift) first.
-    fn make_wake_images(&self) -> Vec<Vec<Vec3>> {
-        let Some(d) = self.wake_direction() else {
-            return vec![Vec::new(); self.obstacles.len()];
-        };
-        let cross = Vec3::Y.cross(d);
-        let tile = self.bounds.size();
-        let dom = self.bounds;
-        self.obstacles
-            .iter()
-            .map(|o| {
-                let b = o.bounds;
-                let g = self.ground_y.unwrap_or(b.min.y).max(b.min.y - 1.0);
-                let height = (b.max.y - g).max(1e-3);
-                let half = 0.5 * b.size();
-                let along = half.x * d.x.abs() + half.z * d.z.abs();
-                let across = half.x * cross.x.abs() + half.z * cross.z.abs();
-                // The wake's footprint: from the lee face 5 heights on, half a height wider
-                // each side; its corners bound it.
-                let reach = along + 5.0 * height;
-                let wide = across + 0.5 * height;
-                let corners = [
-                    d * 0.0 + cross * wide,
-                    d * 0.0 - cross * wide,
-                    d * reach + cross * wide,
-                    d * reach - cross * wide,
-                ];
-                let (lo, hi) = corners.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &c| {
-                    (lo.min(c), hi.max(c))
-                });
-                let n = |l: f32, t: f32| ((l / t.max(1e-3)).ceil() as i32 + 1).min(8);
-                let (nx, nz) = (n(reach + wide, tile.x), n(reach + wide, tile.z));
-                let mut shifts = vec![Vec3::ZERO];
-                for a in -nx..=nx {
-                    for c in -nz..=nz {
-                        let shift = Vec3::new(a as f32 * tile.x, 0.0, c as f32 * tile.z);
-                        if shift == Vec3::ZERO {
-                            continue;
-                        }
-                        let at = b.center() + shift;
-                        let (wlo, whi) = (at + lo, at + hi);
-                        let meets = wlo.x < dom.max.x
-                            && whi.x > dom.min.x
-                            && wlo.z < dom.max.z
-                            && whi.z > dom.min.z;
-                        if meets {
-                            shifts.push(shift);
-                        }
-                    }
-                }
-                shifts
-            })
-            .collect()
     }
 
     /// The part of the velocity the vortex elements induce at `p`.
@@ -726,35 +622,5 @@ mod tests {
             f.vortices.iter().all(|v| v.age < 2.0),
             "old shed vortices are removed"
         );
-    }
-
-    #[test]
-    fn wakes_go_on_from_the_upwind_side_as_the_tiles_do() {
-        // A post 0.5 m high near the downwind side: its wake (2.5 m) is longer than the way
-        // out (0.8 m), so it goes on from the upwind side, as its image's wake would.
-        let params = SnowfallParams {
-            wind: Vec3::new(2.0, 0.0, 0.0),
-            ..Default::default()
-        };
-        let b = Aabb::new(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.5, 1.0));
-        let ob = Obstacle {
-            bounds: Aabb::new(Vec3::new(0.1, 0.0, -0.1), Vec3::new(0.2, 0.5, 0.1)),
-        };
-        let f = VortexField::new(&params, b, Some(0.0), &[ob], 1);
-        let lee = Vec3::new(0.9, 0.1, 0.0);
-        assert!(f.wake_factor(lee) < 0.5);
-        for p in [Vec3::new(-0.95, 0.1, 0.0), Vec3::new(-0.5, 0.05, 0.05)] {
-            let w = f.wake_factor(p);
-            assert!(w < 0.9, "the wake comes in at the upwind side: {w}");
-            let beyond = f.wake_factor(p + Vec3::new(2.0, 0.0, 0.0));
-            assert!((w - beyond).abs() < 1e-5, "{w} against {beyond} a tile on");
-        }
-        // Beside the wake: free air.
-        assert_eq!(f.wake_factor(Vec3::new(-0.95, 0.1, 0.6)), 1.0);
-        // Just upwind of the post: 1.85 m into the wake of its image a tile upwind, so
-        // 1 − 0.8 (1 − 1.85 / 2.5) under a bubble 0.5 (1 − 1.85 / 2.5) = 0.13 m high.
-        let w = f.wake_factor(Vec3::new(0.05, 0.1, 0.0));
-        assert!((w - (1.0 - 0.8 * (1.0 - 1.85 / 2.5))).abs() < 1e-4, "{w}");
-        assert_eq!(f.wake_factor(Vec3::new(0.05, 0.14, 0.0)), 1.0);
     }
 }

@@ -4,12 +4,10 @@
 //! sampled once per frame onto a coarse grid (cells of a few voxels) and flakes read it by
 //! trilinear interpolation (one lookup, eight cells).
 //!
-//! Obstacles: the **mean wind** is made to flow around them. It is sampled onto the faces of
-//! a staggered (MAC) grid, slowed in the separation bubble behind each obstacle
-//! ([`VortexField::wake_factor`]), faces touching a solid cell are closed (u·n = 0), and a pressure
-//! projection (conjugate gradients, Jacobi preconditioned; open sides and top held at p = 0,
-//! the bottom closed) removes its divergence, so the air speeds up over a wall, slows in front
-//! of it and passes around a post instead of vanishing into it. The **vortex part** of each
+//! Obstacles: the **mean wind** is solved around them to a steady state ([`crate::flow`]:
+//! it slows in front of a wall, speeds up over it, separates into a bubble of reverse flow
+//! behind it and reattaches downstream, passes partly through screens, and keeps a log
+//! profile over rough ground), so the air passes around a post instead of vanishing into it. The **vortex part** of each
 //! frame is zeroed inside solid cells and its component into a neighbouring solid removed.
 //! Flakes never tunnel through an object whatever the wind: collisions are tested on the fine
 //! voxel grid (see `transport`).
@@ -25,10 +23,11 @@
 //! (f32 per cell), so the vortex part of a frame can be read on its own (the animation's
 //! flakes beyond the domain see the free mean wind plus the domain's eddies).
 
+use crate::flow::{FlowCells, MAX_STEPS, coarse_spec, solve_mean_flow};
 use crate::wind::VortexField;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
-use snowscape_core::{Dims, GridSpec, SolidGrid};
+use snowscape_core::{GridSpec, SolidGrid};
 
 /// The wind on a coarse grid: one velocity per cell centre per frame.
 #[derive(Clone, Debug)]
@@ -116,24 +115,24 @@ impl WindGridOptions {
     }
 }
 
-/// The coarse grid covering `spec`'s domain with cells of edge `cell`.
-fn coarse_spec(spec: &GridSpec, cell: f32) -> GridSpec {
-    let s = spec.size();
-    let n = |x: f32| ((x / cell).ceil() as usize).max(2);
-    GridSpec {
-        origin: spec.origin,
-        voxel: cell,
-        dims: Dims::new(n(s.x), n(s.y), n(s.z)),
-    }
-}
-
 impl WindGrid {
     /// Samples `field` (advancing it) over `solid`'s domain.
     pub fn build(field: &mut VortexField, solid: &SolidGrid, opt: &WindGridOptions) -> WindGrid {
-        let spec = coarse_spec(&solid.spec, opt.cell);
+        // The mean wind, solved over the obstacles to its steady state (`flow`).
+        let flow_cells = FlowCells::from_solid(solid, opt.cell, &field.open_fraction);
+        let spec = flow_cells.spec;
         let d = spec.dims;
-        let cells = coarse_solid(solid, &spec);
-        let (mean, projection_residual) = project_mean(field, &spec, &cells);
+        let flow = solve_mean_flow(&flow_cells, &field.flow_boundary, None, MAX_STEPS);
+        let projection_residual = flow.divergence;
+        // The solver's wind is horizontal at the top; a vertical mean wind rides on it.
+        let lift = Vec3::new(0.0, field.mean.y, 0.0);
+        let cells = flow_cells.solid;
+        let mean: Vec<Vec3> = flow
+            .velocity
+            .iter()
+            .zip(&cells)
+            .map(|(&u, &s)| if s { Vec3::ZERO } else { u + lift })
+            .collect();
         let steady = !field.is_unsteady();
         let n_frames = if steady { 1 } else { opt.frames.max(1) };
         // The field advances in steps of at most FIELD_STEP, whatever the frames' spacing.
@@ -367,378 +366,6 @@ const NEIGHBOURS: [(i64, i64, i64); 6] = [
     (0, 0, 1),
 ];
 
-/// Coarse cells that are at least half solid.
-fn coarse_solid(solid: &SolidGrid, spec: &GridSpec) -> Vec<bool> {
-    let d = spec.dims;
-    let fd = solid.spec.dims;
-    let r = spec.voxel / solid.spec.voxel;
-    (0..d.len())
-        .into_par_iter()
-        .map(|c| {
-            let (i, j, k) = d.coords(c);
-            let lo = |a: usize, n: usize| ((a as f32 * r).floor() as usize).min(n);
-            let hi = |a: usize, n: usize| (((a + 1) as f32 * r).floor() as usize).min(n);
-            let (mut n_solid, mut n) = (0usize, 0usize);
-            for fi in lo(i, fd.nx)..hi(i, fd.nx) {
-                for fj in lo(j, fd.ny)..hi(j, fd.ny) {
-                    for fk in lo(k, fd.nz)..hi(k, fd.nz) {
-                        n += 1;
-                        n_solid += solid.is_solid(fi, fj, fk) as usize;
-                    }
-                }
-            }
-            n > 0 && 2 * n_solid >= n
-        })
-        .collect()
-}
-
-/// The mean wind on the coarse grid, projected to be divergence-free with closed solid faces;
-/// returns cell-centre velocities and the relative divergence left.
-///
-/// Chorin's projection on a staggered (MAC) grid (Bridson, *Fluid Simulation for Computer
-/// Graphics*, 2nd ed., ch. 5): sample u* on the faces, solve ∇²p = ∇·u*, set u = u* − ∇p
-/// (differences in cell units, not divided by the cell edge).
-fn project_mean(field: &VortexField, spec: &GridSpec, solid: &[bool]) -> (Vec<Vec3>, f32) {
-    let mac = Mac {
-        d: spec.dims,
-        solid,
-    };
-    let mut u = sample_mean_on_faces(field, spec, &mac);
-    if u.any_flow() {
-        let div = divergence(&mac, &u);
-        let p = solve_pressure(&mac, &div);
-        subtract_pressure_gradient(&mac, &p, &mut u);
-    }
-    let residual = relative_divergence(&mac, &u);
-    (cell_centre_velocities(&mac, &u), residual)
-}
-
-/// The coarse grid seen as a MAC grid: which faces are open, where face values are stored.
-struct Mac<'a> {
-    d: Dims,
-    /// Solid flag per cell, C order over `d`.
-    solid: &'a [bool],
-}
-
-/// Velocity components on the faces of a [`Mac`] grid: `ux` on the (nx+1)·ny·nz faces normal
-/// to x, `uy` on nx·(ny+1)·nz, `uz` on nx·ny·(nz+1); zero on closed faces.
-struct FaceVelocities {
-    ux: Vec<f32>,
-    uy: Vec<f32>,
-    uz: Vec<f32>,
-}
-
-impl FaceVelocities {
-    /// Whether any face carries wind.
-    fn any_flow(&self) -> bool {
-        self.ux
-            .iter()
-            .chain(&self.uy)
-            .chain(&self.uz)
-            .any(|&v| v != 0.0)
-    }
-
-    /// The largest |component| on any face.
-    fn max_abs(&self) -> f32 {
-        self.ux
-            .iter()
-            .chain(&self.uy)
-            .chain(&self.uz)
-            .fold(0.0f32, |m, &v| m.max(v.abs()))
-    }
-}
-
-impl Mac<'_> {
-    #[inline]
-    fn is_solid(&self, i: usize, j: usize, k: usize) -> bool {
-        self.solid[self.d.index(i, j, k)]
-    }
-
-    /// Index of the x face at the low side of cell (i, j, k).
-    #[inline]
-    fn ix(&self, i: usize, j: usize, k: usize) -> usize {
-        (i * self.d.ny + j) * self.d.nz + k
-    }
-
-    /// Index of the y face at the low side of cell (i, j, k).
-    #[inline]
-    fn iy(&self, i: usize, j: usize, k: usize) -> usize {
-        (i * (self.d.ny + 1) + j) * self.d.nz + k
-    }
-
-    /// Index of the z face at the low side of cell (i, j, k).
-    #[inline]
-    fn iz(&self, i: usize, j: usize, k: usize) -> usize {
-        (i * self.d.ny + j) * (self.d.nz + 1) + k
-    }
-
-    // A face is open unless a solid cell or the bottom wall is on either side.
-
-    /// Whether the x face at the low side of cell (i, j, k) is open.
-    #[inline]
-    fn open_x(&self, i: usize, j: usize, k: usize) -> bool {
-        !((i > 0 && self.is_solid(i - 1, j, k)) || (i < self.d.nx && self.is_solid(i, j, k)))
-    }
-
-    /// Whether the y face at the low side of cell (i, j, k) is open (never at the bottom).
-    #[inline]
-    fn open_y(&self, i: usize, j: usize, k: usize) -> bool {
-        j > 0 && !(self.is_solid(i, j - 1, k) || (j < self.d.ny && self.is_solid(i, j, k)))
-    }
-
-    /// Whether the z face at the low side of cell (i, j, k) is open.
-    #[inline]
-    fn open_z(&self, i: usize, j: usize, k: usize) -> bool {
-        !((k > 0 && self.is_solid(i, j, k - 1)) || (k < self.d.nz && self.is_solid(i, j, k)))
-    }
-}
-
-/// Samples the mean wind u* on every open face (its normal component at the face centre),
-/// slowed by [`VortexField::wake_factor`] on the horizontal faces; closed faces stay 0,
-/// which is the solid boundary condition u·n = 0.
-fn sample_mean_on_faces(field: &VortexField, spec: &GridSpec, mac: &Mac) -> FaceVelocities {
-    let (nx, ny, nz) = (mac.d.nx, mac.d.ny, mac.d.nz);
-    let h = spec.voxel;
-    let o = spec.origin;
-    let mut ux = vec![0.0f32; (nx + 1) * ny * nz];
-    let mut uy = vec![0.0f32; nx * (ny + 1) * nz];
-    let mut uz = vec![0.0f32; nx * ny * (nz + 1)];
-    for i in 0..=nx {
-        for j in 0..ny {
-            for k in 0..nz {
-                if mac.open_x(i, j, k) {
-                    let p = o + h * Vec3::new(i as f32, j as f32 + 0.5, k as f32 + 0.5);
-                    ux[mac.ix(i, j, k)] = field.mean_velocity(p).x * field.wake_factor(p);
-                }
-            }
-        }
-    }
-    for i in 0..nx {
-        for j in 0..=ny {
-            for k in 0..nz {
-                if mac.open_y(i, j, k) {
-                    let p = o + h * Vec3::new(i as f32 + 0.5, j as f32, k as f32 + 0.5);
-                    uy[mac.iy(i, j, k)] = field.mean_velocity(p).y;
-                }
-            }
-        }
-    }
-    for i in 0..nx {
-        for j in 0..ny {
-            for k in 0..=nz {
-                if mac.open_z(i, j, k) {
-                    let p = o + h * Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32);
-                    uz[mac.iz(i, j, k)] = field.mean_velocity(p).z * field.wake_factor(p);
-                }
-            }
-        }
-    }
-    FaceVelocities { ux, uy, uz }
-}
-
-/// Discrete divergence per cell, ∇·u = Σ (outflow − inflow) over its faces (in cell units:
-/// not divided by the cell edge); 0 in solid cells.
-fn divergence(mac: &Mac, u: &FaceVelocities) -> Vec<f32> {
-    let d = mac.d;
-    let (ux, uy, uz) = (&u.ux, &u.uy, &u.uz);
-    (0..d.len())
-        .map(|c| {
-            let (i, j, k) = d.coords(c);
-            if mac.solid[c] {
-                0.0
-            } else {
-                ux[mac.ix(i + 1, j, k)] - ux[mac.ix(i, j, k)] + uy[mac.iy(i, j + 1, k)]
-                    - uy[mac.iy(i, j, k)]
-                    + uz[mac.iz(i, j, k + 1)]
-                    - uz[mac.iz(i, j, k)]
-            }
-        })
-        .collect()
-}
-
-/// The diagonal of the pressure operator M = −A: the number of open faces of each fluid cell
-/// (the top face always counts: p = 0 above the domain); 0 in solid cells.
-fn pressure_diagonal(mac: &Mac) -> Vec<f32> {
-    let d = mac.d;
-    (0..d.len())
-        .map(|c| {
-            if mac.solid[c] {
-                return 0.0;
-            }
-            let (i, j, k) = d.coords(c);
-            let faces = [
-                mac.open_x(i, j, k),
-                mac.open_x(i + 1, j, k),
-                mac.open_y(i, j, k),
-                mac.open_y(i, j + 1, k) || j + 1 == d.ny,
-                mac.open_z(i, j, k),
-                mac.open_z(i, j, k + 1),
-            ];
-            faces.iter().filter(|&&f| f).count() as f32
-        })
-        .collect()
-}
-
-/// out = M p, the negated 7-point Laplacian over open faces, (M p)_c = Σ_open faces
-/// (p_c − p_n), with p = 0 beyond the open sides and top (Dirichlet) and no term across
-/// closed faces (Neumann, ∂p/∂n = 0).
-fn apply_pressure_operator(mac: &Mac, diag: &[f32], p: &[f32], out: &mut [f32]) {
-    let d = mac.d;
-    let (nx, ny, nz) = (d.nx, d.ny, d.nz);
-    out.par_iter_mut().enumerate().for_each(|(c, out)| {
-        if mac.solid[c] || diag[c] == 0.0 {
-            *out = 0.0;
-            return;
-        }
-        let (i, j, k) = d.coords(c);
-        let mut s = diag[c] * p[c];
-        if i > 0 && mac.open_x(i, j, k) {
-            s -= p[d.index(i - 1, j, k)];
-        }
-        if i + 1 < nx && mac.open_x(i + 1, j, k) {
-            s -= p[d.index(i + 1, j, k)];
-        }
-        if j > 0 && mac.open_y(i, j, k) {
-            s -= p[d.index(i, j - 1, k)];
-        }
-        if j + 1 < ny && mac.open_y(i, j + 1, k) {
-            s -= p[d.index(i, j + 1, k)];
-        }
-        if k > 0 && mac.open_z(i, j, k) {
-            s -= p[d.index(i, j, k - 1)];
-        }
-        if k + 1 < nz && mac.open_z(i, j, k + 1) {
-            s -= p[d.index(i, j, k + 1)];
-        }
-        *out = s;
-    })
-}
-
-/// Solves A p = ∇·u*, (A p)_c = Σ_open faces (p_n − p_c), for the pressure: conjugate
-/// gradients on the symmetric positive definite M = −A with a Jacobi preconditioner
-/// (Saad, *Iterative Methods for Sparse Linear Systems*, 2nd ed., algorithm 9.1), to a
-/// relative residual of 10⁻⁶ or 1000 iterations.
-fn solve_pressure(mac: &Mac, div: &[f32]) -> Vec<f32> {
-    let n = mac.d.len();
-    let diag = pressure_diagonal(mac);
-    let b: Vec<f32> = div
-        .iter()
-        .enumerate()
-        .map(|(c, &v)| if diag[c] > 0.0 { -v } else { 0.0 })
-        .collect();
-    let mut p = vec![0.0f32; n];
-    let mut r = b.clone();
-    let precond = |r: &[f32]| -> Vec<f32> {
-        r.iter()
-            .zip(&diag)
-            .map(|(&r, &m)| if m > 0.0 { r / m } else { 0.0 })
-            .collect()
-    };
-    let dot =
-        |x: &[f32], y: &[f32]| -> f64 { x.iter().zip(y).map(|(&a, &b)| a as f64 * b as f64).sum() };
-    let norm = |x: &[f32]| -> f64 { x.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt() };
-    let mut z = precond(&r);
-    let mut s = z.clone();
-    let mut rz = dot(&r, &z);
-    let b_norm = norm(&b);
-    let mut a_s = vec![0.0f32; n];
-    for _ in 0..1000 {
-        let r_norm = norm(&r);
-        if r_norm <= 1e-6 * b_norm || b_norm == 0.0 {
-            break;
-        }
-        apply_pressure_operator(mac, &diag, &s, &mut a_s);
-        let s_as = dot(&s, &a_s);
-        if s_as <= 0.0 {
-            break;
-        }
-        let alpha = rz / s_as;
-        for c in 0..n {
-            p[c] += (alpha * s[c] as f64) as f32;
-            r[c] -= (alpha * a_s[c] as f64) as f32;
-        }
-        z = precond(&r);
-        let rz_new = dot(&r, &z);
-        let beta = rz_new / rz;
-        rz = rz_new;
-        for c in 0..n {
-            s[c] = z[c] + (beta as f32) * s[c];
-        }
-    }
-    p
-}
-
-/// u = u* − ∇p on every open face (p = 0 outside the open sides and top), so the wind is
-/// divergence-free; closed faces stay 0.
-fn subtract_pressure_gradient(mac: &Mac, p: &[f32], u: &mut FaceVelocities) {
-    let d = mac.d;
-    let (nx, ny, nz) = (d.nx, d.ny, d.nz);
-    let pc = |i: i64, j: i64, k: i64| -> f32 {
-        if i < 0 || k < 0 || i >= nx as i64 || k >= nz as i64 || j >= ny as i64 || j < 0 {
-            0.0
-        } else {
-            p[d.index(i as usize, j as usize, k as usize)]
-        }
-    };
-    for i in 0..=nx {
-        for j in 0..ny {
-            for k in 0..nz {
-                if mac.open_x(i, j, k) {
-                    let (a, b) = (i as i64, j as i64);
-                    u.ux[mac.ix(i, j, k)] -= pc(a, b, k as i64) - pc(a - 1, b, k as i64);
-                }
-            }
-        }
-    }
-    for i in 0..nx {
-        for j in 0..=ny {
-            for k in 0..nz {
-                if mac.open_y(i, j, k) {
-                    let (a, b) = (i as i64, j as i64);
-                    u.uy[mac.iy(i, j, k)] -= pc(a, b, k as i64) - pc(a, b - 1, k as i64);
-                }
-            }
-        }
-    }
-    for i in 0..nx {
-        for j in 0..ny {
-            for k in 0..=nz {
-                if mac.open_z(i, j, k) {
-                    let (a, b) = (i as i64, j as i64);
-                    u.uz[mac.iz(i, j, k)] -= pc(a, b, k as i64) - pc(a, b, k as i64 - 1);
-                }
-            }
-        }
-    }
-}
-
-/// The projection's check: max |∇·u| over the cells divided by max |u| over the faces
-/// (0 in still air).
-fn relative_divergence(mac: &Mac, u: &FaceVelocities) -> f32 {
-    let div = divergence(mac, u);
-    let u_max = u.max_abs();
-    let div_max = div.iter().fold(0.0f32, |m, &v| m.max(v.abs()));
-    if u_max > 0.0 { div_max / u_max } else { 0.0 }
-}
-
-/// Cell-centre velocities: the mean of the two faces on each axis; zero in solid cells.
-fn cell_centre_velocities(mac: &Mac, u: &FaceVelocities) -> Vec<Vec3> {
-    let d = mac.d;
-    (0..d.len())
-        .map(|c| {
-            if mac.solid[c] {
-                return Vec3::ZERO;
-            }
-            let (i, j, k) = d.coords(c);
-            0.5 * Vec3::new(
-                u.ux[mac.ix(i, j, k)] + u.ux[mac.ix(i + 1, j, k)],
-                u.uy[mac.iy(i, j, k)] + u.uy[mac.iy(i, j + 1, k)],
-                u.uz[mac.iz(i, j, k)] + u.uz[mac.iz(i, j, k + 1)],
-            )
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -746,7 +373,7 @@ mod tests {
     use snowscape_params::SnowfallParams;
 
     #[test]
-    fn mean_wind_goes_over_a_wall_not_into_it() {
+    fn mean_wind_goes_over_a_wall_not_into_it_and_turns_back_behind_it() {
         // A wall across the domain, the wind blowing at it.
         let spec = GridSpec::from_domain(Vec3::ZERO, Vec3::new(1.6, 0.8, 0.4), 0.02);
         let mut labels = Grid3::new(spec.dims);
@@ -762,11 +389,14 @@ mod tests {
             }
         }
         let solid = SolidGrid { spec, labels };
-        let params = SnowfallParams {
+        // Open sides: the wall alone (tiled, its image 4 heights upwind would put this one
+        // in the cavity between two walls, where the air turns back down its front).
+        let mut params = SnowfallParams {
             wind: Vec3::new(2.0, 0.0, 0.0),
             shedding: 0.0,
             ..Default::default()
         };
+        params.drift.boundary = snowscape_params::DriftBoundary::Open;
         let mut field = VortexField::for_solid(&params, &solid, 1);
         let opt = WindGridOptions {
             cell: 0.04,
@@ -786,6 +416,9 @@ mod tests {
         assert!(front.x < 1.0 && front.y > 0.1, "{front:?}");
         assert!(over.x > 2.0, "{over:?}");
         assert_eq!(g.sample_frame(Vec3::new(0.8, 0.2, 0.2), 0), Vec3::ZERO);
+        // Behind it, near the ground, the air turns back (the separation bubble).
+        let lee = g.sample_frame(Vec3::new(1.0, 0.1, 0.2), 0);
+        assert!(lee.x < 0.0, "{lee:?}");
     }
 
     /// A domain with ground and a post, and weather with a mean wind and two vortices.

@@ -59,20 +59,22 @@ fn open_ground_in_a_side_wind_is_even_up_to_the_sides() {
 }
 
 #[test]
-fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
+fn wall_in_side_wind_has_windward_drift_and_a_lee_sheltered_but_not_bare() {
     // A 0.3 m wall across a 3 m long domain, wind 2 m/s along +x (2 cm voxels).
     let h = 0.02;
     let mut solid = ground(Vec3::new(3.0, 0.8, 0.3), h, 0.04);
     fill(&mut solid, 2, |p| {
         in_box(p, Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.04, 0.34, 1.0))
     });
-    let p = SnowfallParams {
+    let mut p = SnowfallParams {
         wind: Vec3::new(2.0, 0.0, 0.0),
         roughness: 0.01,
         ground_temperature: -8.0,
         depth: 0.1,
         ..Default::default()
     };
+    // The falling snow alone (drifting is `tests/drifting.rs`'s).
+    p.drift.enabled = false;
     let acc = accumulate(&solid, &p, 2, &NoProgress).unwrap();
     let r = &acc.report;
     assert_eq!(r.parcels_launched, r.parcels_settled + r.parcels_escaped);
@@ -103,9 +105,16 @@ fn wall_in_side_wind_has_windward_drift_and_lee_shelter() {
         (open - 0.1).abs() < 0.15 * 0.1,
         "open ground upwind gets about the depth: {open}"
     );
+    // The solved wind slows in front of the wall (flakes settle there) and turns back behind
+    // it: the bubble carries flakes back to the wall's lee face, so the lee is sheltered
+    // but not the bare strip the old kinematic wake left (0.35 m of bare ground measured
+    // before this wind, against field drifts that fill the lee).
     assert!(
-        windward > 1.5 * open,
+        windward > 1.1 * open,
         "windward drift {windward} vs open {open}"
     );
-    assert!(lee < 0.5 * open, "lee shelter {lee} vs open {open}");
+    assert!(
+        lee > 0.3 * open && lee < 0.95 * open,
+        "lee shelter {lee} vs open {open}"
+    );
 }
