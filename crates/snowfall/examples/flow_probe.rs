@@ -35,7 +35,7 @@ fn main() {
         open,
     };
     let t = std::time::Instant::now();
-    let f = solve_mean_flow(&cells, &bc, None, 3000);
+    let f = solve_mean_flow(&cells, &bc, None, 3000, 1e-3);
     println!(
         "steps {} change {:.2e} div {:.2e} in {:.2?}",
         f.steps,

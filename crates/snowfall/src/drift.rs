@@ -284,20 +284,6 @@ impl Drifter {
                     n_drift += (u_star > self.u_t) as u64;
                 }
             }
-            if std::env::var_os("DRIFT_DEBUG").is_some() && self.report.steps % 100 == 0 {
-                let row: Vec<String> = (0..d.nx)
-                    .step_by(6)
-                    .map(|i| {
-                        let c = i * d.nz;
-                        let f = floors[c];
-                        let y = self.spec.origin.y + h * f as f32 + z_r;
-                        let pp = self.spec.center(i, 0, 0);
-                        let u = flow.at(Vec3::new(pp.x, y, pp.z));
-                        format!("{:.2}", KARMAN * u.x / ln_r)
-                    })
-                    .collect();
-                eprintln!("t {:.1} h u*: {}", self.hours, row.join(" "));
-            }
             self.report.max_u_star_m_s = u_max;
             self.report.drifting_fraction = n_drift as f32 / n_snow.max(1) as f32;
             if q_sat.iter().all(|&q| q == 0.0) && self.pool == 0 {
@@ -441,6 +427,7 @@ impl Drifter {
             &self.boundary,
             self.flow.as_ref(),
             steps,
+            crate::flow::STEADY,
         ));
         self.report.wind_solves += 1;
     }

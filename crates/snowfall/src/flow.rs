@@ -37,7 +37,8 @@
 //!   closed.
 //!
 //! Pseudo-time steps of one cell's travel at the top wind run until the largest change per
-//! step falls below 10⁻³ of the wind speed times the step (a steady state), or a step limit.
+//! step falls below a tolerance times the wind speed ([`STEADY`] = 10⁻³ for drifting; the
+//! falling flakes' wind takes 5 × 10⁻³), or a step limit.
 //!
 //! **Deterministic**: every sum runs in a fixed order (per chunk of fixed size, then in
 //! order), so the flow is the same on any number of threads.
@@ -165,12 +166,7 @@ impl FlowCells {
         FlowCells::from_voxels(&solid.spec, cell, |idx| match labels[idx] {
             SolidGrid::AIR => Voxel::Air,
             SolidGrid::GROUND => Voxel::Solid,
-            l => Voxel::Obstacle(
-                open_fraction
-                    .get(l as usize - 2)
-                    .copied()
-                    .unwrap_or(0.0),
-            ),
+            l => Voxel::Obstacle(open_fraction.get(l as usize - 2).copied().unwrap_or(0.0)),
         })
     }
 }
@@ -230,6 +226,8 @@ pub struct MeanFlow {
     pub divergence: f32,
 }
 
+/// The steady state's tolerance: the largest change of a step relative to the wind.
+pub const STEADY: f32 = 1.0e-3;
 /// Steps of a solve from rest.
 pub const MAX_STEPS: u32 = 1500;
 
@@ -317,12 +315,14 @@ enum Face {
 
 /// Solves the steady mean flow over `cells` with `bc`, from `warm` (an earlier solution on
 /// the same cells' grid, e.g. before the snow surface changed) or from the inflow profile,
-/// for at most `max_steps` pseudo-time steps.
+/// for at most `max_steps` pseudo-time steps, or until the largest change of a step is
+/// below `tolerance` times the wind speed.
 pub fn solve_mean_flow(
     cells: &FlowCells,
     bc: &FlowBoundary,
     warm: Option<&MeanFlow>,
     max_steps: u32,
+    tolerance: f32,
 ) -> MeanFlow {
     let spec = cells.spec;
     let d = spec.dims;
@@ -339,6 +339,8 @@ pub fn solve_mean_flow(
     let wind = Vec3::new(bc.wind.x, 0.0, bc.wind.z);
     let speed = wind.length();
     let kinds: [Vec<Face>; 3] = std::array::from_fn(|a| face_kinds(&mac, a, wind, ox || oz));
+    let stencil: [Vec<Stencil>; 3] = std::array::from_fn(|a| stencils(&mac, &kinds[a], a));
+    let poisson = Poisson::new(&mac, &kinds);
     // The inflow profile: the model's own boundary layer over the inflow side's ground
     // (a precursor run, tiled, on a column of cells), so the wind does not adjust from a
     // profile the model would not keep; also the start from rest.
@@ -428,9 +430,32 @@ pub fn solve_mean_flow(
         0.0
     };
     let lid = [wind.x, 0.0, wind.z];
+    // Walls beside each cell along each axis' tangential directions (the wall function).
+    let walls: [Vec<f32>; 3] = std::array::from_fn(|a| {
+        (0..d.len())
+            .map(|c| {
+                if cells.solid[c] {
+                    0.0
+                } else {
+                    walls_along(&mac, c, a)
+                }
+            })
+            .collect()
+    });
+    // The two cells beside each face.
+    let beside: [Vec<[u32; 2]>; 3] = std::array::from_fn(|a| {
+        let fd = mac.face_dims(a);
+        (0..fd.len())
+            .map(|f| {
+                let (i, j, k) = fd.coords(f);
+                mac.face_cells(a, i, j, k)
+                    .map(|c| c.map_or(NO_CELL, |c| c as u32))
+            })
+            .collect()
+    });
     let mut steps = 0;
     let mut change = f32::INFINITY;
-    let tol = 1e-3 * speed;
+    let tol = tolerance * speed;
     while steps < max_steps {
         steps += 1;
         let centre = cell_velocities(&mac, &faces);
@@ -449,36 +474,36 @@ pub fn solve_mean_flow(
         // Advection (semi-Lagrangian), then diffusion in as many explicit substeps as keep
         // it stable (dt ν / Δ² ≤ 1/6).
         let mut next: [Vec<f32>; 3] =
-            std::array::from_fn(|a| advect(&mac, &faces, &kinds[a], a, dt, spec.origin));
+            std::array::from_fn(|a| advect(&mac, &faces, &centre, &kinds[a], a, dt, spec.origin));
         let n_sub = ((6.0 * dt * nu_max / (h * h)).ceil() as usize).clamp(1, MAX_SUBSTEPS);
         // Above what those substeps keep stable, ν is capped (high in the air, where the
         // mixing length is long and the shear weak: it only slows the approach there).
         let nu_cap = n_sub as f32 * h * h / (6.0 * dt);
         let nu: Vec<f32> = nu.into_iter().map(|v| v.min(nu_cap)).collect();
+        let nu_face: [Vec<f32>; 3] = std::array::from_fn(|a| face_viscosity(&mac, a, &nu));
+        let dt_h2 = dt / n_sub as f32 / (h * h);
         for _ in 0..n_sub {
             next = std::array::from_fn(|a| {
-                diffuse(&mac, &next[a], &kinds[a], a, &nu, dt / n_sub as f32, lid[a])
+                diffuse(&next[a], &kinds[a], &stencil[a], &nu_face[a], dt_h2, lid[a])
             });
         }
         // Walls' stress and the screens' loss, implicit.
         let centre = cell_velocities(&mac, &next);
         for (a, fa) in next.iter_mut().enumerate() {
-            let fd = mac.face_dims(a);
             fa.par_iter_mut().enumerate().for_each(|(f, u)| {
                 if kinds[a][f] != Face::Open && kinds[a][f] != Face::Free {
                     return;
                 }
-                let (i, j, k) = fd.coords(f);
-                let cs = mac.face_cells(a, i, j, k);
                 let mut drag = 0.0f32;
-                for c in cs.into_iter().flatten() {
-                    if cells.solid[c] {
+                for c in beside[a][f] {
+                    if c == NO_CELL || cells.solid[c as usize] {
                         continue;
                     }
+                    let c = c as usize;
                     let speed_c = centre[c].length();
                     drag += 0.5 * cells.loss[c] * speed_c / (2.0 * h);
                     if c_wall > 0.0 {
-                        drag += 0.5 * c_wall * speed_c * walls_along(&mac, c, a) / h;
+                        drag += 0.5 * c_wall * speed_c * walls[a][c] / h;
                     }
                 }
                 *u /= 1.0 + dt * drag;
@@ -489,6 +514,7 @@ pub fn solve_mean_flow(
         // converge together); the last one, below, to 10⁻⁶ relative.
         project(
             &mac,
+            &poisson,
             &kinds,
             &mut next,
             &mut pressure,
@@ -516,7 +542,7 @@ pub fn solve_mean_flow(
             break;
         }
     }
-    project(&mac, &kinds, &mut faces, &mut pressure, 1e-6, 0.0);
+    project(&mac, &poisson, &kinds, &mut faces, &mut pressure, 1e-6, 0.0);
     sync_periodic(&mac, &mut faces);
     let divergence = relative_divergence(&mac, &kinds, &faces);
     MeanFlow {
@@ -545,7 +571,7 @@ fn inflow_profile(cells: &FlowCells, bc: &FlowBoundary) -> Vec<f32> {
         loss: vec![0.0; dims.len()],
     };
     let tiled = FlowBoundary { open: false, ..*bc };
-    let flow = solve_mean_flow(&column, &tiled, None, 20 * MAX_STEPS);
+    let flow = solve_mean_flow(&column, &tiled, None, 20 * MAX_STEPS, STEADY);
     let speed = Vec3::new(bc.wind.x, 0.0, bc.wind.z).length().max(1e-6);
     (0..d.ny)
         .map(|j| {
@@ -580,7 +606,6 @@ fn sync_periodic(mac: &Mac, faces: &mut [Vec<f32>; 3]) {
 /// Every face's kind for `axis`.
 fn face_kinds(mac: &Mac, axis: usize, wind: Vec3, closed_top: bool) -> Vec<Face> {
     let fd = mac.face_dims(axis);
-    let d = mac.d;
     (0..fd.len())
         .map(|f| {
             let (i, j, k) = fd.coords(f);
@@ -630,10 +655,6 @@ fn face_kinds(mac: &Mac, axis: usize, wind: Vec3, closed_top: bool) -> Vec<Face>
                 (None, None) => Face::Closed,
             }
         })
-        .map(|f| {
-            let _ = d;
-            f
-        })
         .collect()
 }
 
@@ -665,7 +686,7 @@ fn wall_distance(mac: &Mac) -> Vec<f32> {
             }
         }
     }
-    for c in 0..d.len() {
+    for (c, dc) in dist.iter_mut().enumerate() {
         if mac.solid[c] {
             continue;
         }
@@ -674,7 +695,7 @@ fn wall_distance(mac: &Mac) -> Vec<f32> {
             if let Some(n) = mac.fluid_or_wall(i as i64 + di, j as i64 + dj, k as i64 + dk)
                 && mac.solid[n]
             {
-                dist[c] = dist[c].min((w - 0.5) * h);
+                *dc = dc.min((w - 0.5) * h);
             }
         }
     }
@@ -814,10 +835,12 @@ fn sample_component(mac: &Mac, faces: &[f32], axis: usize, p: Vec3, origin: Vec3
 }
 
 /// Semi-Lagrangian advection of the faces of `axis`: each open or free face takes the value
-/// found a step `dt` back along the flow.
+/// found a step `dt` back along the flow. The velocity at a face is its own component and
+/// the mean of its two cells' centre velocities for the others (`centre`).
 fn advect(
     mac: &Mac,
     faces: &[Vec<f32>; 3],
+    centre: &[Vec3],
     kinds: &[Face],
     axis: usize,
     dt: f32,
@@ -835,86 +858,184 @@ fn advect(
             let mut p = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5);
             p[axis] -= 0.5;
             let p = origin + mac.h * p;
-            let v = Vec3::new(
-                sample_component(mac, &faces[0], 0, p, origin),
-                sample_component(mac, &faces[1], 1, p, origin),
-                sample_component(mac, &faces[2], 2, p, origin),
-            );
+            let [lo, hi] = mac.face_cells(axis, i, j, k);
+            let mut v = match (lo, hi) {
+                (Some(a), Some(b)) => 0.5 * (centre[a] + centre[b]),
+                (Some(a), None) | (None, Some(a)) => centre[a],
+                (None, None) => Vec3::ZERO,
+            };
+            v[axis] = u_f;
             sample_component(mac, &faces[axis], axis, p - dt * v, origin)
         })
         .collect()
 }
 
-/// One explicit step of ν_t ∇²u for the faces of `axis`: neighbours of the same component;
-/// walls and non-periodic sides are zero-gradient (their stress is the wall function's),
-/// the top's ghost is the lid's `lid` value.
-fn diffuse(
-    mac: &Mac,
-    u: &[f32],
-    kinds: &[Face],
-    axis: usize,
-    nu: &[f32],
-    dt: f32,
-    lid: f32,
-) -> Vec<f32> {
+/// A face's six neighbours of the same component for the Laplacian: a face index, or
+/// [`SELF`] (zero gradient: walls, closed faces, non-periodic sides) or [`LID`] (above the
+/// top: the lid's value).
+type Stencil = [u32; 6];
+const SELF: u32 = u32::MAX;
+const LID: u32 = u32::MAX - 1;
+
+/// The stencils of the faces of `axis` (see [`Stencil`]); closed and inflow faces get none
+/// used.
+fn stencils(mac: &Mac, kinds: &[Face], axis: usize) -> Vec<Stencil> {
     let fd = mac.face_dims(axis);
-    let h2 = mac.h * mac.h;
     let periodic = [mac.px, false, mac.pz];
     let dims = [fd.nx, fd.ny, fd.nz];
     (0..fd.len())
-        .into_par_iter()
         .map(|f| {
-            let u_f = u[f];
-            if !matches!(kinds[f], Face::Open | Face::Free) {
-                return u_f;
-            }
             let (i, j, k) = fd.coords(f);
-            let cs = mac.face_cells(axis, i, j, k);
-            let (mut nu_f, mut n) = (0.0f32, 0.0f32);
-            for c in cs.into_iter().flatten() {
-                nu_f += nu[c];
-                n += 1.0;
-            }
-            let nu_f = nu_f / n.max(1.0);
-            if nu_f <= 0.0 {
-                return u_f;
-            }
             let pos = [i as i64, j as i64, k as i64];
-            let mut lap = 0.0f32;
+            let mut st = [SELF; 6];
             for a in 0..3 {
-                for s in [-1i64, 1] {
+                for (n, s) in [-1i64, 1].into_iter().enumerate() {
                     let mut q = pos;
                     q[a] += s;
                     let n_a = dims[a] as i64;
                     let period = if a == axis { n_a - 1 } else { n_a };
                     let inside = q[a] >= 0 && q[a] < n_a;
-                    let v = if a == 1 && q[1] >= n_a && axis != 1 {
-                        // Above the top: the lid.
-                        lid
+                    st[2 * a + n] = if a == 1 && q[1] >= n_a && axis != 1 {
+                        LID
                     } else if inside || periodic[a] {
                         if !inside {
                             q[a] = q[a].rem_euclid(period);
                         }
                         let g = fd.index(q[0] as usize, q[1] as usize, q[2] as usize);
-                        match kinds[g] {
-                            Face::Closed => u_f,
-                            _ => u[g],
+                        if kinds[g] == Face::Closed {
+                            SELF
+                        } else {
+                            g as u32
                         }
                     } else {
-                        u_f
+                        SELF
                     };
-                    lap += v - u_f;
                 }
             }
-            u_f + dt * nu_f * lap / h2
+            st
         })
         .collect()
+}
+
+/// One explicit step of ν_t ∇²u for the faces of `axis` over their stencils; ν at a face
+/// is the mean of its cells' (`nu_face`).
+fn diffuse(
+    u: &[f32],
+    kinds: &[Face],
+    stencil: &[Stencil],
+    nu_face: &[f32],
+    dt_h2: f32,
+    lid: f32,
+) -> Vec<f32> {
+    (0..u.len())
+        .into_par_iter()
+        .map(|f| {
+            let u_f = u[f];
+            let nu_f = nu_face[f];
+            if nu_f <= 0.0 || !matches!(kinds[f], Face::Open | Face::Free) {
+                return u_f;
+            }
+            let mut lap = 0.0f32;
+            for &g in &stencil[f] {
+                lap += match g {
+                    SELF => 0.0,
+                    LID => lid - u_f,
+                    g => u[g as usize] - u_f,
+                };
+            }
+            u_f + dt_h2 * nu_f * lap
+        })
+        .collect()
+}
+
+/// ν at each face of `axis`: the mean of the cells beside it.
+fn face_viscosity(mac: &Mac, axis: usize, nu: &[f32]) -> Vec<f32> {
+    let fd = mac.face_dims(axis);
+    (0..fd.len())
+        .into_par_iter()
+        .map(|f| {
+            let (i, j, k) = fd.coords(f);
+            let (mut s, mut n) = (0.0f32, 0.0f32);
+            for c in mac.face_cells(axis, i, j, k).into_iter().flatten() {
+                s += nu[c];
+                n += 1.0;
+            }
+            s / n.max(1.0)
+        })
+        .collect()
+}
+
+/// No neighbour (across a free face: p = 0 there; or a wall).
+const NO_CELL: u32 = u32::MAX;
+
+/// The pressure equation's fixed parts: per cell its six faces (axis, face, sign of
+/// outflow), the operator's diagonal (faces that let pressure act: open and free) and the
+/// neighbours across open faces.
+struct Poisson {
+    faces: Vec<[(u8, u32, f32); 6]>,
+    diag: Vec<f32>,
+    neighbours: Vec<[u32; 6]>,
+}
+
+impl Poisson {
+    fn new(mac: &Mac, kinds: &[Vec<Face>; 3]) -> Self {
+        let d = mac.d;
+        let n = d.len();
+        let faces: Vec<[(u8, u32, f32); 6]> = (0..n)
+            .map(|c| cell_faces(mac, c).map(|(a, f, s)| (a as u8, f as u32, s)))
+            .collect();
+        let diag = (0..n)
+            .map(|c| {
+                if mac.solid[c] {
+                    return 0.0;
+                }
+                faces[c]
+                    .iter()
+                    .filter(|&&(a, f, _)| {
+                        matches!(kinds[a as usize][f as usize], Face::Open | Face::Free)
+                    })
+                    .count() as f32
+            })
+            .collect();
+        let neighbours = (0..n)
+            .map(|c| {
+                let mut out = [NO_CELL; 6];
+                if mac.solid[c] {
+                    return out;
+                }
+                let (i, j, k) = d.coords(c);
+                let (i, j, k) = (i as i64, j as i64, k as i64);
+                let around = [
+                    (i - 1, j, k),
+                    (i + 1, j, k),
+                    (i, j - 1, k),
+                    (i, j + 1, k),
+                    (i, j, k - 1),
+                    (i, j, k + 1),
+                ];
+                for (s, (&(a, f, _), &(x, y, z))) in faces[c].iter().zip(&around).enumerate() {
+                    if kinds[a as usize][f as usize] == Face::Open
+                        && let Some(nc) = mac.fluid(x, y, z)
+                    {
+                        out[s] = nc as u32;
+                    }
+                }
+                out
+            })
+            .collect();
+        Poisson {
+            faces,
+            diag,
+            neighbours,
+        }
+    }
 }
 
 /// Makes the faces divergence-free: solves Σ_open faces (p_n − p_c) = ∇·u* for p (p = 0 beyond
 /// free faces, none across inflow and closed ones) and subtracts its gradient.
 fn project(
     mac: &Mac,
+    poisson: &Poisson,
     kinds: &[Vec<Face>; 3],
     faces: &mut [Vec<f32>; 3],
     p: &mut [f32],
@@ -930,50 +1051,13 @@ fn project(
             if mac.solid[c] {
                 return 0.0;
             }
-            cell_faces(mac, c)
+            poisson.faces[c]
                 .iter()
-                .map(|&(a, f, s)| s * faces[a][f])
+                .map(|&(a, f, s)| s * faces[a as usize][f as usize])
                 .sum()
         })
         .collect();
-    // The operator's diagonal: the faces that let pressure act (open and free).
-    let diag: Vec<f32> = (0..n)
-        .map(|c| {
-            if mac.solid[c] {
-                return 0.0;
-            }
-            cell_faces(mac, c)
-                .iter()
-                .filter(|&&(a, f, _)| matches!(kinds[a][f], Face::Open | Face::Free))
-                .count() as f32
-        })
-        .collect();
-    // Neighbour across an open face (None across a free face: p = 0 there).
-    let neighbours: Vec<[Option<usize>; 6]> = (0..n)
-        .map(|c| {
-            let mut out = [None; 6];
-            if mac.solid[c] {
-                return out;
-            }
-            let (i, j, k) = d.coords(c);
-            let (i, j, k) = (i as i64, j as i64, k as i64);
-            let around = [
-                (i - 1, j, k),
-                (i + 1, j, k),
-                (i, j - 1, k),
-                (i, j + 1, k),
-                (i, j, k - 1),
-                (i, j, k + 1),
-            ];
-            for (s, (&(a, f, _), &(x, y, z))) in cell_faces(mac, c).iter().zip(&around).enumerate()
-            {
-                if kinds[a][f] == Face::Open {
-                    out[s] = mac.fluid(x, y, z);
-                }
-            }
-            out
-        })
-        .collect();
+    let (diag, neighbours) = (&poisson.diag, &poisson.neighbours);
     // M p = −div with M = −A, A p = Σ_open (p_n − p_c) − (free faces) p_c.
     let apply = |x: &[f32], out: &mut [f32]| {
         out.par_iter_mut().enumerate().for_each(|(c, o)| {
@@ -982,15 +1066,17 @@ fn project(
                 return;
             }
             let mut s = diag[c] * x[c];
-            for nb in neighbours[c].iter().flatten() {
-                s -= x[*nb];
+            for &nb in &neighbours[c] {
+                if nb != NO_CELL {
+                    s -= x[nb as usize];
+                }
             }
             *o = s;
         });
     };
     let b: Vec<f32> = div
         .iter()
-        .zip(&diag)
+        .zip(diag.iter())
         .map(|(&v, &m)| if m > 0.0 { -v } else { 0.0 })
         .collect();
     // Residual of the warm start.

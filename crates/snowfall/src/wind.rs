@@ -29,10 +29,10 @@
 //! there; [`VortexField::velocity`] is the free-air field, usable by any stage (the snowfall
 //! animation samples it too).
 
+use crate::flow::FlowBoundary;
 use glam::Vec3;
 use rand::RngExt;
 use snowscape_core::{Aabb, SolidGrid, rng};
-use crate::flow::FlowBoundary;
 use snowscape_params::{DriftBoundary, SnowfallParams};
 
 /// What made a vortex element, which decides how it lives and dies.

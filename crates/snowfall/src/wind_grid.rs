@@ -24,6 +24,11 @@
 //! flakes beyond the domain see the free mean wind plus the domain's eddies).
 
 use crate::flow::{FlowCells, MAX_STEPS, coarse_spec, solve_mean_flow};
+
+/// The falling flakes' wind is steady enough at a largest change of 5 × 10⁻³ of the wind
+/// per step (half the steps of drifting's 10⁻³; the flakes' own flutter and eddies are
+/// larger).
+const FLAKES_STEADY: f32 = 5.0e-3;
 use crate::wind::VortexField;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
@@ -122,7 +127,13 @@ impl WindGrid {
         let flow_cells = FlowCells::from_solid(solid, opt.cell, &field.open_fraction);
         let spec = flow_cells.spec;
         let d = spec.dims;
-        let flow = solve_mean_flow(&flow_cells, &field.flow_boundary, None, MAX_STEPS);
+        let flow = solve_mean_flow(
+            &flow_cells,
+            &field.flow_boundary,
+            None,
+            MAX_STEPS,
+            FLAKES_STEADY,
+        );
         let projection_residual = flow.divergence;
         // The solver's wind is horizontal at the top; a vertical mean wind rides on it.
         let lift = Vec3::new(0.0, field.mean.y, 0.0);

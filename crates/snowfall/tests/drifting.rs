@@ -37,7 +37,7 @@ fn reattachment(cells: usize) -> (f32, f32) {
         ground_y: 0.0,
         open: true,
     };
-    let f = solve_mean_flow(&cells_, &bc, None, 3000);
+    let f = solve_mean_flow(&cells_, &bc, None, 3000, 1e-3);
     assert!(f.divergence < 1e-4, "divergence {}", f.divergence);
     let u = |i: usize| f.velocity[d.index(i, 0, 0)].x;
     let least = (x_wall + 1..d.nx).map(u).fold(f32::INFINITY, f32::min);
