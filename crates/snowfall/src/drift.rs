@@ -485,7 +485,7 @@ impl Drifter {
                         if fnb > fc + STEP_VOXELS {
                             Flow::Blocked
                         } else if fnb + STEP_VOXELS < fc {
-                            Flow::Edge(fc)
+                            Flow::Edge(fc.saturating_sub(1))
                         } else {
                             Flow::Open
                         }
@@ -585,7 +585,8 @@ enum Flow {
     Open,
     /// A step up too high: the flux stops (deposits) here.
     Blocked,
-    /// A drop: a share is caught beside the edge at this level.
+    /// A drop: a share is caught beside the edge at this level (beside the edge's top
+    /// solid or full snow voxel, which can hold it sideways).
     Edge(usize),
 }
 

@@ -4,6 +4,7 @@
 mod accumulation;
 mod animation;
 mod caps;
+mod cornice;
 mod determinism;
 mod drifting;
 mod drip_line;
