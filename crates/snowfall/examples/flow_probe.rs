@@ -8,7 +8,11 @@ fn main() {
     let phi: f32 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.0);
     let open = args.get(3).map(|s| s == "open").unwrap_or(false);
     let cell = 0.1;
-    let (nx, ny, nz) = (240, 6 * hc, 2);
+    let tall: usize = std::env::var("TALL")
+        .ok()
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(6);
+    let (nx, ny, nz) = (240, tall * hc, 2);
     let spec = GridSpec {
         origin: Vec3::ZERO,
         voxel: cell,

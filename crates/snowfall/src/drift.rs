@@ -82,7 +82,7 @@ pub struct DriftReport {
     pub hours: f64,
     /// Threshold friction velocity used, m/s.
     pub threshold_u_star_m_s: f32,
-    /// Largest friction velocity over the snow at the last step, m/s.
+    /// Largest friction velocity over the snow at any step, m/s.
     pub max_u_star_m_s: f32,
     /// Share of snow-covered columns above the threshold at the last step.
     pub drifting_fraction: f32,
@@ -277,14 +277,20 @@ impl Drifter {
                 let speed = u_h.length();
                 let u_star = KARMAN * speed / ln_r;
                 dir[c] = if speed > 0.0 { u_h / speed } else { Vec3::ZERO };
-                q_sat[c] = saturated_flux(u_star, self.u_t) as f64 * self.per_kg;
-                if has_snow(mv.state, i, k, f) {
+                // Only snow gives the wind a flux (bare ground, a fence's column: none).
+                let snowy = has_snow(mv.state, i, k, f) && !self.screen_col[c];
+                q_sat[c] = if snowy {
+                    saturated_flux(u_star, self.u_t) as f64 * self.per_kg
+                } else {
+                    0.0
+                };
+                if snowy {
                     n_snow += 1;
                     u_max = u_max.max(u_star);
                     n_drift += (u_star > self.u_t) as u64;
                 }
             }
-            self.report.max_u_star_m_s = u_max;
+            self.report.max_u_star_m_s = self.report.max_u_star_m_s.max(u_max);
             self.report.drifting_fraction = n_drift as f32 / n_snow.max(1) as f32;
             if q_sat.iter().all(|&q| q == 0.0) && self.pool == 0 {
                 // Nothing can move: the rest of the time changes nothing.

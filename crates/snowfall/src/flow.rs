@@ -16,8 +16,8 @@
 //! - **Advection** semi-Lagrangian (Stam 1999): each face value is fetched from where the flow
 //!   carried it from, a step `dt` back (unconditionally stable).
 //! - **Eddy viscosity** by Prandtl's mixing length, ν_t = l² |S| with |S| = √(2 S_ij S_ij),
-//!   l = κ d / (1 + κ d / λ) (Blackadar 1962; d the distance to the nearest solid or the
-//!   ground, λ a tenth of the air's depth, κ = 0.4).
+//!   l = κ d / (1 + κ d / λ) (Blackadar 1962; d the distance to the nearest solid, screen or the
+//!   ground, λ ten depths of the air, so in effect l ≈ κ d, κ = 0.4).
 //! - **Walls** (ground, snow, obstacles) close their faces (u·n = 0) and take a log-law
 //!   stress on the velocity along them: τ/ρ = u*², u* = κ |u_p| / ln(z_p / z₀) at the first
 //!   cell's centre z_p = Δ/2 (the standard wall function; Launder & Spalding 1974), applied
@@ -30,11 +30,16 @@
 //! - **Projection** (Chorin 1968): the pressure Poisson equation solved by conjugate
 //!   gradients with a Jacobi preconditioner, warm-started from the last step's pressure.
 //! - **Sides**: tiled (periodic, the domain repeats) or open along the wind (the log profile
-//!   comes in, the outflow side is free: p = 0, zero gradient). The top is a lid moving at
-//!   the scene's `wind`: closed when the sides are open (the air deflected over an obstacle
-//!   goes on downwind instead of leaking out of the top, which spread the slowing in front
-//!   of a fence over the whole fetch), open to air (p = 0) when they tile. The bottom is
-//!   closed.
+//!   comes in, the outflow side is free: p = 0, zero gradient). Tiled, the top is a lid
+//!   moving at the scene's `wind` U. Open, it supplies the log profile's stress
+//!   u*² = (κ U / ln(1 + H/z₀))² along the wind (H the air's depth), so the ground's
+//!   friction is fed from above along the fetch (a lid moving at U fed too little there
+//!   and the air slowed along the whole fetch). The model's own surface layer
+//!   still settles about a quarter slower at the first cell than the log law it starts
+//!   from, over the first 10–20 m of an open inflow. The top is closed when the sides are
+//!   open (the air deflected over an obstacle goes on downwind instead of leaking out of
+//!   the top, which spread the slowing in front of a fence over the whole fetch), open to
+//!   air (p = 0) when they tile. The bottom is closed.
 //!
 //! Pseudo-time steps of one cell's travel at the top wind run until the largest change per
 //! step falls below a tolerance times the wind speed ([`STEADY`] = 10⁻³ for drifting; the
@@ -56,8 +61,6 @@ const CFL: f32 = 1.0;
 /// Blackadar's asymptotic mixing length λ in depths of the air (large: l ≈ κ d, whose
 /// steady state over open ground with a lid is the log profile the flow starts from).
 const LAMBDA_DEPTHS: f32 = 10.0;
-/// Do screens bound the mixing length?
-const SCREEN_BOUNDS_EDDIES: bool = true;
 /// Most explicit diffusion substeps per pseudo-time step.
 const MAX_SUBSTEPS: usize = 4;
 /// Cells per chunk of a parallel sum.
@@ -341,17 +344,11 @@ pub fn solve_mean_flow(
     let kinds: [Vec<Face>; 3] = std::array::from_fn(|a| face_kinds(&mac, a, wind, ox || oz));
     let stencil: [Vec<Stencil>; 3] = std::array::from_fn(|a| stencils(&mac, &kinds[a], a));
     let poisson = Poisson::new(&mac, &kinds);
-    // The inflow profile: the model's own boundary layer over the inflow side's ground
-    // (a precursor run, tiled, on a column of cells), so the wind does not adjust from a
-    // profile the model would not keep; also the start from rest.
-    let precursor = (ox || oz).then(|| inflow_profile(cells, bc));
+    // The inflow profile (the log law), also the start from rest.
     let profile = |a: usize, i: usize, j: usize, k: usize| -> f32 {
         let y = spec.origin.y + h * (j as f32 + if a == 1 { 0.0 } else { 0.5 });
         let _ = (i, k);
-        let f = match &precursor {
-            Some(p) => p[j.min(p.len() - 1)],
-            None => bc.profile(y, top),
-        };
+        let f = bc.profile(y, top);
         match a {
             0 => wind.x * f,
             2 => wind.z * f,
@@ -407,7 +404,7 @@ pub fn solve_mean_flow(
     let dt = CFL * h / speed;
     // Screens bound the eddies as walls do (the mixing length shrinks toward a fence).
     let eddy_walls: Vec<bool> = (0..d.len())
-        .map(|c| cells.solid[c] || (SCREEN_BOUNDS_EDDIES && cells.loss[c] > 0.0))
+        .map(|c| cells.solid[c] || cells.loss[c] > 0.0)
         .collect();
     let wall_dist = wall_distance(&Mac {
         solid: &eddy_walls,
@@ -429,7 +426,28 @@ pub fn solve_mean_flow(
     } else {
         0.0
     };
-    let lid = [wind.x, 0.0, wind.z];
+    // The top supplies the stress of the log profile, u*² along the wind (the surface
+    // layer's constant stress): the log profile is then the steady state over open ground,
+    // and the ground's friction does not drain the air along the fetch.
+    let u_star_top = if bc.z0 > 0.0 {
+        KARMAN * speed / (1.0 + air_depth / bc.z0).ln()
+    } else {
+        0.0
+    };
+    let tau = u_star_top * u_star_top;
+    let top_bc: [Top; 3] = if ox || oz {
+        [
+            Top::Stress(tau * wind.x / speed),
+            Top::Stress(0.0),
+            Top::Stress(tau * wind.z / speed),
+        ]
+    } else {
+        [
+            Top::Velocity(wind.x),
+            Top::Velocity(0.0),
+            Top::Velocity(wind.z),
+        ]
+    };
     // Walls beside each cell along each axis' tangential directions (the wall function).
     let walls: [Vec<f32>; 3] = std::array::from_fn(|a| {
         (0..d.len())
@@ -453,6 +471,7 @@ pub fn solve_mean_flow(
             })
             .collect()
     });
+    let mut beta: [Vec<f32>; 3] = std::array::from_fn(|a| vec![1.0; faces[a].len()]);
     let mut steps = 0;
     let mut change = f32::INFINITY;
     let tol = tolerance * speed;
@@ -484,30 +503,45 @@ pub fn solve_mean_flow(
         let dt_h2 = dt / n_sub as f32 / (h * h);
         for _ in 0..n_sub {
             next = std::array::from_fn(|a| {
-                diffuse(&next[a], &kinds[a], &stencil[a], &nu_face[a], dt_h2, lid[a])
+                diffuse(
+                    &next[a],
+                    &kinds[a],
+                    &stencil[a],
+                    &nu_face[a],
+                    dt_h2,
+                    top_bc[a],
+                    h,
+                )
             });
         }
         // Walls' stress and the screens' loss, implicit.
+        // The same factor 1/(1 + dt D) weights the pressure's push through the face (a
+        // variable-coefficient projection), so a screen resists as its K says: without it
+        // the projection drove the air through the fence at nearly full speed.
         let centre = cell_velocities(&mac, &next);
-        for (a, fa) in next.iter_mut().enumerate() {
-            fa.par_iter_mut().enumerate().for_each(|(f, u)| {
-                if kinds[a][f] != Face::Open && kinds[a][f] != Face::Free {
-                    return;
-                }
-                let mut drag = 0.0f32;
-                for c in beside[a][f] {
-                    if c == NO_CELL || cells.solid[c as usize] {
-                        continue;
+        for ((a, fa), ba) in next.iter_mut().enumerate().zip(beta.iter_mut()) {
+            fa.par_iter_mut()
+                .zip(ba.par_iter_mut())
+                .enumerate()
+                .for_each(|(f, (u, b))| {
+                    if kinds[a][f] != Face::Open && kinds[a][f] != Face::Free {
+                        return;
                     }
-                    let c = c as usize;
-                    let speed_c = centre[c].length();
-                    drag += 0.5 * cells.loss[c] * speed_c / (2.0 * h);
-                    if c_wall > 0.0 {
-                        drag += 0.5 * c_wall * speed_c * walls[a][c] / h;
+                    let mut drag = 0.0f32;
+                    for c in beside[a][f] {
+                        if c == NO_CELL || cells.solid[c as usize] {
+                            continue;
+                        }
+                        let c = c as usize;
+                        let speed_c = centre[c].length();
+                        drag += 0.5 * cells.loss[c] * speed_c / (2.0 * h);
+                        if c_wall > 0.0 {
+                            drag += 0.5 * c_wall * speed_c * walls[a][c] / h;
+                        }
                     }
-                }
-                *u /= 1.0 + dt * drag;
-            });
+                    *b = 1.0 / (1.0 + dt * drag);
+                    *u *= *b;
+                });
         }
         // Projection.
         // Each step's projection to a residual of 10⁻⁴ of the wind per cell (the steps
@@ -515,6 +549,7 @@ pub fn solve_mean_flow(
         project(
             &mac,
             &poisson,
+            &beta,
             &kinds,
             &mut next,
             &mut pressure,
@@ -542,7 +577,16 @@ pub fn solve_mean_flow(
             break;
         }
     }
-    project(&mac, &poisson, &kinds, &mut faces, &mut pressure, 1e-6, 0.0);
+    project(
+        &mac,
+        &poisson,
+        &beta,
+        &kinds,
+        &mut faces,
+        &mut pressure,
+        1e-6,
+        0.0,
+    );
     sync_periodic(&mac, &mut faces);
     let divergence = relative_divergence(&mac, &kinds, &faces);
     MeanFlow {
@@ -554,31 +598,6 @@ pub fn solve_mean_flow(
         change,
         divergence,
     }
-}
-
-/// The factor on the top wind per level of the tiled flow over the ground of the domain's
-/// first column (walls from the bottom up to the first air cell there), run to its steady
-/// state on a column of 2 × 2 cells.
-fn inflow_profile(cells: &FlowCells, bc: &FlowBoundary) -> Vec<f32> {
-    let d = cells.spec.dims;
-    let ground = (0..d.ny)
-        .take_while(|&j| cells.solid[d.index(0, j, 0)])
-        .count();
-    let dims = Dims::new(2, d.ny, 2);
-    let column = FlowCells {
-        spec: GridSpec { dims, ..cells.spec },
-        solid: (0..dims.len()).map(|c| dims.coords(c).1 < ground).collect(),
-        loss: vec![0.0; dims.len()],
-    };
-    let tiled = FlowBoundary { open: false, ..*bc };
-    let flow = solve_mean_flow(&column, &tiled, None, 20 * MAX_STEPS, STEADY);
-    let speed = Vec3::new(bc.wind.x, 0.0, bc.wind.z).length().max(1e-6);
-    (0..d.ny)
-        .map(|j| {
-            let u = flow.velocity[dims.index(0, j, 0)];
-            Vec3::new(u.x, 0.0, u.z).length() / speed
-        })
-        .collect()
 }
 
 /// A periodic side's last faces are its first: copy them over (they evolve alike; this
@@ -872,8 +891,17 @@ fn advect(
 
 /// A face's six neighbours of the same component for the Laplacian: a face index, or
 /// [`SELF`] (zero gradient: walls, closed faces, non-periodic sides) or [`LID`] (above the
-/// top: the lid's value).
+/// top: the top's stress).
 type Stencil = [u32; 6];
+
+/// What the top gives the air above it.
+#[derive(Clone, Copy, Debug)]
+enum Top {
+    /// A lid moving at this velocity component (tiled sides: the scene's wind at the top).
+    Velocity(f32),
+    /// This stress (open sides: the log profile's u*², fed from above along the fetch).
+    Stress(f32),
+}
 const SELF: u32 = u32::MAX;
 const LID: u32 = u32::MAX - 1;
 
@@ -918,14 +946,15 @@ fn stencils(mac: &Mac, kinds: &[Face], axis: usize) -> Vec<Stencil> {
 }
 
 /// One explicit step of ν_t ∇²u for the faces of `axis` over their stencils; ν at a face
-/// is the mean of its cells' (`nu_face`).
+/// is the mean of its cells' (`nu_face`); the top takes in the stress `lid_stress`.
 fn diffuse(
     u: &[f32],
     kinds: &[Face],
     stencil: &[Stencil],
     nu_face: &[f32],
     dt_h2: f32,
-    lid: f32,
+    top: Top,
+    h: f32,
 ) -> Vec<f32> {
     (0..u.len())
         .into_par_iter()
@@ -939,7 +968,12 @@ fn diffuse(
             for &g in &stencil[f] {
                 lap += match g {
                     SELF => 0.0,
-                    LID => lid - u_f,
+                    // Above the top: the lid's velocity (tiled), or its stress τ, a flux
+                    // τ Δ / ν in units of the Laplacian's (open).
+                    LID => match top {
+                        Top::Velocity(v) => v - u_f,
+                        Top::Stress(tau) => tau * h / nu_f,
+                    },
                     g => u[g as usize] - u_f,
                 };
             }
@@ -1033,9 +1067,11 @@ impl Poisson {
 
 /// Makes the faces divergence-free: solves Σ_open faces (p_n − p_c) = ∇·u* for p (p = 0 beyond
 /// free faces, none across inflow and closed ones) and subtracts its gradient.
+#[allow(clippy::too_many_arguments)]
 fn project(
     mac: &Mac,
     poisson: &Poisson,
+    beta: &[Vec<f32>; 3],
     kinds: &[Vec<Face>; 3],
     faces: &mut [Vec<f32>; 3],
     p: &mut [f32],
@@ -1057,7 +1093,28 @@ fn project(
                 .sum()
         })
         .collect();
-    let (diag, neighbours) = (&poisson.diag, &poisson.neighbours);
+    let neighbours = &poisson.neighbours;
+    // Weighted: diag = Σ β over the faces that let pressure act, off-diagonal −β.
+    let weight = |c: usize, s: usize| {
+        let (a, f, _) = poisson.faces[c][s];
+        beta[a as usize][f as usize]
+    };
+    let diag: Vec<f32> = (0..n)
+        .into_par_iter()
+        .map(|c| {
+            if poisson.diag[c] == 0.0 {
+                return 0.0;
+            }
+            (0..6)
+                .filter(|&s| {
+                    let (a, f, _) = poisson.faces[c][s];
+                    matches!(kinds[a as usize][f as usize], Face::Open | Face::Free)
+                })
+                .map(|s| weight(c, s))
+                .sum()
+        })
+        .collect();
+    let diag = &diag;
     // M p = −div with M = −A, A p = Σ_open (p_n − p_c) − (free faces) p_c.
     let apply = |x: &[f32], out: &mut [f32]| {
         out.par_iter_mut().enumerate().for_each(|(c, o)| {
@@ -1066,9 +1123,9 @@ fn project(
                 return;
             }
             let mut s = diag[c] * x[c];
-            for &nb in &neighbours[c] {
+            for (slot, &nb) in neighbours[c].iter().enumerate() {
                 if nb != NO_CELL {
-                    s -= x[nb as usize];
+                    s -= weight(c, slot) * x[nb as usize];
                 }
             }
             *o = s;
@@ -1134,7 +1191,7 @@ fn project(
             let [lo, hi] = mac.face_cells(a, i, j, k);
             let pl = lo.map_or(0.0, |c| p[c]);
             let ph = hi.map_or(0.0, |c| p[c]);
-            *u -= ph - pl;
+            *u -= beta[a][f] * (ph - pl);
         });
     }
 }

@@ -127,14 +127,15 @@ fn drifting_keeps_the_snow_exactly_and_moves_it() {
 
 #[test]
 fn below_the_threshold_nothing_drifts() {
-    // u* over this snow stays under 0.45 m/s: a threshold of 0.6 m/s leaves the snowfall's
+    // u* over this snow stays under 0.7 m/s: a threshold of 1 m/s leaves the snowfall's
     // cover as it is, bit for bit, although the wind is solved and every step looked at.
-    let (solid, on) = fence(3.0, 0.6, true);
-    let (_, off) = fence(3.0, 0.6, false);
+    let (solid, on) = fence(3.0, 1.0, true);
+    let (_, off) = fence(3.0, 1.0, false);
     let a = accumulate(&solid, &on, 7, &NoProgress).unwrap();
     let b = accumulate(&solid, &off, 7, &NoProgress).unwrap();
     let dr = a.report.drift.as_ref().expect("drifting looked");
-    assert!(dr.wind_solves >= 1 && dr.max_u_star_m_s > 0.2, "{dr:?}");
+    assert!(dr.wind_solves >= 1 && dr.max_u_star_m_s > 0.3, "{dr:?}");
+    assert!(dr.max_u_star_m_s < 1.0, "{dr:?}");
     assert_eq!(dr.parcels_eroded + dr.parcels_deposited, 0, "{dr:?}");
     assert!(b.report.drift.is_none());
     assert_eq!(a.snow, b.snow);

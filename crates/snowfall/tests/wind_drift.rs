@@ -60,11 +60,13 @@ fn open_ground_in_a_side_wind_is_even_up_to_the_sides() {
 
 #[test]
 fn wall_in_side_wind_has_windward_drift_and_a_lee_sheltered_but_not_bare() {
-    // A 0.3 m wall across a 3 m long domain, wind 2 m/s along +x (2 cm voxels).
+    // A 0.3 m wall across a 6 m long domain, wind 2 m/s along +x (2 cm voxels). The domain
+    // tiles the plane, so the wall's image stands 6 m upwind: its lee bubble (about 8 H)
+    // ends 3.4 m before this wall.
     let h = 0.02;
-    let mut solid = ground(Vec3::new(3.0, 0.8, 0.3), h, 0.04);
+    let mut solid = ground(Vec3::new(6.0, 0.8, 0.3), h, 0.04);
     fill(&mut solid, 2, |p| {
-        in_box(p, Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.04, 0.34, 1.0))
+        in_box(p, Vec3::new(4.0, 0.0, -1.0), Vec3::new(4.04, 0.34, 1.0))
     });
     let mut p = SnowfallParams {
         wind: Vec3::new(2.0, 0.0, 0.0),
@@ -96,21 +98,21 @@ fn wall_in_side_wind_has_windward_drift_and_a_lee_sheltered_but_not_bare() {
         }
         s * h as f64 / ((i1 - i0) * d.nz) as f64
     };
-    // Wall at voxels 50..52, height H = 15 voxels above the ground.
-    let open = depth(10, 25);
-    let windward = depth(35, 50); // within 1 H upwind
-    let lee = depth(52, 67); // within 1 H downwind
+    // Wall at voxels 200..202, height H = 15 voxels above the ground.
+    let open = depth(0, d.nx); // the whole domain: what fell
+    let windward = depth(185, 200); // within 1 H upwind
+    let lee = depth(202, 217); // within 1 H downwind
     eprintln!("open {open:.4} windward {windward:.4} lee {lee:.4}");
     assert!(
-        (open - 0.1).abs() < 0.15 * 0.1,
-        "open ground upwind gets about the depth: {open}"
+        (open - 0.1).abs() < 0.02 * 0.1,
+        "the domain holds the depth that fell: {open}"
     );
     // The solved wind slows in front of the wall (flakes settle there) and turns back behind
     // it: the bubble carries flakes back to the wall's lee face, so the lee is sheltered
     // but not the bare strip the old kinematic wake left (0.35 m of bare ground measured
     // before this wind, against field drifts that fill the lee).
     assert!(
-        windward > 1.1 * open,
+        windward > 1.2 * open,
         "windward drift {windward} vs open {open}"
     );
     assert!(
