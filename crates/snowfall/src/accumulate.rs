@@ -266,7 +266,15 @@ fn accumulate_inner(
     let mut settler = Settler::new(solid, state);
     // Drifting, interleaved with the snowfall at its drained points, then after it.
     let mut drifter = match source {
-        Source::Sky => Drifter::new(solid, &p, &rules, m, n_parcels, seed),
+        Source::Sky => Drifter::new(
+            solid,
+            &p,
+            &rules,
+            m,
+            n_parcels,
+            seed,
+            wind.as_ref().map(|w| &w.flow),
+        ),
         Source::Point { .. } => None,
     };
     let start = match &resume.from {

@@ -30,8 +30,10 @@
 //! end the pool lands where the most is owed.
 //!
 //! **Steps** are as long as moves half a voxel of snow in the fastest-changing column (1 s
-//! to 15 min); the wind is solved again once the floor has changed by half a coarse cell
-//! anywhere since the last solve, so a growing drift changes the wind that builds it.
+//! to 15 min); the wind is solved again (warm-started, the first time from the falling
+//! flakes' wind on the same cells) once the floor has changed by half a coarse cell
+//! anywhere and an hour has passed since the last solve, so a growing drift changes
+//! the wind that builds it.
 
 use crate::density::SnowRules;
 use crate::flow::{FlowBoundary, FlowCells, KARMAN, MeanFlow, Voxel, solve_mean_flow};
@@ -58,7 +60,9 @@ pub const SNOW_Z0: f32 = 1.0e-4;
 /// Most wind solves in one drifting run.
 const MAX_SOLVES: u32 = 400;
 /// Pseudo-time steps of a warm-started solve.
-const WARM_STEPS: u32 = 120;
+const WARM_STEPS: u32 = 40;
+/// Shortest time between two solves of the wind, hours.
+const RESOLVE_HOURS: f64 = 1.0;
 
 /// The threshold friction velocity of new snow at ground temperature `t` (°C), m/s.
 pub fn threshold_friction_velocity(t: f32) -> f32 {
@@ -122,6 +126,8 @@ pub(crate) struct Drifter {
     per_kg: f64,
     stickiness: f32,
     flow: Option<MeanFlow>,
+    /// Hours of drifting when the wind was last solved.
+    solved_at: f64,
     /// Per column, the floor when the wind was last solved.
     floor_at_solve: Vec<usize>,
     /// Per column, parcels owed to the air (+) or by it (−).
@@ -130,6 +136,10 @@ pub(crate) struct Drifter {
     owed_edge: Vec<f64>,
     /// Where a column's edge catch lands: (neighbour column, level).
     edge_at: Vec<Option<(usize, usize)>>,
+    /// Voxels under the domain's top where the floor no longer drifts (two coarse cells).
+    top_margin: usize,
+    /// The columns in the order the wind passes them.
+    order: Vec<usize>,
     /// Per column: does a screen stand in it?
     screen_col: Vec<bool>,
     /// Parcels in the air.
@@ -158,6 +168,7 @@ impl Drifter {
         m: u8,
         first_id: u64,
         seed: u64,
+        warm: Option<&MeanFlow>,
     ) -> Option<Self> {
         let d = &params.drift;
         let wind = Vec3::new(params.wind.x, 0.0, params.wind.z);
@@ -178,7 +189,11 @@ impl Drifter {
         // No drifting where even three times the free wind's friction velocity at the
         // first coarse cell (speed-up over an obstacle's top is at most about twice) stays
         // below the threshold: the cover stays exactly as the snowfall laid it.
-        let cell = flow_cell(&spec);
+        // The falling flakes' wind grid's cells, so the first solve starts from its flow.
+        let cell = warm.map_or_else(
+            || crate::wind_grid::WindGridOptions::for_domain(&spec).cell,
+            |f| f.spec.voxel,
+        );
         let u_star_free = KARMAN * wind.length() / (cell / z0).max(1.0001).ln();
         if 3.0 * u_star_free <= u_t {
             return None;
@@ -199,7 +214,7 @@ impl Drifter {
         let n_cols = spec.dims.nx * spec.dims.nz;
         Some(Drifter {
             spec,
-            flow_cell: flow_cell(&spec),
+            flow_cell: cell,
             boundary: FlowBoundary {
                 wind,
                 z0: params.roughness,
@@ -211,7 +226,16 @@ impl Drifter {
             z0,
             per_kg: 1.0 / parcel_kg,
             stickiness: rules.stickiness,
-            flow: None,
+            flow: warm.cloned(),
+            solved_at: f64::NEG_INFINITY,
+            top_margin: (2.0 * cell / spec.voxel).ceil() as usize,
+            order: {
+                let w = wind.normalize_or_zero();
+                let key = |c: usize| (c / dims.nz) as f32 * w.x + (c % dims.nz) as f32 * w.z;
+                let mut order: Vec<usize> = (0..n_cols).collect();
+                order.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+                order
+            },
             screen_col,
             floor_at_solve: vec![0; n_cols],
             owed: vec![0.0; n_cols],
@@ -256,9 +280,12 @@ impl Drifter {
                 .max()
                 .unwrap_or(0);
             let half_cell = ((0.5 * self.flow_cell / h).ceil() as usize).max(1);
-            if self.flow.is_none() || (moved >= half_cell && self.report.wind_solves < MAX_SOLVES) {
+            let first = self.report.wind_solves == 0;
+            let due = moved >= half_cell && self.hours - self.solved_at >= RESOLVE_HOURS;
+            if first || (due && self.report.wind_solves < MAX_SOLVES) {
                 self.solve_wind(mv.state);
                 self.floor_at_solve.clone_from(&floors);
+                self.solved_at = self.hours;
             }
             let Some(flow) = &self.flow else { return };
             // Friction velocity and saturated flux per column (parcels per metre and second).
@@ -456,9 +483,7 @@ impl Drifter {
         let wind = self.boundary.wind.normalize_or_zero();
         let (open_x, open_z) = (open && wind.x.abs() >= 0.1, open && wind.z.abs() >= 0.1);
         // Columns in the order the wind passes them.
-        let mut order: Vec<usize> = (0..n).collect();
-        let key = |c: usize| (c / d.nz) as f32 * wind.x + (c % d.nz) as f32 * wind.z;
-        order.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+        let order = &self.order;
         let mut q = vec![0.0f64; n];
         let mut rates = Rates {
             bed: vec![0.0; n],
@@ -526,7 +551,7 @@ impl Drifter {
                     }
                 }
             }
-            for &c in &order {
+            for &c in order {
                 let (i, k) = (c / d.nz, c % d.nz);
                 let out = sides(c);
                 let w: f64 = out.iter().map(|o| o.1).sum();
@@ -540,7 +565,10 @@ impl Drifter {
                         _ => o.1,
                     })
                     .sum();
-                if self.screen_col[c] || (!erodible && qc * w_pass > f_in) {
+                // Near the domain's top the wind is the lid's, not resolved: snow there
+                // neither goes nor comes (a pillar on a chimney grew to the top before).
+                let near_top = floors[c] + self.top_margin >= d.ny;
+                if self.screen_col[c] || near_top || (!erodible && qc * w_pass > f_in) {
                     // A screen's column passes the flux on (snow drifts around a fence, not
                     // onto its boards); bare ground gives none.
                     qc = if w_pass > 0.0 { f_in / w_pass } else { 0.0 };
@@ -631,11 +659,4 @@ fn has_snow(state: &SnowState<'_>, i: usize, k: usize, floor: usize) -> bool {
     let d = state.dims;
     (floor < d.ny && state.parcels(i, floor, k) > 0)
         || (floor > 0 && *state.solid.labels.get(i, floor - 1, k) == SolidGrid::AIR)
-}
-
-/// The coarse cell of the drifting's wind: at least 3 voxels, and at most about 60 000
-/// cells over the domain.
-pub fn flow_cell(spec: &GridSpec) -> f32 {
-    let v = spec.size();
-    (3.0 * spec.voxel).max((v.x * v.y * v.z / 60_000.0).cbrt())
 }

@@ -23,7 +23,7 @@
 //! (f32 per cell), so the vortex part of a frame can be read on its own (the animation's
 //! flakes beyond the domain see the free mean wind plus the domain's eddies).
 
-use crate::flow::{FlowCells, MAX_STEPS, coarse_spec, solve_mean_flow};
+use crate::flow::{FlowCells, MAX_STEPS, MeanFlow, coarse_spec, solve_mean_flow};
 
 /// The falling flakes' wind is steady enough at a largest change of 5 × 10⁻³ of the wind
 /// per step (half the steps of drifting's 10⁻³; the flakes' own flutter and eddies are
@@ -56,6 +56,8 @@ pub struct WindGrid {
     pub solid: Vec<bool>,
     /// Relative divergence of the projected mean wind (max |div| / max |u| per cell), a check.
     pub projection_residual: f32,
+    /// The solved mean flow itself (drifting starts its own solves from it).
+    pub flow: MeanFlow,
     /// 1 / `spec.voxel`.
     inv_cell: f32,
 }
@@ -218,6 +220,7 @@ impl WindGrid {
             mean,
             solid: cells,
             projection_residual,
+            flow,
         }
     }
 
