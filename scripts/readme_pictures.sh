@@ -26,6 +26,13 @@ trap 'rm -rf "$work"' EXIT
     sed -e 's/^ground_temperature = [-0-9.]*/ground_temperature = -0.5/' >"$work/hut_wet.toml"
 "$bin" run "$work/hut_wet.toml" --out "$work/hut_wet"
 "$bin" run garden --out "$work/garden"
+# The hut in a south-westerly gale: six hours of drifting snow (the thesis's future work).
+"$bin" new hut |
+    sed -e 's/^wind = \[0.5, 0.0, 0.2\]/wind = [4.0, 0.0, -2.0]/' \
+        -e 's/^# roughness = 0.0 .*/roughness = 0.02/' \
+        -e 's/^ground_temperature = -3.0/ground_temperature = -1.5/' >"$work/hut_gale.toml"
+printf '\n[snowfall.drift]\nduring = 4.0\nafter = 2.0\nthreshold = 0.25\n' >>"$work/hut_gale.toml"
+"$bin" run "$work/hut_gale.toml" --stages voxelize,accumulate,render --out "$work/hut_gale"
 # Snowmelt: the lantern before and after a sunny day (before: its snow, lit at the melt's
 # start), the hut's chimney melting the roof's snow.
 "$bin" run lantern-sunny --out "$work/sunny"
@@ -61,6 +68,7 @@ for src, dst in [
     ("hut/image.png", "hut"),
     ("hut_wet/image.png", "hut_wet"),
     ("garden/image.png", "garden"),
+    ("hut_gale/image.png", "hut_gale"),
     ("sunny_before/image.png", "lantern_sunny_before"),
     ("sunny/image.png", "lantern_sunny_after"),
     ("chimney/image.png", "hut_chimney"),

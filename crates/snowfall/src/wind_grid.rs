@@ -117,8 +117,10 @@ impl WindGridOptions {
     /// Bytes the grid holds.
     pub fn bytes(&self, spec: &GridSpec) -> u64 {
         let d = coarse_spec(spec, self.cell).dims;
-        // i8 frames, plus the f32 frame being sampled and the projected mean, flags.
-        (d.len() as u64) * (3 * self.frames as u64 + 12 * 2 + 40)
+        // i8 frames, plus the f32 frame being sampled and the projected mean, flags; and the
+        // mean flow's solve (faces, weights, stencils, the pressure equation's tables, the
+        // kept solution: about 320 bytes a cell).
+        (d.len() as u64) * (3 * self.frames as u64 + 12 * 2 + 40 + 320)
     }
 }
 

@@ -55,6 +55,7 @@ fn flow_reverses_behind_a_wall_and_reattaches_further_behind_a_taller_one() {
     // only 6 H deep under a closed lid, which shortens the bubble: the bound is 3–20 H.
     let (x_low, u_low) = reattachment(4);
     let (x_high, u_high) = reattachment(8);
+    eprintln!("reattachment: 0.4 m wall {x_low} m, 0.8 m wall {x_high} m");
     for (x, u, h) in [(x_low, u_low, 0.4), (x_high, u_high, 0.8)] {
         assert!(
             u < -0.1,
