@@ -79,17 +79,23 @@ pub struct WindGridOptions {
 pub const FIELD_STEP: f32 = 0.1;
 /// The wind's period: the time its frames cover, seconds.
 pub const PERIOD: f32 = 4.8;
+/// About the most cells of the wind grid.
+const MAX_CELLS: f32 = 60_000.0;
 /// Shortest and longest time between frames, seconds.
 const FRAME_DT: (f32, f32) = (0.1, 0.4);
 
 impl WindGridOptions {
-    /// Defaults for a domain: cells of at least 3 voxels and at most 48 along the longest
-    /// side, 48 frames of 0.1 s (the most frames [`WindGridOptions::for_wind`] gives, so
-    /// [`WindGridOptions::bytes`] of these bounds its grids), 2 s of spin-up.
+    /// Defaults for a domain: cells of at least 3 voxels, at most 48 along the longest side
+    /// or, where that is finer, about 60 000 in all (a long thin domain, a fence's fetch,
+    /// gets more along its length rather than cells taller than the fence), 48 frames of 0.1 s (the
+    /// most frames [`WindGridOptions::for_wind`] gives, so [`WindGridOptions::bytes`] of
+    /// these bounds its grids), 2 s of spin-up.
     pub fn for_domain(spec: &GridSpec) -> Self {
-        let longest = spec.size().max_element();
+        let v = spec.size();
+        let by_side = v.max_element() / 48.0;
+        let by_count = (v.x * v.y * v.z / MAX_CELLS).cbrt();
         Self {
-            cell: (3.0 * spec.voxel).max(longest / 48.0),
+            cell: (3.0 * spec.voxel).max(by_side.min(by_count)),
             frames: (PERIOD / FRAME_DT.0).round() as usize,
             dt_frame: FRAME_DT.0,
             spin_up: 2.0,
