@@ -13,7 +13,11 @@ fn main() {
     let h = 0.1f32;
     let g = 0.2f32;
     let x_f = 18.0f32;
-    let size = Vec3::new(x_f + 40.0 * hf, 6.0, 6.0 * h);
+    let air: f32 = std::env::var("AIR")
+        .ok()
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(6.0);
+    let size = Vec3::new(x_f + 40.0 * hf, air, 6.0 * h);
     let mut solid = ground(size, h, g);
     fill(&mut solid, 2, |p| {
         in_box(
