@@ -1,44 +1,20 @@
 //! Probe: a snow fence of height H in a steady wind, drifted for a number of hours.
-use snowscape_core::{NoProgress, Vec3};
-use snowscape_params::DriftBoundary;
-use snowscape_snowfall::testbed::{fill, ground, in_box};
-use snowscape_snowfall::{SnowfallParams, accumulate};
+use snowscape_core::NoProgress;
+use snowscape_snowfall::accumulate;
+use snowscape_snowfall::testbed::snow_fence;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let hours: f32 = a.get(1).map(|s| s.parse().unwrap()).unwrap_or(20.0);
     let phi: f32 = a.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.5);
     let wind: f32 = a.get(3).map(|s| s.parse().unwrap()).unwrap_or(10.0);
-    let hf = 1.2f32;
-    let h = 0.1f32;
-    let g = 0.2f32;
-    let x_f = 18.0f32;
+    let (hf, h, g, x_f) = (1.2f32, 0.1f32, 0.2f32, 18.0f32);
     let air: f32 = std::env::var("AIR")
         .ok()
         .map(|s| s.parse().unwrap())
         .unwrap_or(6.0);
-    let size = Vec3::new(x_f + 40.0 * hf, air, 6.0 * h);
-    let mut solid = ground(size, h, g);
-    fill(&mut solid, 2, |p| {
-        in_box(
-            p,
-            Vec3::new(x_f, g + 0.1 * hf, -1.0),
-            Vec3::new(x_f + h, g + hf, 9.0),
-        )
-    });
-    let mut p = SnowfallParams {
-        cloud_temperature: -12.0,
-        ground_temperature: -10.0,
-        depth: 0.1,
-        wind: Vec3::new(wind, 0.0, 0.0),
-        roughness: 1e-3,
-        shedding: 0.0,
-        ..Default::default()
-    };
-    p.porosity = vec![phi];
-    p.drift.during = 0.1;
+    let (solid, mut p) = snow_fence(x_f, 40.0, air, phi, wind);
     p.drift.after = hours;
-    p.drift.boundary = DriftBoundary::Open;
     let t = std::time::Instant::now();
     let acc = accumulate(&solid, &p, 7, &NoProgress).unwrap();
     println!("{:.1?} {:?}", t.elapsed(), acc.report.drift);

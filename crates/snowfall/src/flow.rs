@@ -48,6 +48,7 @@
 //! **Deterministic**: every sum runs in a fixed order (per chunk of fixed size, then in
 //! order), so the flow is the same on any number of threads.
 
+use crate::wind::BoundaryLayer;
 use glam::Vec3;
 use rayon::prelude::*;
 use snowscape_core::{Dims, GridSpec, SolidGrid};
@@ -198,14 +199,18 @@ impl FlowBoundary {
         (self.wind.x.abs() >= 0.1 * s, self.wind.z.abs() >= 0.1 * s)
     }
 
-    /// The inflow profile's factor at height `y` (log law from the ground to the top at `top`).
+    /// The inflow profile's factor at height `y`: the log law of the vortex field's
+    /// [`BoundaryLayer`] from the ground to the top at `top` (1 on slip walls).
     fn profile(&self, y: f32, top: f32) -> f32 {
         if self.z0 <= 0.0 {
             return 1.0;
         }
-        let h = (y - self.ground_y).max(0.0);
-        let h_top = (top - self.ground_y).max(1e-3);
-        (1.0 + h / self.z0).ln() / (1.0 + h_top / self.z0).ln()
+        BoundaryLayer {
+            ground_y: self.ground_y,
+            h_ref: (top - self.ground_y).max(1e-3),
+            z0: self.z0,
+        }
+        .factor(y)
     }
 }
 
@@ -588,7 +593,7 @@ pub fn solve_mean_flow(
         0.0,
     );
     sync_periodic(&mac, &mut faces);
-    let divergence = relative_divergence(&mac, &kinds, &faces);
+    let divergence = relative_divergence(&mac, &faces);
     MeanFlow {
         spec,
         velocity: cell_velocities(&mac, &faces),
@@ -1216,7 +1221,7 @@ fn cell_faces(mac: &Mac, c: usize) -> [(usize, usize, f32); 6] {
 }
 
 /// Largest |∇·u| per fluid cell relative to the largest face speed.
-fn relative_divergence(mac: &Mac, _kinds: &[Vec<Face>; 3], faces: &[Vec<f32>; 3]) -> f32 {
+fn relative_divergence(mac: &Mac, faces: &[Vec<f32>; 3]) -> f32 {
     let mut u_max = 0.0f32;
     for fa in faces {
         u_max = fa.iter().fold(u_max, |m, &v| m.max(v.abs()));

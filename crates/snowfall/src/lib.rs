@@ -17,7 +17,7 @@
 //! - [`snow`]: the stability rules (support, lateral hold, repose, sliding);
 //! - [`report`]: the figures for `report.json`;
 //! - [`testbed`]: solid grids of test and benchmark scenes (ground, box fills, a plate on a
-//!   post) and the bench weather; the benches' lantern is the built-in scene.
+//!   post, a snow fence) and the bench weather; the benches' lantern is the built-in scene.
 //!
 //! Entry points: [`accumulate()`] and [`estimate_memory`]; for the animation
 //! [`flake_region`] ([`FlakeRegion`]), [`CoverMask`], [`Snowfall`] and

@@ -84,3 +84,39 @@ pub fn bench_weather(windy: bool) -> crate::SnowfallParams {
     }
     p
 }
+
+/// The snow-fence case: a fence 1.2 m high with a 10 % bottom gap (Tabler's), one 10 cm
+/// voxel thick and of open fraction `porosity`, `fetch` metres from the upwind side with
+/// `lee` fence heights behind it, `air` metres of air, 0.6 m wide; 10 cm voxels on 0.2 m of
+/// ground; 0.1 m of dry snow (−10 °C) falling in a wind `wind` m/s along +x over 1 mm
+/// roughness, drifting 0.1 h during it, with open sides. The caller sets the hours after.
+pub fn snow_fence(
+    fetch: f32,
+    lee: f32,
+    air: f32,
+    porosity: f32,
+    wind: f32,
+) -> (SolidGrid, crate::SnowfallParams) {
+    let (hf, h, g) = (1.2f32, 0.1f32, 0.2f32);
+    let mut solid = ground(Vec3::new(fetch + lee * hf, air, 6.0 * h), h, g);
+    fill(&mut solid, 2, |p| {
+        in_box(
+            p,
+            Vec3::new(fetch, g + 0.1 * hf, -1.0),
+            Vec3::new(fetch + h, g + hf, 9.0),
+        )
+    });
+    let mut p = crate::SnowfallParams {
+        cloud_temperature: -12.0,
+        ground_temperature: -10.0,
+        depth: 0.1,
+        wind: Vec3::new(wind, 0.0, 0.0),
+        roughness: 1e-3,
+        shedding: 0.0,
+        ..Default::default()
+    };
+    p.porosity = vec![porosity];
+    p.drift.during = 0.1;
+    p.drift.boundary = snowscape_params::DriftBoundary::Open;
+    (solid, p)
+}

@@ -3,9 +3,8 @@
 //! threshold it changes nothing, bit for bit.
 
 use snowscape_core::{Dims, GridSpec, NoProgress, SolidGrid, Vec3};
-use snowscape_params::DriftBoundary;
 use snowscape_snowfall::flow::{FlowBoundary, FlowCells, solve_mean_flow};
-use snowscape_snowfall::testbed::{fill, ground, in_box};
+use snowscape_snowfall::testbed::snow_fence;
 use snowscape_snowfall::{SnowfallParams, accumulate};
 
 /// Distance behind a solid wall `cells` cells high (cells of 0.1 m, open sides, 5 m/s)
@@ -73,33 +72,13 @@ fn flow_reverses_behind_a_wall_and_reattaches_further_behind_a_taller_one() {
     );
 }
 
-/// A porous fence 1.2 m high (a 10 % bottom gap, Tabler's) across a 10 m/s wind over 0.1 m
-/// of dry snow at 10 cm voxels, open sides, drifted for `hours`.
+/// A porous fence 1.2 m high (`testbed::snow_fence`: 6 m of fetch, 12 H of lee, 4 m of
+/// air) across a 10 m/s wind over 0.1 m of dry snow, drifted for `hours`.
 fn fence(hours: f32, threshold: f32, enabled: bool) -> (SolidGrid, SnowfallParams) {
-    let (hf, h, g, x_f) = (1.2f32, 0.1f32, 0.2f32, 6.0f32);
-    let mut solid = ground(Vec3::new(x_f + 12.0 * hf, 4.0, 6.0 * h), h, g);
-    fill(&mut solid, 2, |p| {
-        in_box(
-            p,
-            Vec3::new(x_f, g + 0.1 * hf, -1.0),
-            Vec3::new(x_f + h, g + hf, 9.0),
-        )
-    });
-    let mut p = SnowfallParams {
-        cloud_temperature: -12.0,
-        ground_temperature: -10.0,
-        depth: 0.1,
-        wind: Vec3::new(10.0, 0.0, 0.0),
-        roughness: 1e-3,
-        shedding: 0.0,
-        ..Default::default()
-    };
-    p.porosity = vec![0.5];
+    let (solid, mut p) = snow_fence(6.0, 12.0, 4.0, 0.5, 10.0);
     p.drift.enabled = enabled;
-    p.drift.during = 0.1;
     p.drift.after = hours;
     p.drift.threshold = threshold;
-    p.drift.boundary = DriftBoundary::Open;
     (solid, p)
 }
 
